@@ -1,0 +1,54 @@
+// fizzy simulate --case FILE [--rtol X] [--atol Y] [--method adams|bdf|rk4] [--output FILE]
+#include <iostream>
+#include <string>
+
+#include "apps/commands.hpp"
+#include "common/error.hpp"
+#include "common/io.hpp"
+#include "dynamics/simulation_case.hpp"
+
+namespace fizzy::apps {
+
+void add_simulate_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("simulate", "Simulate one case (JSON) and write a CSV trajectory");
+  struct Args {
+    std::string case_file, output, method = "adams";
+    IntegratorOptions opts;
+  };
+  auto args = std::make_shared<Args>();
+  args->opts.rtol = 1e-8;
+  args->opts.atol = 1e-10;
+  cmd->add_option("--case", args->case_file, "Case file: {design, state, torque_profile, duration, dt_out}")
+      ->required();
+  cmd->add_option("--rtol", args->opts.rtol, "Relative tolerance (CVODE)")->capture_default_str();
+  cmd->add_option("--atol", args->opts.atol, "Absolute tolerance (CVODE)")->capture_default_str();
+  cmd->add_option("--method", args->method, "Integrator: adams (CVODE), bdf (CVODE), rk4 (fixed step)")
+      ->capture_default_str();
+  cmd->add_option("--step", args->opts.rk4_step, "RK4 step, s")->capture_default_str();
+  cmd->add_option("--output", args->output, "CSV file (default: standard output)");
+  cmd->callback([args] {
+    IntegratorOptions opts = args->opts;
+    opts.method = parse_integration_method(args->method);
+    std::string why;
+    if (!opts.IsValid(&why)) throw InputError("--rtol/--atol/--step: " + why);
+    const SimulationCase c = simulation_case_from_json(read_json_file(args->case_file));
+    const SimulationResult r = run_simulation(c, opts);
+    if (args->output.empty()) {
+      write_simulation_csv(std::cout, r);
+    } else {
+      write_file_atomic(args->output, [&](std::ostream& o) { write_simulation_csv(o, r); });
+    }
+    if (r.contact.lift_off) {
+      std::cerr << "warning: lift-off: the normal force reached " << r.contact.min_normal
+                << " N (first at t = " << r.contact.lift_off_time
+                << " s); the rolling model is not physical from there on\n";
+    }
+    if (r.contact.friction_exceeded) {
+      std::cerr << "warning: friction demand |F_t|/(mu N) reached " << r.contact.max_friction_ratio
+                << " (first above 1 at t = " << r.contact.friction_time
+                << " s); a real ball would slip\n";
+    }
+  });
+}
+
+}  // namespace fizzy::apps

@@ -1,0 +1,11 @@
+#pragma once
+// Each `fizzy` subcommand lives in its own apps/cmd_*.cpp and registers itself here.
+// Callbacks throw fizzy::InputError for bad input (exit 2) and anything else for a
+// runtime failure (exit 1); main() maps them.
+#include <CLI/CLI.hpp>
+
+namespace fizzy::apps {
+
+void add_simulate_command(CLI::App& app);
+
+}  // namespace fizzy::apps

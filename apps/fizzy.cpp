@@ -1,0 +1,30 @@
+// `fizzy`: the toolkit's single command. Thin main: parse, dispatch, map errors to exit
+// status (0 ok, 2 bad usage or input, 1 runtime failure), SPEC §7.
+#include <exception>
+#include <iostream>
+
+#include "apps/commands.hpp"
+#include "common/error.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"Fizzy co-design toolkit: simulate, control, learn and optimize a one-motor robot ball"};
+  app.require_subcommand(1);
+  fizzy::apps::add_simulate_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "fizzy: " << e.what() << "\n";
+    return 2;
+  } catch (const fizzy::InputError& e) {
+    std::cerr << "fizzy: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "fizzy: error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

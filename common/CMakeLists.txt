@@ -1,0 +1,5 @@
+# Header-only helpers shared by every module: input errors, strict JSON reading,
+# atomic file output, seeded random streams.
+add_library(fizzy_common INTERFACE)
+target_include_directories(fizzy_common INTERFACE ${PROJECT_SOURCE_DIR})
+target_link_libraries(fizzy_common INTERFACE nlohmann_json::nlohmann_json Eigen3::Eigen)

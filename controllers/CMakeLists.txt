@@ -1,0 +1,1 @@
+# controllers module: added by its issue.

@@ -1,0 +1,79 @@
+#pragma once
+// The Fizzy design: physical parameters of shell, axle, block and motor (SPEC §2).
+//
+// A Design is plain data as the user writes it (JSON "design" object). It is checked by
+// validate() and turned into a const Model (dynamics/model.hpp) that also holds the
+// derived inertias; nothing is ever simulated from an unchecked Design.
+#include <array>
+#include <optional>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace fizzy {
+
+enum class ShellInertia { kSolid, kThin };  // 2/5 m R^2 (MuJoCo sphere) or 2/3 m R^2
+
+struct Design {
+  // Geometry and masses (SI). The six optimized parameters are m_s, m_a, m_b, a, r, b.
+  double R = 0.1;      // shell radius, m
+  double m_s = 0.150;  // shell mass, kg
+  double m_a = 0.027;  // axle (slender rod along e1 at b*e2) mass, kg
+  double m_b = 0.150;  // block point mass, kg
+  double a = 0.0136;   // block offset along the axle, m
+  double r = 0.0316;   // block distance from the axle, m
+  double b = 0.0248;   // axle distance from the shell centre, m
+  ShellInertia shell_inertia = ShellInertia::kSolid;
+
+  // Motor. tau = tau_max*u (ideal source) when no_load_speed is absent; otherwise the DC
+  // model tau = clip(tau_max*(u - phidot/no_load_speed), -tau_max, tau_max).
+  double tau_max = 0.2;                 // N m
+  std::optional<double> no_load_speed;  // rad/s
+  double motor_damping = 0.0;           // viscous, N m s/rad (tau -= c*phidot)
+  // A locked (braked) motor holds phi fixed: the ball is one rigid unbalanced body.
+  // Used for the analytic rigid-ball checks; not a SPEC field of the presets.
+  bool motor_locked = false;
+
+  // Environment.
+  double mu = 1.0;   // floor friction coefficient for the friction-demand monitor
+  double g = 9.81;   // gravity, m/s^2
+};
+
+// The six design parameters in optimizer order, with the paper's Table III bounds.
+inline constexpr int kNumDesignParams = 6;
+inline constexpr std::array<const char*, kNumDesignParams> kDesignParamNames = {
+    "m_s", "m_a", "m_b", "a", "r", "b"};
+inline constexpr std::array<double, kNumDesignParams> kDesignLower = {0.05, 0.01, 0.05,
+                                                                      0.0,  0.01, 0.0};
+inline constexpr std::array<double, kNumDesignParams> kDesignUpper = {0.5,  0.2,  0.3,
+                                                                      0.04, 0.05, 0.05};
+using DesignParams = std::array<double, kNumDesignParams>;
+
+DesignParams design_params(const Design& d);
+Design with_design_params(Design base, const DesignParams& theta);
+
+// "original" or "optimized" (paper Table II, SI), DC motor tau_max 0.2 N m,
+// no_load_speed 20 rad/s. Throws InputError for an unknown name.
+Design preset_design(const std::string& name);
+
+// Throws InputError naming the field and the rule when the design is non-physical:
+// non-finite numbers, non-positive masses, R or r, negative a or b, b >= R, the block
+// able to leave the shell (sqrt(a^2 + (b + r)^2) >= R), non-positive tau_max or
+// no_load_speed, negative damping or mu, non-positive g.
+void validate(const Design& d);
+
+// Block reach from the centre: max over phi of |P| = sqrt(a^2 + (b + r)^2).
+double block_reach(const Design& d);
+
+// JSON in the SPEC §7 form: either all of R, m_s, m_a, m_b, a, r, b, tau_max (plus
+// optional shell_inertia, no_load_speed, motor_damping, mu, g, motor_locked), or
+// "preset" with any of those as overrides. Unknown keys and wrong types are errors.
+// `where` names the object in error messages ("design").
+Design design_from_json(const nlohmann::json& j, const std::string& where = "design");
+nlohmann::json design_to_json(const Design& d);
+
+// --design argument: a preset name or a JSON file holding a design object (or an object
+// with a "design" field, as `fizzy optimize` writes). Validated.
+Design load_design_arg(const std::string& arg);
+
+}  // namespace fizzy

@@ -1,0 +1,273 @@
+#include "dynamics/integrator.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include <cvode/cvode.h>
+#include <nvector/nvector_serial.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+#include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
+
+#include "common/error.hpp"
+
+namespace fizzy {
+
+IntegrationMethod parse_integration_method(const std::string& name) {
+  if (name == "adams") return IntegrationMethod::kCvodeAdams;
+  if (name == "bdf") return IntegrationMethod::kCvodeBdf;
+  if (name == "rk4") return IntegrationMethod::kRk4;
+  throw InputError("unknown integration method '" + name + "' (allowed: adams, bdf, rk4)");
+}
+
+std::string to_string(IntegrationMethod m) {
+  switch (m) {
+    case IntegrationMethod::kCvodeAdams: return "adams";
+    case IntegrationMethod::kCvodeBdf: return "bdf";
+    case IntegrationMethod::kRk4: return "rk4";
+  }
+  return "?";
+}
+
+bool IntegratorOptions::IsValid(std::string* why) const {
+  auto fail = [&](const char* msg) {
+    if (why) *why = msg;
+    return false;
+  };
+  if (!(rtol > 0 && rtol < 1)) return fail("rtol must be in (0, 1)");
+  if (!(atol > 0 && std::isfinite(atol))) return fail("atol must be > 0");
+  if (!(rk4_step > 0 && rk4_step <= 0.1)) return fail("rk4_step must be in (0, 0.1] s");
+  if (max_steps <= 0) return fail("max_steps must be > 0");
+  if (!(event_time_tol > 0)) return fail("event_time_tol must be > 0");
+  return true;
+}
+
+// ---------------------------------------------------------------------------------------
+// CVODE state and callbacks.
+
+struct Integrator::Cvode {
+  SUNContext ctx = nullptr;
+  N_Vector y = nullptr;
+  void* mem = nullptr;
+  SUNNonlinearSolver nls = nullptr;
+  SUNMatrix A = nullptr;
+  SUNLinearSolver ls = nullptr;
+  bool initialized = false;
+  const StopFunction* stop = nullptr;  // active during advance_cvode()
+
+  ~Cvode() {
+    if (mem) CVodeFree(&mem);
+    if (nls) SUNNonlinSolFree(nls);
+    if (ls) SUNLinSolFree(ls);
+    if (A) SUNMatDestroy(A);
+    if (y) N_VDestroy(y);
+    if (ctx) SUNContext_Free(&ctx);
+  }
+};
+
+struct CvodeCallbacks {
+  static int rhs(realtype, N_Vector y, N_Vector ydot, void* user) {
+    auto* self = static_cast<Integrator*>(user);
+    const Eigen::Map<const StateVector> x(NV_DATA_S(y));
+    Eigen::Map<StateVector> xd(NV_DATA_S(ydot));
+    StateVector out;
+    state_derivative(self->model_, x, self->u_, out);
+    xd = out;
+    ++self->n_rhs_;
+    return 0;
+  }
+  // g0 = N (lift-off), g1 = mu N - |F_t| (friction), g2 = stop(x).
+  static int roots(realtype t, N_Vector y, realtype* g, void* user) {
+    auto* self = static_cast<Integrator*>(user);
+    const Eigen::Map<const StateVector> x(NV_DATA_S(y));
+    if (self->options_.monitor_contact) {
+      const ContactForce cf = contact_force(self->model_, x, self->u_);
+      ++self->n_rhs_;
+      self->record_contact(cf, t);
+      g[0] = cf.normal;
+      g[1] = self->model_.design().mu * cf.normal - cf.tangential;
+    } else {
+      g[0] = g[1] = 1.0;
+    }
+    g[2] = self->cv_->stop ? (*self->cv_->stop)(StateVector(x)) : 1.0;
+    return 0;
+  }
+};
+
+namespace {
+void check(int flag, const char* what) {
+  if (flag < 0) throw std::runtime_error(std::string("CVODE failed in ") + what +
+                                         " (flag " + std::to_string(flag) + ")");
+}
+}  // namespace
+
+Integrator::Integrator(const Model& model, const IntegratorOptions& options)
+    : model_(model), options_(options) {
+  std::string why;
+  if (!options_.IsValid(&why)) throw InputError("integrator options: " + why);
+  if (options_.method == IntegrationMethod::kRk4) return;
+  cv_ = std::make_unique<Cvode>();
+  check(SUNContext_Create(nullptr, &cv_->ctx), "SUNContext_Create");
+  cv_->y = N_VNew_Serial(11, cv_->ctx);
+  const bool adams = options_.method == IntegrationMethod::kCvodeAdams;
+  cv_->mem = CVodeCreate(adams ? CV_ADAMS : CV_BDF, cv_->ctx);
+  if (!cv_->y || !cv_->mem) throw std::runtime_error("CVODE allocation failed");
+}
+
+Integrator::~Integrator() = default;
+
+void Integrator::record_contact(const ContactForce& cf, double t) {
+  contact_.min_normal = std::min(contact_.min_normal, cf.normal);
+  if (std::isfinite(cf.friction_ratio)) {
+    contact_.max_friction_ratio = std::max(contact_.max_friction_ratio, cf.friction_ratio);
+  }
+  if (cf.normal <= 0.0 && !contact_.lift_off) {
+    contact_.lift_off = true;
+    contact_.lift_off_time = t;
+  }
+  if (cf.friction_ratio > 1.0 && !contact_.friction_exceeded) {
+    contact_.friction_exceeded = true;
+    contact_.friction_time = t;
+  }
+}
+
+void Integrator::reset(const StateVector& x, double t) {
+  x_ = x;
+  normalize_quaternion(x_);
+  t_ = t;
+  t_hold_ = t;
+  contact_ = ContactEvents{};
+  need_restart_ = true;
+}
+
+void Integrator::set_control(double u, double t_hold) {
+  if (!(t_hold >= t_)) throw std::invalid_argument("set_control: t_hold before current time");
+  u_ = u;
+  t_hold_ = t_hold;
+  need_restart_ = true;
+}
+
+bool Integrator::advance(double t_target, const StopFunction* stop) {
+  if (t_target > t_hold_ + 1e-12) {
+    throw std::invalid_argument("advance: target beyond the held command's interval");
+  }
+  if (need_restart_) {
+    normalize_quaternion(x_);
+    if (options_.monitor_contact) record_contact(contact_force(model_, x_, u_), t_);
+  }
+  return options_.method == IntegrationMethod::kRk4 ? advance_rk4(t_target, stop)
+                                                     : advance_cvode(t_target, stop);
+}
+
+bool Integrator::advance_cvode(double t_target, const StopFunction* stop) {
+  Cvode& c = *cv_;
+  if (need_restart_) {
+    Eigen::Map<StateVector>(NV_DATA_S(c.y)) = x_;
+    if (!c.initialized) {
+      check(CVodeInit(c.mem, &CvodeCallbacks::rhs, t_, c.y), "CVodeInit");
+      check(CVodeSetUserData(c.mem, this), "CVodeSetUserData");
+      check(CVodeSStolerances(c.mem, options_.rtol, options_.atol), "CVodeSStolerances");
+      check(CVodeSetMaxNumSteps(c.mem, options_.max_steps), "CVodeSetMaxNumSteps");
+      if (options_.method == IntegrationMethod::kCvodeAdams) {
+        c.nls = SUNNonlinSol_FixedPoint(c.y, 0, c.ctx);
+        check(CVodeSetNonlinearSolver(c.mem, c.nls), "CVodeSetNonlinearSolver");
+      } else {
+        c.A = SUNDenseMatrix(11, 11, c.ctx);
+        c.ls = SUNLinSol_Dense(c.y, c.A, c.ctx);
+        check(CVodeSetLinearSolver(c.mem, c.ls, c.A), "CVodeSetLinearSolver");
+      }
+      check(CVodeRootInit(c.mem, 3, &CvodeCallbacks::roots), "CVodeRootInit");
+      int dirs[3] = {-1, -1, -1};
+      check(CVodeSetRootDirection(c.mem, dirs), "CVodeSetRootDirection");
+      c.initialized = true;
+    } else {
+      check(CVodeReInit(c.mem, t_, c.y), "CVodeReInit");
+    }
+    check(CVodeSetStopTime(c.mem, t_hold_), "CVodeSetStopTime");
+    need_restart_ = false;
+  }
+  c.stop = stop;
+  if (t_target <= t_) {
+    c.stop = nullptr;
+    return false;
+  }
+  for (;;) {
+    realtype t_ret = t_;
+    const int flag = CVode(c.mem, t_target, c.y, &t_ret, CV_NORMAL);
+    check(flag, "CVode");
+    x_ = Eigen::Map<const StateVector>(NV_DATA_S(c.y));
+    t_ = t_ret;
+    if (flag == CV_ROOT_RETURN) {
+      int found[3] = {0, 0, 0};
+      check(CVodeGetRootInfo(c.mem, found), "CVodeGetRootInfo");
+      if (found[2] != 0 && stop) {
+        c.stop = nullptr;
+        // The integrator continues from the root only after a restart.
+        need_restart_ = true;
+        return true;
+      }
+      continue;  // contact event recorded by the root function; keep going
+    }
+    if (flag == CV_TSTOP_RETURN) {
+      // Past t_hold CVODE would need a new stop time: restart at the next command.
+      need_restart_ = true;
+    }
+    t_ = t_target;  // CV_NORMAL returns exactly at t_target (interpolated)
+    c.stop = nullptr;
+    return false;
+  }
+}
+
+bool Integrator::advance_rk4(double t_target, const StopFunction* stop) {
+  need_restart_ = false;
+  const double span = t_target - t_;
+  if (span <= 1e-14) return false;
+  const int n = std::max(1, static_cast<int>(std::ceil(span / options_.rk4_step - 1e-9)));
+  const double h = span / n;
+  StateVector k1, k2, k3, k4, x_new;
+  ContactForce cf;
+  double g_prev = stop ? (*stop)(x_) : 1.0;
+  for (int i = 0; i < n; ++i) {
+    const double t0 = t_;
+    state_derivative(model_, x_, u_, k1, options_.monitor_contact ? &cf : nullptr);
+    if (options_.monitor_contact) record_contact(cf, t0);
+    state_derivative(model_, x_ + 0.5 * h * k1, u_, k2);
+    state_derivative(model_, x_ + 0.5 * h * k2, u_, k3);
+    state_derivative(model_, x_ + h * k3, u_, k4);
+    n_rhs_ += 4;
+    x_new = x_ + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    normalize_quaternion(x_new);
+    const double t1 = (i == n - 1) ? t_target : t0 + h;
+    if (stop) {
+      const double g_new = (*stop)(x_new);
+      if (g_prev > 0.0 && g_new <= 0.0) {
+        // Cubic Hermite interpolant on [t0, t1]; bisection for the crossing.
+        StateVector f1;
+        state_derivative(model_, x_new, u_, f1);
+        ++n_rhs_;
+        const double hh = t1 - t0;
+        auto interp = [&](double s) {
+          const double s2 = s * s, s3 = s2 * s;
+          StateVector xi = (2 * s3 - 3 * s2 + 1) * x_ + (s3 - 2 * s2 + s) * hh * k1 +
+                           (-2 * s3 + 3 * s2) * x_new + (s3 - s2) * hh * f1;
+          normalize_quaternion(xi);
+          return xi;
+        };
+        double lo = 0.0, hi = 1.0;
+        while ((hi - lo) * hh > options_.event_time_tol) {
+          const double mid = 0.5 * (lo + hi);
+          ((*stop)(interp(mid)) > 0.0 ? lo : hi) = mid;
+        }
+        x_ = interp(hi);
+        t_ = t0 + hi * hh;
+        return true;
+      }
+      g_prev = g_new;
+    }
+    x_ = x_new;
+    t_ = t1;
+  }
+  return false;
+}
+
+}  // namespace fizzy

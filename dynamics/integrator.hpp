@@ -1,0 +1,80 @@
+#pragma once
+// Time integration of the reduced model with a zero-order-hold command.
+//
+// Two paths behind one interface:
+//  - CVODE (SUNDIALS): variable-order Adams with fixed-point iteration (non-stiff), or BDF
+//    with Newton/dense LU, with root finding for a stop event (goal reached) and for the
+//    contact monitor (N = 0, |F_t| = mu N). Restarted (CVodeReInit) at every command change.
+//  - Fixed-step classical RK4 for bulk rollouts (design search, training). Hand-written
+//    rather than ARKODE ERK: at 11 states the N_Vector and per-step bookkeeping of a
+//    general solver cost more than the right-hand side itself. A stop event is located
+//    inside the step on the cubic Hermite interpolant by bisection.
+//
+// The quaternion is renormalized at every restart (CVODE) or every step (RK4).
+#include <functional>
+#include <limits>
+#include <memory>
+#include <string>
+
+#include "dynamics/rolling_ball.hpp"
+#include "dynamics/simulator.hpp"
+
+namespace fizzy {
+
+enum class IntegrationMethod { kCvodeAdams, kCvodeBdf, kRk4 };
+
+// "adams", "bdf", "rk4".
+IntegrationMethod parse_integration_method(const std::string& name);
+std::string to_string(IntegrationMethod m);
+
+struct IntegratorOptions {
+  IntegrationMethod method = IntegrationMethod::kCvodeAdams;
+  double rtol = 1e-6;               // CVODE relative tolerance
+  double atol = 1e-8;               // CVODE absolute tolerance (all components)
+  double rk4_step = 0.005;          // RK4 step, s
+  long max_steps = 1000000;         // CVODE steps allowed per advance() call
+  bool monitor_contact = true;      // track lift-off / friction demand
+  double event_time_tol = 1e-9;     // RK4 stop-event location tolerance, s
+
+  // False (with a reason) when a value is out of range.
+  bool IsValid(std::string* why = nullptr) const;
+};
+
+class Integrator final : public BallSimulator {
+ public:
+  Integrator(const Model& model, const IntegratorOptions& options);
+  ~Integrator();
+  Integrator(const Integrator&) = delete;
+  Integrator& operator=(const Integrator&) = delete;
+
+  // Sets the state at time t (quaternion normalized) and clears the contact record.
+  void reset(const StateVector& x, double t = 0.0) override;
+  void set_control(double u, double t_hold) override;
+  bool advance(double t_target, const StopFunction* stop = nullptr) override;
+
+  const StateVector& state() const override { return x_; }
+  double time() const override { return t_; }
+  double control() const override { return u_; }
+  const ContactEvents& contact_events() const override { return contact_; }
+  long rhs_evaluations() const { return n_rhs_; }
+  const Model& model() const override { return model_; }
+  const IntegratorOptions& options() const { return options_; }
+
+ private:
+  struct Cvode;  // SUNDIALS handles
+  bool advance_rk4(double t_target, const StopFunction* stop);
+  bool advance_cvode(double t_target, const StopFunction* stop);
+  void record_contact(const ContactForce& cf, double t);
+
+  const Model& model_;
+  IntegratorOptions options_;
+  StateVector x_ = StateVector::Zero();
+  double t_ = 0.0, u_ = 0.0, t_hold_ = 0.0;
+  bool need_restart_ = true;
+  ContactEvents contact_;
+  long n_rhs_ = 0;
+  std::unique_ptr<Cvode> cv_;
+  friend struct CvodeCallbacks;
+};
+
+}  // namespace fizzy

@@ -1,0 +1,56 @@
+#pragma once
+// A simulation case (SPEC §7 `fizzy simulate`): design, initial state, zero-order-hold
+// torque profile, duration and output interval; and the run that samples it.
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "dynamics/design.hpp"
+#include "dynamics/integrator.hpp"
+#include "dynamics/rolling_ball.hpp"
+
+namespace fizzy {
+
+struct SimulationCase {
+  Design design;
+  BallState state;
+  // (t_i, u_i): u = u_i on [t_i, t_{i+1}); u = 0 before t_0. Times >= 0, strictly increasing.
+  std::vector<std::pair<double, double>> torque_profile;
+  double duration = 1.0;  // s, > 0
+  double dt_out = 0.01;   // s, > 0
+};
+
+// Strict parsing: unknown keys, wrong types, missing fields, non-finite numbers,
+// non-physical designs, a zero quaternion, non-positive duration/dt_out and bad profile
+// times are InputErrors naming the field.
+SimulationCase simulation_case_from_json(const nlohmann::json& j);
+nlohmann::json state_to_json(const BallState& s);
+BallState state_from_json(const nlohmann::json& j, const std::string& where = "state");
+
+// One output row (SPEC §7 columns).
+struct SampleRow {
+  double t;
+  StateVector x;
+  double energy;
+  double normal_force;
+  double friction_ratio;
+};
+
+struct SimulationResult {
+  std::vector<SampleRow> rows;
+  ContactEvents contact;
+  long rhs_evaluations = 0;
+};
+
+// Command in force at time t under the profile.
+double profile_command(const std::vector<std::pair<double, double>>& profile, double t);
+
+SimulationResult run_simulation(const SimulationCase& c, const IntegratorOptions& opts);
+
+// CSV header and rows: t,x,y,qw,qx,qy,qz,phi,wx,wy,wz,phidot,energy,normal_force,friction_ratio
+std::string simulation_csv_header();
+void write_simulation_csv(std::ostream& out, const SimulationResult& r);
+
+}  // namespace fizzy

@@ -1,0 +1,48 @@
+#pragma once
+// The interface every simulator backend offers to the task, the controllers and the
+// evaluation harness: the analytic Integrator (dynamics/integrator.hpp) and the MuJoCo
+// reference (validation/). States are always in the reduced convention of
+// dynamics/rolling_ball.hpp, whatever the backend stores internally.
+#include <functional>
+#include <limits>
+
+#include "dynamics/model.hpp"
+#include "dynamics/rolling_ball.hpp"
+
+namespace fizzy {
+
+// What the contact monitor saw since the last reset().
+struct ContactEvents {
+  static constexpr double kNever = std::numeric_limits<double>::quiet_NaN();
+  bool lift_off = false;           // N <= 0 occurred
+  double lift_off_time = kNever;   // first time it did
+  bool friction_exceeded = false;  // |F_t| > mu N occurred
+  double friction_time = kNever;
+  double min_normal = std::numeric_limits<double>::infinity();  // over checked states, N
+  double max_friction_ratio = 0.0;
+  bool any() const { return lift_off || friction_exceeded; }
+};
+
+// A scalar function of the state; integration stops at its first downward zero crossing
+// (from positive to non-positive), e.g. distance-to-goal minus radius.
+using StopFunction = std::function<double(const StateVector&)>;
+
+class BallSimulator {
+ public:
+  virtual ~BallSimulator() = default;
+  // Sets the state at time t (quaternion normalized) and clears the contact record.
+  virtual void reset(const StateVector& x, double t = 0.0) = 0;
+  // Holds command u in [-1, 1] from now until t_hold (the next possible change).
+  virtual void set_control(double u, double t_hold) = 0;
+  // Integrates to t_target <= t_hold. With `stop`, returns true if its zero was crossed,
+  // leaving time() at the crossing; otherwise returns false at t_target.
+  virtual bool advance(double t_target, const StopFunction* stop = nullptr) = 0;
+
+  virtual const StateVector& state() const = 0;
+  virtual double time() const = 0;
+  virtual double control() const = 0;
+  virtual const ContactEvents& contact_events() const = 0;
+  virtual const Model& model() const = 0;
+};
+
+}  // namespace fizzy

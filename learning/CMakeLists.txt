@@ -1,0 +1,1 @@
+# learning module: added by its issue.

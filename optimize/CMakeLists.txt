@@ -1,0 +1,1 @@
+# optimize module: added by its issue.

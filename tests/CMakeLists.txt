@@ -1,0 +1,24 @@
+# Catch2 v2 tests, one executable per module folder, registered with CTest.
+# fizzy_test(name SOURCES ... LIBS ...) registers two CTest entries:
+#   <name>       the everyday cases (Catch tag filter "~[slow]"), label "unit"
+#   <name>_slow  cases tagged [slow] (end-to-end, long runs), label "slow"
+add_library(fizzy_catch_main STATIC catch_main.cpp)
+target_link_libraries(fizzy_catch_main PUBLIC Catch2::Catch2)
+
+function(fizzy_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(${name} PRIVATE fizzy_catch_main ${T_LIBS} fizzy_warnings)
+  add_test(NAME ${name} COMMAND ${name} "~[slow]")
+  set_tests_properties(${name} PROPERTIES LABELS unit)
+  add_test(NAME ${name}_slow COMMAND ${name} "[slow]")
+  set_tests_properties(${name}_slow PROPERTIES LABELS slow)
+endfunction()
+
+# Command-line contract tests run the real `fizzy` binary.
+set(FIZZY_EXE $<TARGET_FILE:fizzy>)
+
+fizzy_test(dynamics_tests
+  SOURCES dynamics/design_test.cpp
+  LIBS fizzy_dynamics)

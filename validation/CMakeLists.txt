@@ -1,0 +1,1 @@
+# validation module: added by its issue.
