@@ -2,5 +2,6 @@
 add_executable(fizzy
   fizzy.cpp
   cmd_simulate.cpp
+  cmd_evaluate.cpp
 )
-target_link_libraries(fizzy PRIVATE fizzy_dynamics CLI11::CLI11 fizzy_warnings)
+target_link_libraries(fizzy PRIVATE fizzy_dynamics fizzy_controllers CLI11::CLI11 fizzy_warnings)

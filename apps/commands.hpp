@@ -7,5 +7,6 @@
 namespace fizzy::apps {
 
 void add_simulate_command(CLI::App& app);
+void add_evaluate_command(CLI::App& app);
 
 }  // namespace fizzy::apps

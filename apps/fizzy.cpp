@@ -10,6 +10,7 @@ int main(int argc, char** argv) {
   CLI::App app{"Fizzy co-design toolkit: simulate, control, learn and optimize a one-motor robot ball"};
   app.require_subcommand(1);
   fizzy::apps::add_simulate_command(app);
+  fizzy::apps::add_evaluate_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,0 +1,108 @@
+// fizzy evaluate --controller vmc|FILE --design PRESET|FILE --trials N --seed S
+//                [--threads T] [--json] [--trajectories FILE] [--goals K --goal-radius M]
+#include <chrono>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "apps/commands.hpp"
+#include "apps/common_options.hpp"
+#include "common/error.hpp"
+#include "common/io.hpp"
+#include "controllers/evaluation.hpp"
+#include "controllers/vmc.hpp"
+
+namespace fizzy::apps {
+
+namespace {
+void write_trajectories_csv(std::ostream& o, const std::vector<TrialResult>& results,
+                            double dt) {
+  o << "trial,goal,success,target_x,target_y,tick,t,x,y\n";
+  o.precision(9);
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    const TrialResult& r = results[i];
+    for (std::size_t k = 0; k < r.path.size(); ++k) {
+      const bool last = k + 1 == r.path.size();
+      o << i << "," << r.group << "," << (r.success ? 1 : 0) << "," << r.target.x() << ","
+        << r.target.y() << "," << k << "," << (last ? r.time : k * dt) << "," << r.path[k].x()
+        << "," << r.path[k].y() << "\n";
+    }
+  }
+}
+}  // namespace
+
+void add_evaluate_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("evaluate", "Evaluate a controller on the goal-reaching task (Table I row)");
+  struct Args {
+    std::string controller = "vmc", design = "original", trajectories;
+    int trials = 500, goals = 0, threads = 0;
+    std::uint64_t seed = 0;
+    double goal_radius = 2.0;
+    bool json = false;
+    VmcArgs vmc;
+    RolloutArgs rollout;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("--controller", a->controller, "vmc, or a trained policy file")->capture_default_str();
+  cmd->add_option("--design", a->design, "Preset (original, optimized) or design JSON file")->capture_default_str();
+  cmd->add_option("--trials", a->trials, "Number of trials (per goal with --goals)")
+      ->capture_default_str()->check(CLI::Range(1, 10000000));
+  cmd->add_option("--seed", a->seed, "Seed of the trial set")->capture_default_str();
+  cmd->add_option("--threads", a->threads, "Worker threads (0: all cores)")
+      ->capture_default_str()->check(CLI::Range(0, 1024));
+  cmd->add_flag("--json", a->json, "Print the summary as JSON");
+  cmd->add_option("--trajectories", a->trajectories, "Write every trial's path as CSV (for scripts/plot_trajectories.py)");
+  cmd->add_option("--goals", a->goals, "Fixed goals evenly spaced on a circle (paper Fig. 2: 4, Fig. 5: 8); 0: random targets")
+      ->capture_default_str()->check(CLI::Range(0, 64));
+  cmd->add_option("--goal-radius", a->goal_radius, "Radius of the fixed goals, m")
+      ->capture_default_str()->check(CLI::Range(0.3, 10.0));
+  add_vmc_options(*cmd, a->vmc);
+  add_rollout_options(*cmd, a->rollout);
+  cmd->callback([a] {
+    const Design design = load_design_arg(a->design);
+    const Model model(design);
+    if (a->controller != "vmc") {
+      throw InputError("--controller: '" + a->controller + "' is not 'vmc' (learned policies: see fizzy train)");
+    }
+    const VmcOptions vmc = a->vmc.options();
+    EvaluationOptions eo;
+    eo.threads = a->threads;
+    eo.record_paths = !a->trajectories.empty();
+    const long total = a->goals > 0 ? static_cast<long>(a->goals) * a->trials : a->trials;
+    if (total >= 200) {
+      eo.progress = [](long done, long n) {
+        if (done * 10 / n != (done - 1) * 10 / n || done == n) {
+          std::cerr << "evaluate: " << done << "/" << n << " trials\n";
+        }
+      };
+    }
+    const std::vector<TrialSpec> trials =
+        a->goals > 0 ? fixed_goal_trials(a->seed, a->goals, a->trials, a->goal_radius)
+                     : random_trials(a->seed, a->trials);
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto results = run_trials(
+        model, [vmc] { return std::make_unique<VmcController>(vmc); },
+        analytic_simulator(a->rollout.options()), trials, eo);
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const EvaluationSummary s = summarize(results);
+    if (!a->trajectories.empty()) {
+      write_file_atomic(a->trajectories, [&](std::ostream& o) {
+        write_trajectories_csv(o, results, eo.task.control_dt);
+      });
+    }
+    std::cerr << "evaluate: " << s.trials << " trials in " << wall << " s wall\n";
+    if (a->json) {
+      nlohmann::json j = to_json(s);
+      j["controller"] = a->controller;
+      j["design"] = design_to_json(design);
+      j["seed"] = a->seed;
+      j["backend"] = "analytic";
+      std::cout << j.dump(2) << "\n";
+    } else {
+      std::cout << a->controller << " on " << a->design << ": " << table_row(s)
+                << "  (contact flags in " << 100.0 * s.contact_flag_rate << "% of trials)\n";
+    }
+  });
+}
+
+}  // namespace fizzy::apps

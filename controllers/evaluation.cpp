@@ -1,0 +1,211 @@
+#include "controllers/evaluation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <mutex>
+#include <numbers>
+
+#include "common/error.hpp"
+#include "common/parallel.hpp"
+#include "common/random.hpp"
+
+namespace fizzy {
+
+SimulatorFactory analytic_simulator(const IntegratorOptions& options) {
+  return [options](const Model& model) -> std::unique_ptr<BallSimulator> {
+    return std::make_unique<Integrator>(model, options);
+  };
+}
+
+IntegratorOptions rollout_integrator() {
+  IntegratorOptions o;
+  o.method = IntegrationMethod::kRk4;
+  o.rk4_step = 0.01;
+  return o;
+}
+
+std::vector<TrialSpec> random_trials(std::uint64_t seed, int n) {
+  std::vector<TrialSpec> t(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) t[i].seed = derive_seed(seed, static_cast<std::uint64_t>(i));
+  return t;
+}
+
+std::vector<TrialSpec> fixed_goal_trials(std::uint64_t seed, int n_goals, int per_goal,
+                                         double radius) {
+  std::vector<TrialSpec> t;
+  for (int g = 0; g < n_goals; ++g) {
+    // Goals start at 45 degrees so none lies on a world axis.
+    const double ang = 2.0 * std::numbers::pi * (g + 0.5) / n_goals;
+    for (int i = 0; i < per_goal; ++i) {
+      TrialSpec s;
+      s.seed = derive_seed(seed, static_cast<std::uint64_t>(g * per_goal + i));
+      s.target = Vec2(radius * std::cos(ang), radius * std::sin(ang));
+      s.group = g;
+      t.push_back(s);
+    }
+  }
+  return t;
+}
+
+bool EvaluationOptions::IsValid(std::string* why) const { return task.IsValid(why); }
+
+std::vector<TrialResult> run_trials(const Model& model, const ControllerFactory& controllers,
+                                    const SimulatorFactory& simulators,
+                                    const std::vector<TrialSpec>& trials,
+                                    const EvaluationOptions& options) {
+  std::string why;
+  if (!options.IsValid(&why)) throw InputError("evaluation options: " + why);
+  const long n = static_cast<long>(trials.size());
+  std::vector<TrialResult> results(trials.size());
+  const int nt = resolve_threads(options.threads);
+  // Per-worker task and controller, built lazily on the worker.
+  std::vector<std::unique_ptr<GoalTask>> tasks(static_cast<std::size_t>(nt));
+  std::vector<std::unique_ptr<Controller>> ctrls(static_cast<std::size_t>(nt));
+  std::mutex progress_mutex;
+  long done = 0;
+  parallel_for(n, nt, [&](long i, int w) {
+    if (!tasks[w]) {
+      tasks[w] = std::make_unique<GoalTask>(model, options.task, simulators(model));
+      ctrls[w] = controllers();
+    }
+    GoalTask& task = *tasks[w];
+    Controller& ctrl = *ctrls[w];
+    const TrialSpec& spec = trials[static_cast<std::size_t>(i)];
+    TaskStart start = sample_task_start(model, options.task, spec.seed);
+    if (spec.target) start.target = *spec.target;
+    task.reset(start.x0, start.target);
+    ctrl.reset();
+    TrialResult& r = results[static_cast<std::size_t>(i)];
+    r.target = start.target;
+    r.group = spec.group;
+    if (options.record_paths) r.path.push_back(task.state().head<2>());
+    StepResult step;
+    do {
+      const double u = ctrl.command(task);
+      step = task.step(u);
+      r.episode_return += step.reward;
+      if (options.record_paths) r.path.push_back(task.state().head<2>());
+      if (options.on_tick) options.on_tick(i, task, u);
+    } while (!step.done);
+    r.success = step.success;
+    r.time = step.success ? step.time : options.task.time_limit;
+    r.final_distance = step.distance;
+    r.final_position = task.state().head<2>();
+    r.lift_off = task.contact_events().lift_off;
+    r.friction_exceeded = task.contact_events().friction_exceeded;
+    if (options.progress) {
+      std::lock_guard<std::mutex> lock(progress_mutex);
+      options.progress(++done, n);
+    }
+  });
+  return results;
+}
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const double pos = p / 100.0 * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(pos));
+  const std::size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+EvaluationSummary summarize(const std::vector<TrialResult>& results) {
+  EvaluationSummary s;
+  s.trials = static_cast<long>(results.size());
+  if (results.empty()) return s;
+  std::vector<double> times;
+  long succ = 0, flag = 0, lift = 0, fric = 0;
+  double sum_t = 0.0, sum_r = 0.0;
+  for (const auto& r : results) {
+    times.push_back(r.time);
+    sum_t += r.time;
+    sum_r += r.episode_return;
+    succ += r.success;
+    lift += r.lift_off;
+    fric += r.friction_exceeded;
+    flag += r.lift_off || r.friction_exceeded;
+  }
+  const double n = static_cast<double>(results.size());
+  s.success_rate = succ / n;
+  s.median_time = percentile(times, 50.0);
+  s.p05_time = percentile(times, 5.0);
+  s.p95_time = percentile(times, 95.0);
+  s.mean_time = sum_t / n;
+  s.mean_return = sum_r / n;
+  s.contact_flag_rate = flag / n;
+  s.lift_off_rate = lift / n;
+  s.friction_rate = fric / n;
+  return s;
+}
+
+nlohmann::json to_json(const EvaluationSummary& s) {
+  return {{"trials", s.trials},
+          {"success_rate", s.success_rate},
+          {"median_time_s", s.median_time},
+          {"p05_time_s", s.p05_time},
+          {"p95_time_s", s.p95_time},
+          {"mean_time_s", s.mean_time},
+          {"mean_return", s.mean_return},
+          {"contact_flag_rate", s.contact_flag_rate},
+          {"lift_off_rate", s.lift_off_rate},
+          {"friction_rate", s.friction_rate}};
+}
+
+std::string table_row(const EvaluationSummary& s) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "success %5.1f%%  time to target %5.2f s [%.2f, %.2f]",
+                100.0 * s.success_rate, s.median_time, s.p05_time, s.p95_time);
+  return buf;
+}
+
+bool ProxyOptions::IsValid(std::string* why) const {
+  if (n_trials <= 0) {
+    if (why) *why = "n_trials must be > 0";
+    return false;
+  }
+  return vmc.IsValid(why) && task.IsValid(why) && integrator.IsValid(why);
+}
+
+std::vector<double> vmc_proxy_scores(const std::vector<Design>& designs,
+                                     std::uint64_t trial_seed, const ProxyOptions& options,
+                                     int threads) {
+  std::string why;
+  if (!options.IsValid(&why)) throw InputError("proxy options: " + why);
+  const long nd = static_cast<long>(designs.size());
+  const long nt = options.n_trials;
+  // Models of the physical designs; the others score the time limit without simulating.
+  std::vector<std::optional<Model>> models(designs.size());
+  for (long d = 0; d < nd; ++d) {
+    try {
+      models[d].emplace(designs[d]);
+    } catch (const InputError&) {
+    }
+  }
+  const std::vector<TrialSpec> trials = random_trials(trial_seed, options.n_trials);
+  std::vector<double> times(static_cast<std::size_t>(nd * nt), options.task.time_limit);
+  VmcController vmc(options.vmc);  // stateless: shared read-only by all workers
+  parallel_for(nd * nt, threads, [&](long j, int) {
+    const long d = j / nt, i = j % nt;
+    if (!models[d]) return;
+    const Model& model = *models[d];
+    GoalTask task(model, options.task, std::make_unique<Integrator>(model, options.integrator));
+    const TaskStart start = sample_task_start(model, options.task, trials[i].seed);
+    task.reset(start.x0, start.target);
+    StepResult step;
+    do {
+      step = task.step(vmc.command(task));
+    } while (!step.done);
+    times[static_cast<std::size_t>(j)] = step.success ? step.time : options.task.time_limit;
+  });
+  std::vector<double> scores(designs.size());
+  for (long d = 0; d < nd; ++d) {
+    double sum = 0.0;
+    for (long i = 0; i < nt; ++i) sum += times[static_cast<std::size_t>(d * nt + i)];
+    scores[d] = sum / static_cast<double>(nt);
+  }
+  return scores;
+}
+
+}  // namespace fizzy

@@ -1,0 +1,106 @@
+#pragma once
+// Evaluation at scale: many goal-task trials side by side on all cores, with results that
+// depend only on the seeds (never on thread count), the Table I metrics, and the
+// design-search proxy (mean VMC time to target over a trial set).
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "controllers/controller.hpp"
+#include "controllers/goal_task.hpp"
+#include "controllers/vmc.hpp"
+#include "dynamics/integrator.hpp"
+
+namespace fizzy {
+
+// Builds the simulator backend for one model (one per worker).
+using SimulatorFactory = std::function<std::unique_ptr<BallSimulator>(const Model&)>;
+SimulatorFactory analytic_simulator(const IntegratorOptions& options);
+
+// The integrator used for bulk rollouts (evaluation, design search, training): RK4 at a
+// step chosen by the accuracy sweep in docs/vmc.md.
+IntegratorOptions rollout_integrator();
+
+// One trial: the seed draws the random start (and the target unless one is fixed).
+struct TrialSpec {
+  std::uint64_t seed = 0;
+  std::optional<Vec2> target;  // fixed goal (figures); otherwise sampled from the seed
+  int group = 0;               // goal index for fixed-goal figures
+};
+std::vector<TrialSpec> random_trials(std::uint64_t seed, int n);
+// n_goals goals evenly spaced on a circle of `radius`, per_goal random starts each.
+std::vector<TrialSpec> fixed_goal_trials(std::uint64_t seed, int n_goals, int per_goal,
+                                         double radius);
+
+struct TrialResult {
+  bool success = false;
+  double time = 0.0;            // arrival time, or the time limit on failure
+  double final_distance = 0.0;
+  double episode_return = 0.0;
+  Vec2 target = Vec2::Zero();
+  Vec2 final_position = Vec2::Zero();
+  int group = 0;
+  bool lift_off = false;           // the analytic contact monitor fired during the trial
+  bool friction_exceeded = false;
+  std::vector<Vec2> path;          // O at every tick (only when recording)
+};
+
+// Optional per-tick hook: (trial index, task after the tick, command applied).
+using TickObserver = std::function<void(long, const GoalTask&, double)>;
+
+struct EvaluationOptions {
+  TaskOptions task;
+  int threads = 0;            // 0: all cores
+  bool record_paths = false;  // fill TrialResult::path
+  // Called as trials complete (done, total), serialized; for progress output.
+  std::function<void(long, long)> progress;
+  TickObserver on_tick;       // must be thread-safe if threads > 1
+
+  bool IsValid(std::string* why = nullptr) const;
+};
+
+std::vector<TrialResult> run_trials(const Model& model, const ControllerFactory& controllers,
+                                    const SimulatorFactory& simulators,
+                                    const std::vector<TrialSpec>& trials,
+                                    const EvaluationOptions& options);
+
+// Table I metrics. Times of failed trials count as the time limit (paper §II-F).
+struct EvaluationSummary {
+  long trials = 0;
+  double success_rate = 0.0;
+  double median_time = 0.0;
+  double p05_time = 0.0;
+  double p95_time = 0.0;
+  double mean_time = 0.0;
+  double mean_return = 0.0;
+  double contact_flag_rate = 0.0;  // share of trials with lift-off or excess friction
+  double lift_off_rate = 0.0;
+  double friction_rate = 0.0;
+};
+EvaluationSummary summarize(const std::vector<TrialResult>& results);
+nlohmann::json to_json(const EvaluationSummary& s);
+// "success 46.0%  time 20.00 s [1.30, 20.00]" as in Table I.
+std::string table_row(const EvaluationSummary& s);
+
+// Percentile with linear interpolation between order statistics (numpy's default).
+double percentile(std::vector<double> values, double p);
+
+// Design-search proxy (paper eq. 5, SPEC §6): mean VMC time to target over the trials.
+struct ProxyOptions {
+  int n_trials = 20;
+  VmcOptions vmc;
+  TaskOptions task;
+  IntegratorOptions integrator = rollout_integrator();
+  bool IsValid(std::string* why = nullptr) const;
+};
+// Scores every design on the same trial set (common random numbers) drawn from
+// trial_seed; non-physical designs score the time limit. Parallel over (design, trial).
+std::vector<double> vmc_proxy_scores(const std::vector<Design>& designs,
+                                     std::uint64_t trial_seed, const ProxyOptions& options,
+                                     int threads);
+
+}  // namespace fizzy
