@@ -22,3 +22,11 @@ set(FIZZY_EXE $<TARGET_FILE:fizzy>)
 fizzy_test(dynamics_tests
   SOURCES dynamics/design_test.cpp
   LIBS fizzy_dynamics)
+
+fizzy_test(validation_tests
+  SOURCES validation/mujoco_ball_test.cpp
+  LIBS fizzy_validation)
+
+fizzy_test(controllers_tests
+  SOURCES controllers/vmc_test.cpp controllers/goal_task_test.cpp controllers/evaluation_test.cpp
+  LIBS fizzy_controllers)
