@@ -76,6 +76,23 @@ struct CvodeCallbacks {
     ++self->n_rhs_;
     return 0;
   }
+  // Error weights W_i = 1 / (rtol s_i + atol) with s_i = |y_i|, except for the angles:
+  // the quaternion components and phi enter the dynamics only through rotations, so
+  // their error is measured against their natural scale of one radian. Left to |y_i|,
+  // the unbounded angle phi (hundreds of radians after a few seconds of spinning) would
+  // get an error allowance that grows with every revolution, and the energy drift with it
+  // (20 s at rtol 1e-12: 1.3e-9 with plain |y_i|, 2e-10 with this weighting).
+  static int error_weights(N_Vector y, N_Vector w, void* user) {
+    const auto* self = static_cast<const Integrator*>(user);
+    const double rtol = self->options_.rtol, atol = self->options_.atol;
+    const double* Y = NV_DATA_S(y);
+    double* W = NV_DATA_S(w);
+    for (int i = 0; i < 11; ++i) {
+      const bool angle = i >= kQw && i <= kPhi;
+      W[i] = 1.0 / (rtol * (angle ? 1.0 : std::abs(Y[i])) + atol);
+    }
+    return 0;
+  }
   // g0 = N (lift-off), g1 = mu N - |F_t| (friction), g2 = stop(x).
   static int roots(realtype t, N_Vector y, realtype* g, void* user) {
     auto* self = static_cast<Integrator*>(user);
@@ -166,7 +183,7 @@ bool Integrator::advance_cvode(double t_target, const StopFunction* stop) {
     if (!c.initialized) {
       check(CVodeInit(c.mem, &CvodeCallbacks::rhs, t_, c.y), "CVodeInit");
       check(CVodeSetUserData(c.mem, this), "CVodeSetUserData");
-      check(CVodeSStolerances(c.mem, options_.rtol, options_.atol), "CVodeSStolerances");
+      check(CVodeWFtolerances(c.mem, &CvodeCallbacks::error_weights), "CVodeWFtolerances");
       check(CVodeSetMaxNumSteps(c.mem, options_.max_steps), "CVodeSetMaxNumSteps");
       if (options_.method == IntegrationMethod::kCvodeAdams) {
         c.nls = SUNNonlinSol_FixedPoint(c.y, 0, c.ctx);
@@ -200,6 +217,17 @@ bool Integrator::advance_cvode(double t_target, const StopFunction* stop) {
     if (flag == CV_ROOT_RETURN) {
       int found[3] = {0, 0, 0};
       check(CVodeGetRootInfo(c.mem, found), "CVodeGetRootInfo");
+      // The root is returned on the far side of the crossing, where the root function
+      // has already recorded it; mark it here too so that a value landing exactly on
+      // zero cannot hide the event.
+      if (found[0] != 0 && !contact_.lift_off) {
+        contact_.lift_off = true;
+        contact_.lift_off_time = t_;
+      }
+      if (found[1] != 0 && !contact_.friction_exceeded) {
+        contact_.friction_exceeded = true;
+        contact_.friction_time = t_;
+      }
       if (found[2] != 0 && stop) {
         c.stop = nullptr;
         // The integrator continues from the root only after a restart.

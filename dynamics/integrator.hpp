@@ -31,6 +31,9 @@ struct IntegratorOptions {
   IntegrationMethod method = IntegrationMethod::kCvodeAdams;
   double rtol = 1e-6;               // CVODE relative tolerance
   double atol = 1e-8;               // CVODE absolute tolerance (all components)
+  // CVODE's error weight is 1/(rtol*s_i + atol) with s_i = |x_i|, except s_i = 1 rad for
+  // the quaternion and phi (an angle's error matters absolutely, not relative to how many
+  // turns it has made).
   double rk4_step = 0.005;          // RK4 step, s
   long max_steps = 1000000;         // CVODE steps allowed per advance() call
   bool monitor_contact = true;      // track lift-off / friction demand
