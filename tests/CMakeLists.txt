@@ -20,7 +20,7 @@ endfunction()
 set(FIZZY_EXE $<TARGET_FILE:fizzy>)
 
 fizzy_test(dynamics_tests
-  SOURCES dynamics/design_test.cpp
+  SOURCES dynamics/design_test.cpp dynamics/rolling_ball_test.cpp
   LIBS fizzy_dynamics)
 
 fizzy_test(validation_tests

@@ -15,6 +15,22 @@ inline constexpr double kWorkEnergyRel = 1e-8;
 // Unit-quaternion drift after long integration.
 inline constexpr double kQuatNorm = 1e-12;
 
+// Two routes to the same algebraic quantity (1/2 nu^T M nu vs point-mass sums, M nu vs
+// sum r x m v): only rounding separates them.
+inline constexpr double kRoundoffRel = 1e-12;
+// Central differences with h = 1e-5 s of a trajectory integrated at rtol 1e-12:
+// truncation h^2 |d3x/dt3| ~ 1e-9 plus rounding 1e-12/h ~ 1e-7, relative to rates ~1.
+inline constexpr double kFiniteDiffRel = 1e-6;
+// Small-rocking period: the amplitude 1e-3 rad gives a nonlinear correction ~1e-7 and the
+// zero-crossing interpolation ~1e-8; 1e-5 still tells I_G from I_C or R from R - l.
+inline constexpr double kRockingPeriodRel = 1e-5;
+// RK4 observed convergence order from step halving (theory: 4).
+inline constexpr double kRk4OrderMin = 3.6;
+inline constexpr double kRk4OrderMax = 4.4;
+// RK4 stop-event time at h = 5 ms against CVODE at rtol 1e-12: the RK4 state error
+// (~1e-9 m) over the speed of the crossing (~0.1 m/s), with a factor 100 margin.
+inline constexpr double kEventTimeRk4 = 1e-6;
+
 inline bool near_quaternion(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b,
                             double tol) {
   return std::min((a.coeffs() - b.coeffs()).norm(), (a.coeffs() + b.coeffs()).norm()) <= tol;
