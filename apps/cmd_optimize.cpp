@@ -1,6 +1,8 @@
 // fizzy optimize --benchmark sphere|ellipsoid|rosenbrock --dim N --target F [--json]
 // fizzy optimize --algorithm cmaes|<NLopt name> --population P --generations G --trials T
 //                --seed S --threads T --out DIR [--resume DIR] [--json]
+#include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -9,7 +11,12 @@
 
 #include "apps/commands.hpp"
 #include "common/error.hpp"
+#include "common/io.hpp"
 #include "optimize/benchmarks.hpp"
+#include "optimize/design_search.hpp"
+#include "optimize/figure.hpp"
+#include "optimize/nlopt_adapter.hpp"
+#include "optimize/vmc_objective.hpp"
 
 namespace fizzy::apps {
 
@@ -27,6 +34,15 @@ struct OptimizeArgs {
   int population = 0;
   double sigma0 = 0.0;
   bool json = false;
+  // Design-search mode.
+  int generations = 50;
+  int trials = 20;
+  int threads = 0;
+  std::string out, resume, design = "original";
+  bool fixed_trials = false;
+  double clearance = 0.013;
+  int stop_after = 0;
+  bool no_plot = false;
 };
 
 void run_benchmark_mode(const OptimizeArgs& a, const CLI::App& cmd) {
@@ -55,6 +71,174 @@ void run_benchmark_mode(const OptimizeArgs& a, const CLI::App& cmd) {
   }
 }
 
+// Paper Table II: original vs found (and the paper's optimized body), masses in g, lengths in cm.
+nlohmann::json table_ii(const DesignParams& found) {
+  const DesignParams orig = design_params(preset_design("original"));
+  const DesignParams paper = design_params(preset_design("optimized"));
+  nlohmann::json t = nlohmann::json::object();
+  for (int i = 0; i < kNumDesignParams; ++i) {
+    const bool mass = i < 3;
+    const double k = mass ? 1000.0 : 100.0;
+    t[kDesignParamNames[i]] = {{"unit", mass ? "g" : "cm"},
+                               {"original", orig[i] * k},
+                               {"paper_optimized", paper[i] * k},
+                               {"found", found[i] * k}};
+  }
+  return t;
+}
+
+void print_table_ii(std::ostream& out, const nlohmann::json& t) {
+  char line[160];
+  std::snprintf(line, sizeof line, "%-10s %10s %16s %10s\n", "parameter", "original",
+                "paper optimized", "found");
+  out << "Table II (design parameters)\n" << line;
+  for (int i = 0; i < kNumDesignParams; ++i) {
+    const auto& r = t.at(kDesignParamNames[i]);
+    const std::string name =
+        std::string(kDesignParamNames[i]) + " (" + r.at("unit").get<std::string>() + ")";
+    std::snprintf(line, sizeof line, "%-10s %10.2f %16.2f %10.2f\n", name.c_str(),
+                  r.at("original").get<double>(), r.at("paper_optimized").get<double>(),
+                  r.at("found").get<double>());
+    out << line;
+  }
+}
+
+void run_search_mode(const OptimizeArgs& a, const CLI::App& cmd) {
+  namespace fs = std::filesystem;
+  auto given = [&](const char* flag) { return cmd.count(flag) > 0; };
+  for (const char* f : {"--dim", "--target", "--max-evaluations", "--x0", "--lower", "--upper"}) {
+    if (given(f)) throw InputError(std::string(f) + " applies to --benchmark only");
+  }
+  if (a.out.empty() && a.resume.empty()) throw InputError("optimize: give --out DIR (or --resume DIR)");
+  if (!a.out.empty() && !a.resume.empty() && fs::path(a.out) != fs::path(a.resume)) {
+    throw InputError("--out and --resume name different folders; a resume writes into its own folder");
+  }
+  if (given("--trials") && a.trials < 1) throw InputError("--trials must be >= 1");
+  if (a.threads < 0) throw InputError("--threads must be >= 0 (0: all cores)");
+  const bool resume = !a.resume.empty();
+  const fs::path dir = resume ? fs::path(a.resume) : fs::path(a.out);
+
+  optimize::DesignSearchOptions o;
+  ProxyOptions proxy;
+  if (resume) {
+    const nlohmann::json ckpt = optimize::read_checkpoint(dir);
+    o = optimize::options_from_checkpoint(ckpt);
+    const nlohmann::json& info = o.objective_info;
+    if (!info.is_object() || !info.contains("trials") || !info.at("trials").is_number_integer()) {
+      throw InputError("--resume: checkpoint does not describe a VMC-proxy objective");
+    }
+    proxy.n_trials = info.at("trials").get<int>();
+    if (given("--trials") && a.trials != proxy.n_trials) {
+      throw InputError("--resume: --trials " + std::to_string(a.trials) +
+                       " conflicts with the checkpoint's " + std::to_string(proxy.n_trials));
+    }
+  } else {
+    proxy.n_trials = a.trials;
+    o.base = load_design_arg(a.design);
+    o.start = design_params(o.base);
+    o.population = 200;
+    o.sigma0 = 0.1;
+  }
+  // Explicit flags override (for a resume they must agree with the checkpoint; checked by
+  // run_design_search, which names the conflicting setting).
+  if (given("--algorithm")) o.algorithm = a.algorithm;
+  if (given("--seed")) o.seed = a.seed;
+  if (given("--population")) o.population = a.population;
+  if (given("--generations")) o.generations = a.generations;
+  if (given("--sigma0")) o.sigma0 = a.sigma0;
+  if (given("--fixed-trials")) o.fixed_trials = a.fixed_trials;
+  if (given("--active") || given("--no-active")) o.active = a.active;
+  if (given("--clearance")) o.clearance = a.clearance;
+  if (resume && given("--design")) {
+    const Design d = load_design_arg(a.design);
+    if (design_to_json(d) != design_to_json(o.base)) {
+      throw InputError("--resume: --design conflicts with the checkpoint's start design");
+    }
+  }
+  o.stop_after = a.stop_after;
+  std::string why;
+  if (!proxy.IsValid(&why)) throw InputError("--trials: " + why);
+  o.objective_info = optimize::vmc_objective_info(proxy);
+  if (!o.IsValid(&why)) throw InputError(why);
+  if (!resume) {
+    if (fs::exists(dir / "checkpoint.json")) {
+      throw InputError("--out: '" + dir.string() + "' already holds a run; continue it with --resume " +
+                       dir.string());
+    }
+    if (fs::exists(dir) && !fs::is_directory(dir)) {
+      throw InputError("--out: '" + dir.string() + "' exists and is not a folder");
+    }
+    if (dir.has_parent_path() && !fs::is_directory(dir.parent_path())) {
+      throw InputError("--out: parent folder of '" + dir.string() + "' does not exist");
+    }
+  }
+
+  // Progress: wall time and evaluations of this generation from the previous row.
+  double last_wall = 0.0;
+  long last_evals = 0;
+  o.on_generation = [&](const optimize::GenerationRecord& r, int total) {
+    const double dt = r.wall_s - last_wall;
+    const long evals_gen = r.evaluations - last_evals;
+    last_wall = r.wall_s;
+    last_evals = r.evaluations;
+    char line[200];
+    std::snprintf(line, sizeof line,
+                  "gen %3d/%d  best %7.3f  mean %7.3f +- %6.3f  sigma %s  evals %ld  %.0f evals/s\n",
+                  r.generation, total, r.best, r.mean, r.std,
+                  r.sigma ? std::to_string(*r.sigma).c_str() : "-", r.evaluations,
+                  dt > 0.0 ? static_cast<double>(evals_gen) / dt : 0.0);
+    std::cerr << line;
+  };
+  // Only a resumed run knows its past wall time; start the progress clock from it.
+  if (resume) {
+    const nlohmann::json ckpt = optimize::read_checkpoint(dir);
+    last_wall = ckpt.at("state").at("wall_s").get<double>();
+    last_evals = ckpt.at("state").at("evaluations").get<long>();
+  }
+
+  if (!resume) fs::create_directories(dir);
+  const optimize::DesignSearchResult r =
+      optimize::run_design_search(o, optimize::vmc_proxy_objective(o.base, proxy, a.threads), dir, resume);
+  if (!r.finished) {
+    std::cerr << "stopped after generation " << r.generations_done << " of " << o.generations
+              << "; continue with: fizzy optimize --resume " << dir.string() << "\n";
+    if (a.json) {
+      std::cout << nlohmann::json{{"finished", false}, {"generations_done", r.generations_done},
+                                  {"evaluations", r.evaluations}, {"out", dir.string()}}
+                       .dump(2)
+                << "\n";
+    }
+    return;
+  }
+  if (!a.no_plot) {
+    std::string plot_why;
+    if (!optimize::plot_history(dir / "history.csv", dir / "figure3.png", &plot_why)) {
+      std::cerr << "warning: Figure 3 not drawn: " << plot_why << "\n";
+    }
+  }
+  const nlohmann::json table = table_ii(r.best);
+  if (a.json) {
+    nlohmann::json j = {{"algorithm", o.algorithm},
+                        {"seed", o.seed},
+                        {"population", o.population},
+                        {"generations", o.generations},
+                        {"trials", proxy.n_trials},
+                        {"evaluations", r.evaluations},
+                        {"best_score", r.best_score},
+                        {"best_generation", r.best_generation},
+                        {"best_design", design_to_json(with_design_params(o.base, r.best))},
+                        {"table_ii", table},
+                        {"wall_s", r.wall_s},
+                        {"out", dir.string()},
+                        {"finished", true}};
+    std::cout << j.dump(2) << "\n";
+  } else {
+    print_table_ii(std::cout, table);
+    std::cout << "best score " << r.best_score << " s (generation " << r.best_generation << "), "
+              << r.evaluations << " evaluations; results in " << dir.string() << "\n";
+  }
+}
+
 }  // namespace
 
 void add_optimize_command(CLI::App& app) {
@@ -77,12 +261,31 @@ void add_optimize_command(CLI::App& app) {
   cmd->add_option("--population", a->population, "Population size lambda (0: default)");
   cmd->add_option("--sigma0", a->sigma0, "Initial step size (benchmark default 0.5)");
   cmd->add_flag("--json", a->json, "Print the result as JSON");
+  cmd->add_option("--generations", a->generations, "Design search: CMA-ES generations (NLopt: budget / population)")
+      ->capture_default_str();
+  cmd->add_option("--trials", a->trials, "Design search: VMC trials per design (paper: 20)")->capture_default_str();
+  cmd->add_option("--threads", a->threads, "Design search: worker threads (0: all cores)")->capture_default_str();
+  cmd->add_option("--out", a->out, "Design search: output folder (created)");
+  cmd->add_option("--resume", a->resume, "Design search: continue the run checkpointed in this folder");
+  cmd->add_option("--design", a->design, "Design search: start design (preset or JSON file)")
+      ->capture_default_str();
+  cmd->add_flag("--fixed-trials", a->fixed_trials,
+                "Design search: one trial set for the whole run (default: a fresh set per generation)");
+  cmd->add_option("--clearance", a->clearance, "Design search: block-to-shell clearance, m (penalty below)")
+      ->capture_default_str();
+  cmd->add_option("--stop-after", a->stop_after,
+                  "Design search: stop after this many generations, as if killed (testing resume)");
+  cmd->add_flag("--no-plot", a->no_plot, "Design search: skip Figure 3 (figure3.png)");
   cmd->callback([a, cmd] {
     if (!a->benchmark.empty()) {
+      for (const char* f : {"--out", "--resume", "--generations", "--trials", "--threads", "--design",
+                            "--fixed-trials", "--clearance", "--stop-after", "--no-plot"}) {
+        if (cmd->count(f) > 0) throw InputError(std::string(f) + " does not apply to --benchmark");
+      }
       run_benchmark_mode(*a, *cmd);
       return;
     }
-    throw InputError("optimize: give --benchmark NAME");
+    run_search_mode(*a, *cmd);
   });
 }
 
