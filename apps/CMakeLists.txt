@@ -3,7 +3,9 @@ add_executable(fizzy
   fizzy.cpp
   cmd_simulate.cpp
   cmd_evaluate.cpp
+  cmd_singularity.cpp
   cmd_optimize.cpp
 )
 target_link_libraries(fizzy PRIVATE fizzy_dynamics fizzy_controllers CLI11::CLI11 fizzy_warnings)
 target_link_libraries(fizzy PRIVATE fizzy_optimize)
+target_compile_definitions(fizzy PRIVATE FIZZY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

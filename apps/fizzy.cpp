@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   fizzy::apps::add_simulate_command(app);
   fizzy::apps::add_evaluate_command(app);
+  fizzy::apps::add_singularity_command(app);
   fizzy::apps::add_optimize_command(app);
   try {
     app.parse(argc, argv);

@@ -3,5 +3,6 @@ add_library(fizzy_controllers
   goal_task.cpp
   vmc.cpp
   evaluation.cpp
+  singularity.cpp
 )
 target_link_libraries(fizzy_controllers PUBLIC fizzy_dynamics Threads::Threads PRIVATE fizzy_warnings)

@@ -21,7 +21,7 @@ namespace fizzy {
 
 struct VmcOptions {
   double K = 30.0;        // nominal stiffness, command per m^2 (see docs/vmc.md sweep)
-  double epsilon = 0.1;   // 0 < eps < 1
+  double epsilon = 0.5;   // 0 < eps < 1 (see docs/vmc.md sweep)
   double carrot = 1.0;    // m, horizontal reach of the carrot point
   bool stiffen = true;    // apply the 1/(1 - |s| + eps) factor (off: plain gain K)
 
