@@ -1,6 +1,8 @@
 #include "dynamics/integrator.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include <cvode/cvode.h>
@@ -37,6 +39,9 @@ bool IntegratorOptions::IsValid(std::string* why) const {
   if (!(rtol > 0 && rtol < 1)) return fail("rtol must be in (0, 1)");
   if (!(atol > 0 && std::isfinite(atol))) return fail("atol must be > 0");
   if (!(rk4_step > 0 && rk4_step <= 0.1)) return fail("rk4_step must be in (0, 0.1] s");
+  if (!(rk4_stiffness_limit > 0 && rk4_stiffness_limit <= 2.5)) {
+    return fail("rk4_stiffness_limit must be in (0, 2.5] (RK4 is unstable beyond 2.78)");
+  }
   if (max_steps <= 0) return fail("max_steps must be > 0");
   if (!(event_time_tol > 0)) return fail("event_time_tol must be > 0");
   return true;
@@ -82,14 +87,19 @@ struct CvodeCallbacks {
   // the unbounded angle phi (hundreds of radians after a few seconds of spinning) would
   // get an error allowance that grows with every revolution, and the energy drift with it
   // (20 s at rtol 1e-12: 1.3e-9 with plain |y_i|, 2e-10 with this weighting).
+  // The one-radian scale is raised where it would ask phi for less than 100 units in the
+  // last place of the stored number (thousands of turns at rtol 1e-12), which CVODE
+  // would refuse as "too much accuracy requested".
   static int error_weights(N_Vector y, N_Vector w, void* user) {
     const auto* self = static_cast<const Integrator*>(user);
     const double rtol = self->options_.rtol, atol = self->options_.atol;
     const double* Y = NV_DATA_S(y);
     double* W = NV_DATA_S(w);
+    constexpr double kUlps = 100.0 * std::numeric_limits<double>::epsilon();
     for (int i = 0; i < 11; ++i) {
-      const bool angle = i >= kQw && i <= kPhi;
-      W[i] = 1.0 / (rtol * (angle ? 1.0 : std::abs(Y[i])) + atol);
+      double scale = std::abs(Y[i]);
+      if (i >= kQw && i <= kPhi) scale = std::max(1.0, kUlps * scale / rtol);
+      W[i] = 1.0 / (rtol * scale + atol);
     }
     return 0;
   }
@@ -212,7 +222,10 @@ bool Integrator::advance_cvode(double t_target, const StopFunction* stop) {
     realtype t_ret = t_;
     const int flag = CVode(c.mem, t_target, c.y, &t_ret, CV_NORMAL);
     check(flag, "CVode");
+    // The visible state carries the unit quaternion; CVODE keeps integrating its own
+    // copy, whose norm drifts by about rtol (the dynamics read only the rotation).
     x_ = Eigen::Map<const StateVector>(NV_DATA_S(c.y));
+    normalize_quaternion(x_);
     t_ = t_ret;
     if (flag == CV_ROOT_RETURN) {
       int found[3] = {0, 0, 0};
@@ -250,7 +263,10 @@ bool Integrator::advance_rk4(double t_target, const StopFunction* stop) {
   need_restart_ = false;
   const double span = t_target - t_;
   if (span <= 1e-14) return false;
-  const int n = std::max(1, static_cast<int>(std::ceil(span / options_.rk4_step - 1e-9)));
+  double h_max = options_.rk4_step;
+  const double lambda = motor_rate_stiffness(model_, x_);
+  if (lambda * h_max > options_.rk4_stiffness_limit) h_max = options_.rk4_stiffness_limit / lambda;
+  const int n = std::max(1, static_cast<int>(std::ceil(span / h_max - 1e-9)));
   const double h = span / n;
   StateVector k1, k2, k3, k4, x_new;
   ContactForce cf;

@@ -10,7 +10,8 @@
 //    general solver cost more than the right-hand side itself. A stop event is located
 //    inside the step on the cubic Hermite interpolant by bisection.
 //
-// The quaternion is renormalized at every restart (CVODE) or every step (RK4).
+// The quaternion is renormalized at every restart (CVODE) or every step (RK4), and
+// state() always returns it normalized.
 #include <functional>
 #include <limits>
 #include <memory>
@@ -35,6 +36,9 @@ struct IntegratorOptions {
   // the quaternion and phi (an angle's error matters absolutely, not relative to how many
   // turns it has made).
   double rk4_step = 0.005;          // RK4 step, s
+  // RK4 steps are shortened so that lambda h <= this, lambda = motor_rate_stiffness at
+  // the start of each advance(): the back-EMF mode of a light block is stiff.
+  double rk4_stiffness_limit = 0.5;
   long max_steps = 1000000;         // CVODE steps allowed per advance() call
   bool monitor_contact = true;      // track lift-off / friction demand
   double event_time_tol = 1e-9;     // RK4 stop-event location tolerance, s

@@ -19,7 +19,8 @@ inline constexpr double kQuatNorm = 1e-12;
 // sum r x m v): only rounding separates them.
 inline constexpr double kRoundoffRel = 1e-12;
 // Central differences with h = 1e-5 s of a trajectory integrated at rtol 1e-12:
-// truncation h^2 |d3x/dt3| ~ 1e-9 plus rounding 1e-12/h ~ 1e-7, relative to rates ~1.
+// truncation h^2/6 |w|^2 ~ 3e-8 at block rates ~40 rad/s, plus interpolation error
+// 1e-12/h ~ 1e-7, relative to rates ~1.
 inline constexpr double kFiniteDiffRel = 1e-6;
 // Small-rocking period: the amplitude 1e-3 rad gives a nonlinear correction ~1e-7 and the
 // zero-crossing interpolation ~1e-8; 1e-5 still tells I_G from I_C or R from R - l.
