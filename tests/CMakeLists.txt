@@ -30,3 +30,8 @@ fizzy_test(validation_tests
 fizzy_test(controllers_tests
   SOURCES controllers/vmc_test.cpp controllers/goal_task_test.cpp controllers/evaluation_test.cpp
   LIBS fizzy_controllers)
+
+fizzy_test(learning_tests
+  SOURCES learning/network_test.cpp learning/normalizer_test.cpp learning/ppo_sac_test.cpp
+          learning/env_test.cpp learning/policy_train_test.cpp
+  LIBS fizzy_learning)

@@ -1,0 +1,69 @@
+// fizzy train --algorithm ppo|sac --env pendulum|fizzy [--design PRESET|FILE] --steps N
+//             [--envs 16] [--seed S] [--threads T] --out DIR [--resume DIR]
+//             [--options FILE] [--log-every N] [--checkpoint-every N] [--no-plot]
+#include <cstdlib>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "apps/commands.hpp"
+#include "common/error.hpp"
+#include "common/io.hpp"
+#include "learning/train.hpp"
+
+#ifndef FIZZY_SOURCE_DIR
+#define FIZZY_SOURCE_DIR "."
+#endif
+
+namespace fizzy::apps {
+
+void add_train_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("train", "Train a PPO or SAC policy (Pendulum-v1 or the Fizzy goal task)");
+  struct Args {
+    learning::TrainConfig config;
+    std::string out, resume, options_file;
+    bool no_plot = false;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("--algorithm", a->config.algorithm, "ppo or sac")->capture_default_str();
+  cmd->add_option("--env", a->config.env, "pendulum or fizzy")->capture_default_str();
+  cmd->add_option("--design", a->config.design, "fizzy: preset (original, optimized) or design JSON file")
+      ->capture_default_str();
+  cmd->add_option("--steps", a->config.steps, "Total environment steps (all envs together)")->required();
+  cmd->add_option("--envs", a->config.envs, "Parallel environments (0: fizzy 16; pendulum PPO 4, SAC 1)")
+      ->capture_default_str();
+  cmd->add_option("--seed", a->config.seed, "Seed of the run")->capture_default_str();
+  cmd->add_option("--threads", a->config.threads, "Env-stepping threads (results do not depend on it)")
+      ->capture_default_str();
+  cmd->add_option("--out", a->out, "Output folder (policy.json, checkpoint.json, progress.csv, training.png)")
+      ->required();
+  cmd->add_option("--resume", a->resume, "Continue the run saved in this folder (its configuration is kept)");
+  cmd->add_option("--options", a->options_file,
+                  "JSON file of algorithm options overriding the defaults (SPEC §5 for fizzy)");
+  cmd->add_option("--log-every", a->config.log_every, "Steps between progress rows (0: automatic)")
+      ->capture_default_str();
+  cmd->add_option("--checkpoint-every", a->config.checkpoint_every, "Steps between checkpoints (0: at the end)")
+      ->capture_default_str();
+  cmd->add_flag("--no-plot", a->no_plot, "Do not draw training.png (scripts/plot_training.py)");
+  cmd->callback([a] {
+    learning::TrainConfig c = a->config;
+    c.out = a->out;
+    c.resume = a->resume;
+    if (!a->options_file.empty()) c.options = read_json_file(a->options_file);
+    const learning::TrainSummary s = learning::train(c, std::cerr);
+    std::cerr << s.BriefReport() << "\n";
+    if (!a->no_plot) {
+      // The figure is a convenience: a missing matplotlib only warns.
+      const std::string script = std::string(FIZZY_SOURCE_DIR) + "/scripts/plot_training.py";
+      const std::string command = "/usr/bin/python3 '" + script + "' '" + (c.out / "progress.csv").string() +
+                                  "' --label '" + c.algorithm + " " + c.env + "' -o '" +
+                                  (c.out / "training.png").string() + "' > /dev/null 2>&1";
+      if (std::system(command.c_str()) != 0) {
+        std::cerr << "warning: could not draw " << (c.out / "training.png").string()
+                  << " (needs /usr/bin/python3 with matplotlib)\n";
+      }
+    }
+  });
+}
+
+}  // namespace fizzy::apps

@@ -1,0 +1,26 @@
+#include "learning/fizzy_env.hpp"
+
+#include "controllers/evaluation.hpp"
+
+namespace fizzy::learning {
+
+FizzyEnv::FizzyEnv(const Model& model, const TaskOptions& task)
+    : task_(model, task, analytic_simulator(rollout_integrator())(model)) {}
+
+void FizzyEnv::reset(std::uint64_t seed, Eigen::Ref<Eigen::VectorXd> obs) {
+  obs = task_.reset(seed);
+}
+
+EnvStepInfo FizzyEnv::step(const Eigen::Ref<const Eigen::VectorXd>& action,
+                           Eigen::Ref<Eigen::VectorXd> obs) {
+  const StepResult r = task_.step(action[0]);
+  obs = r.obs;
+  EnvStepInfo info;
+  info.reward = r.reward;
+  info.terminated = r.success;
+  info.truncated = r.done && !r.success;
+  info.success = r.success;
+  return info;
+}
+
+}  // namespace fizzy::learning

@@ -1,0 +1,361 @@
+#include "learning/network.hpp"
+
+#include <cmath>
+
+#include <Eigen/QR>
+
+#include "common/error.hpp"
+#include "common/json_fields.hpp"
+
+namespace fizzy::learning {
+
+namespace {
+
+void ensure_size(Matrix& m, Eigen::Index rows, Eigen::Index cols) {
+  if (m.rows() != rows || m.cols() != cols) m.resize(rows, cols);
+}
+
+std::vector<int> int_array(const nlohmann::json& j, const std::string& name) {
+  if (!j.is_array()) throw InputError("'" + name + "' must be an array of integers");
+  std::vector<int> out;
+  for (const auto& v : j) {
+    if (!v.is_number_integer()) throw InputError("'" + name + "' must be an array of integers");
+    out.push_back(v.get<int>());
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string activation_name(Activation a) { return a == Activation::kTanh ? "tanh" : "relu"; }
+
+Activation parse_activation(const std::string& name) {
+  if (name == "tanh") return Activation::kTanh;
+  if (name == "relu") return Activation::kRelu;
+  throw InputError("activation '" + name + "' is unknown (allowed: tanh, relu)");
+}
+
+NetworkSpec NetworkSpec::Mlp(int input_dim, const std::vector<int>& hidden, int output_dim,
+                             Activation activation) {
+  NetworkSpec s;
+  s.input_dim = input_dim;
+  Branch b;
+  for (int i = 0; i < input_dim; ++i) b.inputs.push_back(i);
+  b.hidden = hidden;
+  s.branches.push_back(b);
+  s.output_dim = output_dim;
+  s.activation = activation;
+  return s;
+}
+
+NetworkSpec NetworkSpec::TwoBranch(int obs_dim, int goal_dim, int extra_dim, int output_dim,
+                                   Activation activation) {
+  NetworkSpec s;
+  s.input_dim = obs_dim + extra_dim;
+  Branch state, goal;
+  for (int i = 0; i < obs_dim - goal_dim; ++i) state.inputs.push_back(i);
+  for (int i = obs_dim; i < obs_dim + extra_dim; ++i) state.inputs.push_back(i);
+  for (int i = obs_dim - goal_dim; i < obs_dim; ++i) goal.inputs.push_back(i);
+  state.hidden = {256, 128};
+  goal.hidden = {32, 32};
+  s.branches = {state, goal};
+  s.trunk = {128};
+  s.output_dim = output_dim;
+  s.activation = activation;
+  return s;
+}
+
+bool NetworkSpec::IsValid(std::string* why) const {
+  auto fail = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (input_dim < 1) return fail("input_dim must be >= 1");
+  if (output_dim < 1) return fail("output_dim must be >= 1");
+  if (branches.empty()) return fail("at least one branch is needed");
+  for (const auto& b : branches) {
+    if (b.inputs.empty()) return fail("a branch must read at least one input");
+    for (int i : b.inputs) {
+      if (i < 0 || i >= input_dim) return fail("branch input index out of [0, input_dim)");
+    }
+    for (int h : b.hidden) {
+      if (h < 1) return fail("hidden layer sizes must be >= 1");
+    }
+  }
+  for (int h : trunk) {
+    if (h < 1) return fail("hidden layer sizes must be >= 1");
+  }
+  return true;
+}
+
+nlohmann::json NetworkSpec::ToJson() const {
+  nlohmann::json j;
+  j["input_dim"] = input_dim;
+  j["output_dim"] = output_dim;
+  j["activation"] = activation_name(activation);
+  j["trunk"] = trunk;
+  j["branches"] = nlohmann::json::array();
+  for (const auto& b : branches) j["branches"].push_back({{"inputs", b.inputs}, {"hidden", b.hidden}});
+  return j;
+}
+
+NetworkSpec NetworkSpec::FromJson(const nlohmann::json& j, const std::string& where) {
+  using namespace json_fields;
+  check_keys(j, where, {"input_dim", "output_dim", "activation", "trunk", "branches"});
+  NetworkSpec s;
+  s.input_dim = static_cast<int>(number(j, where, "input_dim"));
+  s.output_dim = static_cast<int>(number(j, where, "output_dim"));
+  s.activation = parse_activation(string(j, where, "activation"));
+  if (!j.contains("trunk") || !j.contains("branches")) {
+    throw InputError("'" + where + "' needs 'trunk' and 'branches'");
+  }
+  s.trunk = int_array(j.at("trunk"), join(where, "trunk"));
+  const auto& bs = j.at("branches");
+  if (!bs.is_array()) throw InputError("'" + join(where, "branches") + "' must be an array");
+  for (std::size_t i = 0; i < bs.size(); ++i) {
+    const std::string w = join(where, "branches[" + std::to_string(i) + "]");
+    check_keys(bs[i], w, {"inputs", "hidden"});
+    Branch b;
+    b.inputs = int_array(bs[i].at("inputs"), join(w, "inputs"));
+    b.hidden = int_array(bs[i].at("hidden"), join(w, "hidden"));
+    s.branches.push_back(b);
+  }
+  std::string why;
+  if (!s.IsValid(&why)) throw InputError("'" + where + "': " + why);
+  return s;
+}
+
+Network::Network(const NetworkSpec& spec) : spec_(spec) {
+  std::string why;
+  if (!spec.IsValid(&why)) throw InputError("network: " + why);
+  Eigen::Index offset = 0;
+  auto add_layer = [&](int in, int out, bool hidden) {
+    Layer l;
+    l.in = in;
+    l.out = out;
+    l.hidden = hidden;
+    l.w_offset = offset;
+    offset += static_cast<Eigen::Index>(in) * out;
+    l.b_offset = offset;
+    offset += out;
+    layers_.push_back(l);
+    return static_cast<int>(layers_.size()) - 1;
+  };
+  for (const auto& b : spec.branches) {
+    int in = static_cast<int>(b.inputs.size());
+    std::vector<int> ls;
+    for (int h : b.hidden) {
+      ls.push_back(add_layer(in, h, true));
+      in = h;
+    }
+    branch_layers_.push_back(ls);
+    branch_out_.push_back(in);
+    concat_dim_ += in;
+  }
+  int in = concat_dim_;
+  for (int h : spec.trunk) {
+    trunk_layers_.push_back(add_layer(in, h, true));
+    in = h;
+  }
+  trunk_layers_.push_back(add_layer(in, spec.output_dim, false));
+  params_ = Vector::Zero(offset);
+}
+
+void Network::set_params(const Vector& p) {
+  if (p.size() != params_.size()) {
+    throw InputError("network parameters: expected " + std::to_string(params_.size()) +
+                     " numbers, got " + std::to_string(p.size()));
+  }
+  params_ = p;
+}
+
+void Network::init_orthogonal(Rng& rng, double hidden_gain, double output_gain) {
+  for (const Layer& l : layers_) {
+    // Q of the QR of a Gaussian matrix (sign-fixed by diag(R)) is Haar-orthogonal.
+    const int rows = std::max(l.out, l.in), cols = std::min(l.out, l.in);
+    Matrix a(rows, cols);
+    for (Eigen::Index c = 0; c < cols; ++c) {
+      for (Eigen::Index r = 0; r < rows; ++r) a(r, c) = rng.normal();
+    }
+    Eigen::HouseholderQR<Matrix> qr(a);
+    Matrix q = qr.householderQ() * Matrix::Identity(rows, cols);
+    const Matrix rmat = qr.matrixQR().topRows(cols).triangularView<Eigen::Upper>();
+    for (Eigen::Index c = 0; c < cols; ++c) {
+      if (rmat(c, c) < 0) q.col(c) *= -1.0;
+    }
+    const double gain = l.hidden ? hidden_gain : output_gain;
+    Eigen::Map<Matrix> w(params_.data() + l.w_offset, l.out, l.in);
+    if (l.out >= l.in) {
+      w = gain * q;
+    } else {
+      w = gain * q.transpose();
+    }
+    params_.segment(l.b_offset, l.out).setZero();
+  }
+}
+
+void Network::init_uniform_fan_in(Rng& rng) {
+  for (const Layer& l : layers_) {
+    const double bound = 1.0 / std::sqrt(static_cast<double>(l.in));
+    for (Eigen::Index i = 0; i < static_cast<Eigen::Index>(l.in) * l.out + l.out; ++i) {
+      params_[l.w_offset + i] = rng.uniform(-bound, bound);
+    }
+  }
+}
+
+void NetworkWorkspace::resize(const Network& net, Eigen::Index batch_size) {
+  if (batch == batch_size && act.size() == net.layers_.size()) return;
+  batch = batch_size;
+  const std::size_t nb = net.spec_.branches.size();
+  branch_in.resize(nb);
+  grad_branch_in.resize(nb);
+  for (std::size_t b = 0; b < nb; ++b) {
+    ensure_size(branch_in[b], static_cast<Eigen::Index>(net.spec_.branches[b].inputs.size()), batch);
+    ensure_size(grad_branch_in[b], branch_in[b].rows(), batch);
+  }
+  act.resize(net.layers_.size());
+  grad_act.resize(net.layers_.size());
+  for (std::size_t l = 0; l < net.layers_.size(); ++l) {
+    ensure_size(act[l], net.layers_[l].out, batch);
+    ensure_size(grad_act[l], net.layers_[l].out, batch);
+  }
+  ensure_size(concat, net.concat_dim_, batch);
+  ensure_size(grad_concat, net.concat_dim_, batch);
+}
+
+void Network::dense_forward(int l, const Matrix& in, Matrix& out) const {
+  const Layer& L = layers_[l];
+  const Eigen::Map<const Matrix> w(params_.data() + L.w_offset, L.out, L.in);
+  const Eigen::Map<const Vector> b(params_.data() + L.b_offset, L.out);
+  out.noalias() = w * in;
+  out.colwise() += b;
+  if (L.hidden) {
+    if (spec_.activation == Activation::kTanh) {
+      out = out.array().tanh();
+    } else {
+      out = out.cwiseMax(0.0);
+    }
+  }
+}
+
+void Network::forward(const Eigen::Ref<const Matrix>& x, NetworkWorkspace& ws) const {
+  ws.resize(*this, x.cols());
+  Eigen::Index row = 0;
+  for (std::size_t b = 0; b < branch_layers_.size(); ++b) {
+    const auto& inputs = spec_.branches[b].inputs;
+    for (std::size_t k = 0; k < inputs.size(); ++k) ws.branch_in[b].row(k) = x.row(inputs[k]);
+    const Matrix* in = &ws.branch_in[b];
+    for (int l : branch_layers_[b]) {
+      dense_forward(l, *in, ws.act[l]);
+      in = &ws.act[l];
+    }
+    ws.concat.middleRows(row, branch_out_[b]) = *in;
+    row += branch_out_[b];
+  }
+  const Matrix* in = &ws.concat;
+  for (int l : trunk_layers_) {
+    dense_forward(l, *in, ws.act[l]);
+    in = &ws.act[l];
+  }
+}
+
+void Network::backward(const Eigen::Ref<const Matrix>& grad_out, NetworkWorkspace& ws,
+                       Vector* grad, Matrix* grad_x) const {
+  // Back-propagates through one chain of layers; `input`/`grad_input` are the chain's
+  // input and where dL/dinput goes (nullptr: not needed).
+  auto chain_backward = [&](const std::vector<int>& chain, const Matrix& input,
+                            Matrix* grad_input) {
+    for (int k = static_cast<int>(chain.size()) - 1; k >= 0; --k) {
+      const int l = chain[k];
+      const Layer& L = layers_[l];
+      Matrix& g = ws.grad_act[l];
+      if (L.hidden) {
+        if (spec_.activation == Activation::kTanh) {
+          g.array() *= 1.0 - ws.act[l].array().square();
+        } else {
+          g.array() *= (ws.act[l].array() > 0.0).cast<double>();
+        }
+      }
+      const Matrix& in = k > 0 ? ws.act[chain[k - 1]] : input;
+      if (grad) {
+        Eigen::Map<Matrix> dw(grad->data() + L.w_offset, L.out, L.in);
+        Eigen::Map<Vector> db(grad->data() + L.b_offset, L.out);
+        dw.noalias() += g * in.transpose();
+        db.noalias() += g.rowwise().sum();
+      }
+      Matrix* target = k > 0 ? &ws.grad_act[chain[k - 1]] : grad_input;
+      if (target) {
+        const Eigen::Map<const Matrix> w(params_.data() + L.w_offset, L.out, L.in);
+        target->noalias() = w.transpose() * g;
+      }
+    }
+  };
+  ws.grad_act[trunk_layers_.back()] = grad_out;
+  chain_backward(trunk_layers_, ws.concat, &ws.grad_concat);
+  if (grad_x) {
+    ensure_size(*grad_x, spec_.input_dim, ws.batch);
+    grad_x->setZero();
+  }
+  Eigen::Index row = 0;
+  for (std::size_t b = 0; b < branch_layers_.size(); ++b) {
+    const auto& chain = branch_layers_[b];
+    Matrix* gin = grad_x ? &ws.grad_branch_in[b] : nullptr;
+    if (chain.empty()) {
+      if (gin) *gin = ws.grad_concat.middleRows(row, branch_out_[b]);
+    } else {
+      ws.grad_act[chain.back()] = ws.grad_concat.middleRows(row, branch_out_[b]);
+      chain_backward(chain, ws.branch_in[b], gin);
+    }
+    if (grad_x) {
+      const auto& inputs = spec_.branches[b].inputs;
+      for (std::size_t k = 0; k < inputs.size(); ++k) grad_x->row(inputs[k]) += gin->row(k);
+    }
+    row += branch_out_[b];
+  }
+}
+
+}  // namespace fizzy::learning
+
+namespace fizzy::learning {
+
+bool ArchitectureOptions::IsValid(std::string* why) const {
+  auto fail = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (kind != "two_branch" && kind != "mlp") return fail("network.kind must be two_branch or mlp");
+  if (activation != "tanh" && activation != "relu") return fail("network.activation must be tanh or relu");
+  for (int h : hidden) {
+    if (h < 1) return fail("network.hidden sizes must be >= 1");
+  }
+  if (goal_dim < 1) return fail("network.goal_dim must be >= 1");
+  return true;
+}
+
+nlohmann::json ArchitectureOptions::ToJson() const {
+  return {{"kind", kind}, {"hidden", hidden}, {"activation", activation}, {"goal_dim", goal_dim}};
+}
+
+ArchitectureOptions ArchitectureOptions::FromJson(const nlohmann::json& j, const std::string& where) {
+  using namespace json_fields;
+  check_keys(j, where, {"kind", "hidden", "activation", "goal_dim"});
+  ArchitectureOptions a;
+  if (j.contains("kind")) a.kind = string(j, where, "kind");
+  if (j.contains("hidden")) a.hidden = int_array(j.at("hidden"), join(where, "hidden"));
+  if (j.contains("activation")) a.activation = string(j, where, "activation");
+  if (j.contains("goal_dim")) a.goal_dim = static_cast<int>(number(j, where, "goal_dim"));
+  std::string why;
+  if (!a.IsValid(&why)) throw InputError(why);
+  return a;
+}
+
+NetworkSpec ArchitectureOptions::Spec(int obs_dim, int extra_dim, int output_dim) const {
+  const Activation act = parse_activation(activation);
+  if (kind == "mlp") return NetworkSpec::Mlp(obs_dim + extra_dim, hidden, output_dim, act);
+  if (goal_dim >= obs_dim) {
+    throw InputError("network: two_branch needs more than goal_dim observation numbers");
+  }
+  return NetworkSpec::TwoBranch(obs_dim, goal_dim, extra_dim, output_dim, act);
+}
+
+}  // namespace fizzy::learning

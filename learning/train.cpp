@@ -1,0 +1,325 @@
+#include "learning/train.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <iomanip>
+#include <ostream>
+#include <sstream>
+
+#include "common/error.hpp"
+#include "common/io.hpp"
+#include "common/random.hpp"
+#include "dynamics/design.hpp"
+#include "dynamics/model.hpp"
+#include "learning/fizzy_env.hpp"
+#include "learning/pendulum.hpp"
+#include "learning/ppo.hpp"
+#include "learning/sac.hpp"
+#include "learning/thread_pool.hpp"
+#include "learning/vec_env.hpp"
+
+namespace fizzy::learning {
+
+namespace {
+
+constexpr std::uint64_t kEnvStream = 0;  // learners use streams 1..3
+constexpr std::size_t kEpisodeWindow = 100;  // SB3's ep_info_buffer
+constexpr int kCheckpointVersion = 1;
+
+// The two learners behind one interface for the driver.
+class Learner {
+ public:
+  virtual ~Learner() = default;
+  virtual void iterate() = 0;
+  virtual std::int64_t steps() const = 0;
+  virtual std::int64_t iteration_steps() const = 0;
+  virtual const TrainerTimes& times() const = 0;
+  virtual std::vector<EpisodeRecord> take_episodes() = 0;
+  virtual Policy policy(const std::string& env) const = 0;
+  virtual nlohmann::json SaveState() const = 0;
+  virtual void LoadState(const nlohmann::json& j) = 0;
+  virtual nlohmann::json options() const = 0;
+};
+
+template <class Trainer, class Options>
+class LearnerOf final : public Learner {
+ public:
+  LearnerOf(const Options& o, VecEnv& env, std::uint64_t seed, std::int64_t iteration)
+      : t_(o, env, seed), iteration_(iteration) {}
+  void iterate() override { t_.iterate(); }
+  std::int64_t steps() const override { return t_.steps(); }
+  std::int64_t iteration_steps() const override { return iteration_; }
+  const TrainerTimes& times() const override { return t_.times(); }
+  std::vector<EpisodeRecord> take_episodes() override { return t_.take_episodes(); }
+  Policy policy(const std::string& env) const override { return t_.policy(env); }
+  nlohmann::json SaveState() const override { return t_.SaveState(); }
+  void LoadState(const nlohmann::json& j) override { t_.LoadState(j); }
+  nlohmann::json options() const override { return t_.options().ToJson(); }
+
+ private:
+  Trainer t_;
+  std::int64_t iteration_;
+};
+
+struct Window {
+  std::deque<EpisodeRecord> eps;
+  long total = 0;
+  void add(const EpisodeRecord& e) {
+    eps.push_back(e);
+    ++total;
+    if (eps.size() > kEpisodeWindow) eps.pop_front();
+  }
+  double mean_return() const {
+    double s = 0;
+    for (const auto& e : eps) s += e.ret;
+    return eps.empty() ? std::nan("") : s / static_cast<double>(eps.size());
+  }
+  double mean_length() const {
+    double s = 0;
+    for (const auto& e : eps) s += e.length;
+    return eps.empty() ? std::nan("") : s / static_cast<double>(eps.size());
+  }
+  double success_rate() const {
+    double s = 0;
+    for (const auto& e : eps) s += e.success ? 1.0 : 0.0;
+    return eps.empty() ? std::nan("") : s / static_cast<double>(eps.size());
+  }
+};
+
+const char* kCsvHeader =
+    "steps,wall_s,episodes,ep_return_mean,ep_length_mean,success_rate,steps_per_s,rollout_steps_per_s\n";
+
+}  // namespace
+
+bool TrainConfig::IsValid(std::string* why) const {
+  auto fail = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (algorithm != "ppo" && algorithm != "sac") return fail("--algorithm must be ppo or sac");
+  if (env != "pendulum" && env != "fizzy") return fail("--env must be pendulum or fizzy");
+  if (steps < 1) return fail("--steps must be >= 1");
+  if (envs < 0 || envs > 4096) return fail("--envs must be in [1, 4096] (0: default)");
+  if (threads < 1 || threads > 1024) return fail("--threads must be in [1, 1024]");
+  if (out.empty()) return fail("--out is required");
+  if (log_every < 0) return fail("--log-every must be >= 0");
+  if (checkpoint_every < 0) return fail("--checkpoint-every must be >= 0");
+  if (!options.is_object()) return fail("--options must hold a JSON object");
+  return true;
+}
+
+std::string TrainSummary::BriefReport() const {
+  std::ostringstream s;
+  const double rate = wall_seconds > 0 ? static_cast<double>(steps_this_run) / wall_seconds : 0.0;
+  s << std::fixed << std::setprecision(1) << algorithm << " on " << env << ": " << steps
+    << " steps, " << episodes << " episodes, " << wall_seconds << " s wall ("
+    << std::setprecision(0) << rate << " steps/s; rollout " << std::setprecision(1)
+    << rollout_seconds << " s, updates " << update_seconds << " s); last-100 return "
+    << ep_return_mean;
+  if (env == "fizzy") s << ", success " << 100.0 * success_rate << "%";
+  return s.str();
+}
+
+nlohmann::json TrainSummary::ToJson() const {
+  auto num = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
+  return {{"algorithm", algorithm},
+          {"env", env},
+          {"steps", steps},
+          {"steps_this_run", steps_this_run},
+          {"episodes", episodes},
+          {"wall_seconds", wall_seconds},
+          {"rollout_seconds", rollout_seconds},
+          {"update_seconds", update_seconds},
+          {"ep_return_mean", num(ep_return_mean)},
+          {"success_rate", num(success_rate)}};
+}
+
+EnvFactory make_env_factory(const std::string& env, const std::string& design) {
+  if (env == "pendulum") return [] { return std::make_unique<PendulumEnv>(); };
+  if (env == "fizzy") {
+    // One const model shared by all envs (const model, mutable data).
+    auto model = std::make_shared<const Model>(load_design_arg(design));
+    return [model]() -> std::unique_ptr<Env> {
+      // The env keeps a reference; the factory (and so the model) outlives the VecEnv
+      // because train() holds both.
+      return std::make_unique<FizzyEnv>(*model);
+    };
+  }
+  throw InputError("--env '" + env + "' is unknown (allowed: pendulum, fizzy)");
+}
+
+TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
+  TrainConfig config = config_in;
+  std::string why;
+  if (!config.IsValid(&why)) throw InputError(why);
+
+  nlohmann::json checkpoint;
+  std::string csv_prefix;
+  double wall_before = 0.0;
+  long episodes_before = 0;
+  if (!config.resume.empty()) {
+    checkpoint = read_json_file(config.resume / "checkpoint.json");
+    try {
+      if (checkpoint.at("format").get<std::string>() != "fizzy-checkpoint" ||
+          checkpoint.at("version").get<int>() != kCheckpointVersion) {
+        throw InputError("--resume: not a version-1 fizzy checkpoint");
+      }
+      const auto& c = checkpoint.at("config");
+      config.algorithm = c.at("algorithm").get<std::string>();
+      config.env = c.at("env").get<std::string>();
+      config.design = c.at("design").get<std::string>();
+      config.seed = c.at("seed").get<std::uint64_t>();
+      config.envs = c.at("envs").get<int>();
+      config.options = c.at("options");
+      wall_before = checkpoint.at("wall_seconds_total").get<double>();
+      episodes_before = checkpoint.at("episodes_total").get<long>();
+    } catch (const nlohmann::json::exception& e) {
+      throw InputError(std::string("--resume: malformed checkpoint: ") + e.what());
+    }
+    const auto csv = config.resume / "progress.csv";
+    if (std::filesystem::exists(csv)) {
+      csv_prefix = read_text_file(csv);
+      if (csv_prefix.rfind(kCsvHeader, 0) != 0) csv_prefix.clear();
+    }
+  }
+  if (config.envs == 0) {
+    config.envs = config.env == "fizzy" ? 16 : (config.algorithm == "ppo" ? 4 : 1);
+  }
+
+  // Options first, so that a bad option fails before anything is built or written.
+  std::unique_ptr<Learner> learner;
+  PpoOptions ppo;
+  SacOptions sac;
+  if (config.algorithm == "ppo") {
+    ppo = PpoOptions::FromJson(config.options, config.env == "pendulum" ? PpoOptions::Pendulum() : PpoOptions{});
+  } else {
+    sac = SacOptions::FromJson(config.options, config.env == "pendulum" ? SacOptions::Pendulum() : SacOptions{});
+  }
+  if (config.env == "fizzy") {
+    const ArchitectureOptions& net = config.algorithm == "ppo" ? ppo.network : sac.network;
+    if (net.kind == "two_branch" && net.goal_dim != 2) {
+      throw InputError("network.goal_dim must be 2 for fizzy (the goal vector)");
+    }
+  }
+  if (config.env == "pendulum" && (config.algorithm == "ppo" ? ppo.network.kind : sac.network.kind) == "two_branch") {
+    throw InputError("network.kind two_branch needs a goal vector; use mlp for pendulum");
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(config.out, ec);
+  if (ec) throw InputError("--out: cannot create '" + config.out.string() + "': " + ec.message());
+
+  const EnvFactory factory = make_env_factory(config.env, config.design);
+  std::vector<std::unique_ptr<Env>> envs;
+  for (int i = 0; i < config.envs; ++i) envs.push_back(factory());
+  ThreadPool pool(config.threads);
+  const std::int64_t start_steps = checkpoint.is_null() ? 0 : checkpoint.at("trainer").at("steps").get<std::int64_t>();
+  // A resumed run draws fresh episode seeds from (seed, steps done).
+  const std::uint64_t env_seed = start_steps == 0
+                                     ? derive_seed(config.seed, kEnvStream)
+                                     : derive_seed(derive_seed(config.seed, kEnvStream),
+                                                   static_cast<std::uint64_t>(start_steps));
+  VecEnv venv(std::move(envs), env_seed, pool);
+  if (config.algorithm == "ppo") {
+    learner = std::make_unique<LearnerOf<PpoTrainer, PpoOptions>>(
+        ppo, venv, config.seed, static_cast<std::int64_t>(ppo.n_steps) * config.envs);
+  } else {
+    learner = std::make_unique<LearnerOf<SacTrainer, SacOptions>>(sac, venv, config.seed, config.envs);
+  }
+  if (!checkpoint.is_null()) learner->LoadState(checkpoint.at("trainer"));
+  if (learner->steps() >= config.steps) {
+    throw InputError("--steps " + std::to_string(config.steps) + " is not beyond the checkpoint's " +
+                     std::to_string(learner->steps()) + " steps");
+  }
+  const std::int64_t log_every =
+      config.log_every > 0 ? config.log_every
+                           : std::max<std::int64_t>(learner->iteration_steps(), config.steps / 200);
+
+  nlohmann::json run_config = {{"algorithm", config.algorithm}, {"env", config.env},
+                               {"design", config.design},       {"seed", config.seed},
+                               {"envs", config.envs},           {"options", learner->options()}};
+  write_json_atomic(config.out / "config.json", run_config);
+
+  std::ostringstream csv;
+  csv << std::setprecision(10);
+  if (csv_prefix.empty()) {
+    csv << kCsvHeader;
+  } else {
+    csv << csv_prefix;
+  }
+  Window window;
+  window.total = episodes_before;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  const std::int64_t steps0 = learner->steps();
+
+  auto save_checkpoint = [&] {
+    nlohmann::json ck = {{"format", "fizzy-checkpoint"},
+                         {"version", kCheckpointVersion},
+                         {"config", run_config},
+                         {"wall_seconds_total", wall_before + wall()},
+                         {"episodes_total", window.total},
+                         {"trainer", learner->SaveState()}};
+    write_text_atomic(config.out / "checkpoint.json", ck.dump() + "\n");
+    learner->policy(config.env).Save(config.out / "policy.json");
+    write_text_atomic(config.out / "progress.csv", csv.str());
+  };
+
+  std::int64_t next_log = (learner->steps() / log_every + 1) * log_every;
+  std::int64_t next_ck = config.checkpoint_every > 0
+                             ? (learner->steps() / config.checkpoint_every + 1) * config.checkpoint_every
+                             : -1;
+  bool logged_last = false;
+  auto log_row = [&] {
+    const double w = wall();
+    const double done = static_cast<double>(learner->steps() - steps0);
+    const double sps = w > 0 ? done / w : 0.0;
+    const double rsps = learner->times().rollout_seconds > 0 ? done / learner->times().rollout_seconds : 0.0;
+    csv << learner->steps() << "," << wall_before + w << "," << window.total << ","
+        << window.mean_return() << "," << window.mean_length() << "," << window.success_rate()
+        << "," << sps << "," << rsps << "\n";
+    log << config.algorithm << " " << config.env << ": steps " << learner->steps() << "/"
+        << config.steps << "  " << std::fixed << std::setprecision(0) << sps << " steps/s"
+        << " (rollout " << rsps << ")  return " << std::setprecision(1) << window.mean_return();
+    if (config.env == "fizzy") log << "  success " << 100.0 * window.success_rate() << "%";
+    log << "  episodes " << window.total << "\n" << std::defaultfloat;
+    log.flush();
+  };
+  while (learner->steps() < config.steps) {
+    learner->iterate();
+    for (const auto& e : learner->take_episodes()) window.add(e);
+    logged_last = false;
+    if (learner->steps() >= next_log) {
+      log_row();
+      logged_last = true;
+      while (next_log <= learner->steps()) next_log += log_every;
+    }
+    if (next_ck > 0 && learner->steps() >= next_ck) {
+      save_checkpoint();
+      while (next_ck <= learner->steps()) next_ck += config.checkpoint_every;
+    }
+  }
+  if (!logged_last) log_row();
+  save_checkpoint();
+
+  TrainSummary s;
+  s.algorithm = config.algorithm;
+  s.env = config.env;
+  s.steps = learner->steps();
+  s.steps_this_run = s.steps - steps0;
+  s.episodes = window.total;
+  s.wall_seconds = wall();
+  s.rollout_seconds = learner->times().rollout_seconds;
+  s.update_seconds = learner->times().update_seconds;
+  s.ep_return_mean = window.mean_return();
+  s.success_rate = window.success_rate();
+  nlohmann::json sj = s.ToJson();
+  sj["wall_seconds_total"] = wall_before + s.wall_seconds;
+  sj["threads"] = config.threads;
+  sj["envs"] = config.envs;
+  sj["seed"] = config.seed;
+  write_json_atomic(config.out / "summary.json", sj);
+  return s;
+}
+
+}  // namespace fizzy::learning

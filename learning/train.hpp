@@ -1,0 +1,61 @@
+#pragma once
+// Training runs behind `fizzy train`: builds the vectorized environments and the learner,
+// runs to a step budget, and writes into the output folder
+//   policy.json      the deterministic policy (learning/policy.hpp format)
+//   checkpoint.json  the learner's full state and the run's configuration (--resume)
+//   progress.csv     one row per log interval (the training curve)
+//   summary.json     budget, wall time, steps/s for rollout and training, last returns
+// Results depend only on the configuration and the seed, not on the thread count.
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <iosfwd>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "learning/env.hpp"
+
+namespace fizzy::learning {
+
+struct TrainConfig {
+  std::string algorithm = "ppo";   // ppo | sac
+  std::string env = "pendulum";    // pendulum | fizzy
+  std::string design = "original"; // fizzy: preset name or design JSON file
+  std::int64_t steps = 0;          // total environment steps (all envs together)
+  int envs = 0;                    // 0: default (fizzy 16; pendulum PPO 4, SAC 1)
+  std::uint64_t seed = 0;
+  int threads = 1;                 // env-stepping threads; results do not depend on it
+  std::filesystem::path out;
+  std::filesystem::path resume;    // a previous run's folder: continue from its checkpoint
+  nlohmann::json options = nlohmann::json::object();  // algorithm option overrides
+  std::int64_t log_every = 0;      // steps between progress rows; 0: automatic
+  std::int64_t checkpoint_every = 0;  // steps between checkpoints; 0: only at the end
+
+  bool IsValid(std::string* why = nullptr) const;
+};
+
+struct TrainSummary {
+  std::string algorithm, env;
+  std::int64_t steps = 0;           // total, including a resumed run's earlier steps
+  std::int64_t steps_this_run = 0;
+  long episodes = 0;
+  double wall_seconds = 0.0;     // this invocation
+  double rollout_seconds = 0.0;  // env stepping + action inference
+  double update_seconds = 0.0;   // gradient updates
+  double ep_return_mean = 0.0;   // last 100 training episodes (stochastic policy)
+  double success_rate = 0.0;     // last 100 training episodes
+  // "ppo on pendulum: 200000 steps in 41.2 s (4850 steps/s; rollout 20000 steps/s) ..."
+  std::string BriefReport() const;
+  nlohmann::json ToJson() const;
+};
+
+// Makes one environment of the named kind; for fizzy the design is loaded once and shared.
+EnvFactory make_env_factory(const std::string& env, const std::string& design);
+
+// Runs the training; progress lines go to `log`. InputError for a bad configuration.
+TrainSummary train(const TrainConfig& config, std::ostream& log);
+
+}  // namespace fizzy::learning

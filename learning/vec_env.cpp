@@ -1,0 +1,60 @@
+#include "learning/vec_env.hpp"
+
+#include <stdexcept>
+
+namespace fizzy::learning {
+
+VecEnv::VecEnv(std::vector<std::unique_ptr<Env>> envs, std::uint64_t seed, ThreadPool& pool)
+    : envs_(std::move(envs)), pool_(pool) {
+  if (envs_.empty()) throw std::invalid_argument("VecEnv needs at least one environment");
+  obs_dim_ = envs_[0]->obs_dim();
+  act_dim_ = envs_[0]->act_dim();
+  low_ = envs_[0]->action_low();
+  high_ = envs_[0]->action_high();
+  const int n = num_envs();
+  for (int i = 0; i < n; ++i) seeds_.emplace_back(derive_seed(seed, static_cast<std::uint64_t>(i)));
+  obs_ = Eigen::MatrixXd::Zero(obs_dim_, n);
+  final_obs_ = Eigen::MatrixXd::Zero(obs_dim_, n);
+  rewards_ = Eigen::VectorXd::Zero(n);
+  terminated_.assign(n, 0);
+  truncated_.assign(n, 0);
+  dones_.assign(n, 0);
+  success_.assign(n, 0);
+  ep_return_.assign(n, 0.0);
+  ep_length_.assign(n, 0);
+}
+
+void VecEnv::reset() {
+  const int n = num_envs();
+  for (int i = 0; i < n; ++i) {
+    envs_[i]->reset(seeds_[i].next(), obs_.col(i));
+    ep_return_[i] = 0.0;
+    ep_length_[i] = 0;
+  }
+}
+
+void VecEnv::step(const Eigen::MatrixXd& actions) {
+  pool_.parallel_for(num_envs(), [&](int i) {
+    const EnvStepInfo info = envs_[i]->step(actions.col(i), obs_.col(i));
+    rewards_[i] = info.reward;
+    terminated_[i] = info.terminated;
+    truncated_[i] = info.truncated && !info.terminated;
+    dones_[i] = info.terminated || info.truncated;
+    success_[i] = info.success;
+    ep_return_[i] += info.reward;
+    ep_length_[i] += 1;
+    if (dones_[i]) {
+      final_obs_.col(i) = obs_.col(i);
+      envs_[i]->reset(seeds_[i].next(), obs_.col(i));
+    }
+  });
+  finished_.clear();
+  for (int i = 0; i < num_envs(); ++i) {
+    if (!dones_[i]) continue;
+    finished_.push_back({ep_return_[i], ep_length_[i], success_[i] != 0});
+    ep_return_[i] = 0.0;
+    ep_length_[i] = 0;
+  }
+}
+
+}  // namespace fizzy::learning

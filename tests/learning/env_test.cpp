@@ -1,0 +1,101 @@
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <numbers>
+
+#include "controllers/evaluation.hpp"
+#include "dynamics/design.hpp"
+#include "learning/fizzy_env.hpp"
+#include "learning/pendulum.hpp"
+#include "learning/vec_env.hpp"
+#include "tests/learning/learning_tolerances.hpp"
+
+using namespace fizzy;
+using namespace fizzy::learning;
+
+// Expected numbers computed with Gymnasium's formulas in Python (float64).
+TEST_CASE("Pendulum-v1 step matches Gymnasium", "[learning][pendulum]") {
+  PendulumEnv env;
+  Eigen::VectorXd obs(3), u(1);
+  env.set_state(0.5, 0.3);
+  u << 1.0;
+  const EnvStepInfo info = env.step(u, obs);
+  CHECK(info.reward == Approx(-0.26).margin(test::kAlgebraAbs));
+  CHECK(env.theta_dot() == Approx(0.8095691539531522).margin(test::kAlgebraAbs));
+  CHECK(env.theta() == Approx(0.5404784576976576).margin(test::kAlgebraAbs));
+  CHECK(obs[0] == Approx(0.8574625908762682).margin(test::kAlgebraAbs));
+  CHECK(obs[1] == Approx(0.5145463101099429).margin(test::kAlgebraAbs));
+  CHECK_FALSE(info.terminated);
+  CHECK_FALSE(info.truncated);
+  // Torque clipped to 2, speed clipped to 8, angle wrapped in the cost.
+  env.set_state(3.0, 7.9);
+  u << 5.0;
+  const EnvStepInfo fast = env.step(u, obs);
+  CHECK(fast.reward == Approx(-15.245).margin(test::kAlgebraAbs));
+  CHECK(env.theta_dot() == 8.0);
+  CHECK(env.theta() == Approx(3.4).margin(test::kAlgebraAbs));
+}
+
+TEST_CASE("Pendulum angle wrap and 200-step truncation", "[learning][pendulum]") {
+  CHECK(angle_normalize(3.5) == Approx(-2.7831853071795862).margin(test::kAlgebraAbs));
+  CHECK(angle_normalize(-3.5) == Approx(2.7831853071795862).margin(test::kAlgebraAbs));
+  CHECK(angle_normalize(10.0) == Approx(-2.5663706143591725).margin(test::kAlgebraAbs));
+  PendulumEnv env;
+  Eigen::VectorXd obs(3), u = Eigen::VectorXd::Zero(1);
+  env.reset(42, obs);
+  CHECK(std::abs(env.theta()) <= std::numbers::pi);
+  CHECK(std::abs(env.theta_dot()) <= 1.0);
+  CHECK(obs[0] == Approx(std::cos(env.theta())));
+  int steps = 0;
+  for (;;) {
+    ++steps;
+    const EnvStepInfo info = env.step(u, obs);
+    CHECK_FALSE(info.terminated);
+    if (info.truncated) break;
+  }
+  CHECK(steps == 200);
+}
+
+TEST_CASE("VecEnv auto-reset keeps the final observation and is thread-count independent",
+          "[learning][vecenv]") {
+  auto run = [](int threads) {
+    ThreadPool pool(threads);
+    std::vector<std::unique_ptr<Env>> envs;
+    for (int i = 0; i < 5; ++i) envs.push_back(std::make_unique<PendulumEnv>());
+    VecEnv v(std::move(envs), 9, pool);
+    v.reset();
+    Eigen::MatrixXd a = Eigen::MatrixXd::Constant(1, 5, 0.7);
+    Eigen::MatrixXd finals;
+    for (int t = 0; t < 200; ++t) v.step(a);
+    for (int i = 0; i < 5; ++i) {
+      CHECK(v.dones()[i]);
+      CHECK(v.truncated()[i]);
+    }
+    REQUIRE(v.finished().size() == 5);
+    CHECK(v.finished()[0].length == 200);
+    Eigen::MatrixXd both(3, 10);
+    both << v.obs(), v.final_obs();
+    return both;
+  };
+  const Eigen::MatrixXd one = run(1), three = run(3);
+  CHECK((one - three).norm() == 0.0);
+  CHECK((one.leftCols(5) - one.rightCols(5)).norm() > 0.0);  // reset really happened
+}
+
+TEST_CASE("Fizzy env adapter reproduces the goal task", "[learning][fizzy]") {
+  const Model model(preset_design("original"));
+  FizzyEnv env(model);
+  GoalTask task(model, TaskOptions{}, analytic_simulator(rollout_integrator())(model));
+  Eigen::VectorXd obs(kObsDim), u(1);
+  env.reset(17, obs);
+  const Observation o = task.reset(17);
+  CHECK((obs - o).norm() == 0.0);
+  for (int k = 0; k < 5; ++k) {
+    u << 0.8;
+    const EnvStepInfo info = env.step(u, obs);
+    const StepResult r = task.step(0.8);
+    CHECK(info.reward == r.reward);
+    CHECK((obs - r.obs).norm() == 0.0);
+  }
+  CHECK((env.action_low()[0] == -1.0 && env.action_high()[0] == 1.0));
+}

@@ -1,0 +1,161 @@
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include "common/error.hpp"
+#include "common/io.hpp"
+#include "learning/pendulum.hpp"
+#include "learning/pendulum_eval.hpp"
+#include "learning/policy.hpp"
+#include "learning/ppo.hpp"
+#include "learning/sac.hpp"
+#include "learning/train.hpp"
+
+using namespace fizzy;
+using namespace fizzy::learning;
+
+namespace {
+
+std::vector<std::unique_ptr<Env>> pendulums(int n) {
+  std::vector<std::unique_ptr<Env>> envs;
+  for (int i = 0; i < n; ++i) envs.push_back(std::make_unique<PendulumEnv>());
+  return envs;
+}
+
+PpoOptions small_ppo() {
+  PpoOptions o = PpoOptions::Pendulum();
+  o.n_steps = 32;
+  o.batch_size = 16;
+  o.n_epochs = 2;
+  o.network.hidden = {8, 8};
+  return o;
+}
+
+SacOptions small_sac() {
+  SacOptions o = SacOptions::Pendulum();
+  o.batch_size = 16;
+  o.learning_starts = 16;
+  o.buffer_size = 1000;
+  o.gradient_steps = 2;
+  o.normalize_obs = true;  // exercise the normalizer paths too
+  o.normalize_reward = true;
+  o.network.hidden = {8, 8};
+  return o;
+}
+
+std::filesystem::path temp_dir(const std::string& name) {
+  const auto p = std::filesystem::temp_directory_path() / ("fizzy_learning_test_" + name);
+  std::filesystem::remove_all(p);
+  return p;
+}
+
+}  // namespace
+
+TEST_CASE("PPO and SAC results do not depend on the thread count", "[learning][determinism]") {
+  auto ppo_state = [](int threads) {
+    ThreadPool pool(threads);
+    VecEnv env(pendulums(4), 3, pool);
+    PpoTrainer t(small_ppo(), env, 21);
+    for (int k = 0; k < 3; ++k) t.iterate();
+    return t.SaveState();
+  };
+  CHECK(ppo_state(1) == ppo_state(3));
+  auto sac_state = [](int threads) {
+    ThreadPool pool(threads);
+    VecEnv env(pendulums(4), 3, pool);
+    SacTrainer t(small_sac(), env, 21);
+    for (int k = 0; k < 12; ++k) t.iterate();
+    return t.SaveState();
+  };
+  const auto a = sac_state(1), b = sac_state(2);
+  CHECK(a == b);
+  CHECK(a.at("adam_q1").at("t").get<int>() > 0);  // updates did happen
+  // A different seed gives a different run.
+  ThreadPool pool(1);
+  VecEnv env(pendulums(4), 3, pool);
+  SacTrainer t(small_sac(), env, 22);
+  for (int k = 0; k < 12; ++k) t.iterate();
+  CHECK(t.SaveState() != a);
+}
+
+TEST_CASE("Policy save/load round trip gives bit-identical actions", "[learning][policy]") {
+  ThreadPool pool(1);
+  VecEnv env(pendulums(4), 3, pool);
+  PpoTrainer ppo(small_ppo(), env, 1);
+  ppo.iterate();
+  SacTrainer sac(small_sac(), env, 1);
+  for (int k = 0; k < 8; ++k) sac.iterate();
+  const auto dir = temp_dir("policy");
+  std::filesystem::create_directories(dir);
+  Rng rng(4);
+  for (const Policy& p : {ppo.policy("pendulum"), sac.policy("pendulum")}) {
+    p.Save(dir / "policy.json");
+    const auto q = load_policy(dir);  // folder form
+    Eigen::MatrixXd obs(3, 50);
+    for (Eigen::Index j = 0; j < obs.cols(); ++j)
+      for (Eigen::Index i = 0; i < 3; ++i) obs(i, j) = rng.normal(0.0, 3.0);
+    const Eigen::MatrixXd a = p.actions(obs), b = q->actions(obs);
+    CHECK((a - b).cwiseAbs().maxCoeff() == 0.0);  // bit-identical
+    CHECK(a.cwiseAbs().maxCoeff() <= 2.0);        // inside the torque bounds
+    CHECK(q->act(obs.col(0)) == a(0, 0));
+    CHECK(q->algorithm() == p.algorithm());
+  }
+  nlohmann::json bad = ppo.policy("pendulum").ToJson();
+  bad["version"] = 99;
+  CHECK_THROWS_AS(Policy::FromJson(bad), InputError);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("Training run writes its files and --resume continues it", "[learning][train]") {
+  const auto dir = temp_dir("train");
+  TrainConfig c;
+  c.algorithm = "ppo";
+  c.env = "pendulum";
+  c.steps = 2 * 4 * 32;
+  c.seed = 5;
+  c.out = dir;
+  c.options = {{"n_steps", 32}, {"batch_size", 32}, {"n_epochs", 1}, {"network", {{"kind", "mlp"}, {"hidden", {8}}}}};
+  std::ostringstream log;
+  const TrainSummary s = train(c, log);
+  CHECK(s.steps == 256);
+  for (const char* f : {"policy.json", "checkpoint.json", "progress.csv", "summary.json", "config.json"}) {
+    CHECK(std::filesystem::exists(dir / f));
+  }
+  CHECK(log.str().find("steps/s") != std::string::npos);
+  TrainConfig r;
+  r.steps = 4 * 4 * 32;
+  r.out = dir;
+  r.resume = dir;
+  const TrainSummary s2 = train(r, log);
+  CHECK(s2.steps == 512);
+  CHECK(s2.steps_this_run == 256);
+  const std::string csv = read_text_file(dir / "progress.csv");
+  CHECK(std::count(csv.begin(), csv.end(), '\n') == 5);  // header + 4 rows
+  CHECK(read_json_file(dir / "config.json").at("options").at("n_steps") == 32);
+  // Not beyond the checkpoint: refused.
+  CHECK_THROWS_AS(train(r, log), InputError);
+  // Pendulum evaluation of the trained policy.
+  std::ostringstream out;
+  evaluate_pendulum_command((dir / "policy.json").string(), 3, 0, true, out);
+  const auto j = nlohmann::json::parse(out.str());
+  CHECK(j.at("episodes") == 3);
+  CHECK(j.at("mean_return").get<double>() < 0.0);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("Training configuration errors are InputErrors", "[learning][train]") {
+  TrainConfig c;
+  c.steps = 10;
+  c.out = temp_dir("bad");
+  c.algorithm = "dqn";
+  CHECK_THROWS_AS(train(c, std::cerr), InputError);
+  c.algorithm = "sac";
+  c.options = {{"learning_rate", -1.0}};
+  CHECK_THROWS_AS(train(c, std::cerr), InputError);
+  c.options = {{"network", {{"kind", "two_branch"}}}};
+  CHECK_THROWS_AS(train(c, std::cerr), InputError);  // pendulum has no goal vector
+  CHECK_FALSE(std::filesystem::exists(c.out));      // nothing written
+}
