@@ -30,7 +30,16 @@ void normalize_quaternion(StateVector& x) { x.segment<4>(kQw).normalize(); }
 Kinematics kinematics(const Model& m, const StateVector& x) {
   const Design& d = m.design();
   Kinematics k;
-  k.R_WB = Eigen::Quaterniond(x[kQw], x[kQx], x[kQy], x[kQz]).normalized().toRotationMatrix();
+  // Rotation of the normalized quaternion without the square root: with s = 2/|q|^2,
+  // R = 1 - s [(y^2+z^2), ...] is exact for any non-zero q.
+  const double qw = x[kQw], qx = x[kQx], qy = x[kQy], qz = x[kQz];
+  const double s2 = 2.0 / (qw * qw + qx * qx + qy * qy + qz * qz);
+  const double xx = s2 * qx * qx, yy = s2 * qy * qy, zz = s2 * qz * qz;
+  const double xy = s2 * qx * qy, xz = s2 * qx * qz, yz = s2 * qy * qz;
+  const double wx = s2 * qw * qx, wy = s2 * qw * qy, wz = s2 * qw * qz;
+  k.R_WB << 1.0 - yy - zz, xy - wz, xz + wy,
+            xy + wz, 1.0 - xx - zz, yz - wx,
+            xz - wy, yz + wx, 1.0 - xx - yy;
   const double c = std::cos(x[kPhi]), s = std::sin(x[kPhi]);
   const auto e2 = k.R_WB.col(1), e3 = k.R_WB.col(2);
   k.e1 = k.R_WB.col(0);
@@ -56,72 +65,113 @@ double motor_torque(const Model& m, double u, double phidot) {
 }
 
 namespace {
-// |c|^2 1 - c c^T: the point-mass inertia about the contact point, per unit mass.
-inline Mat3 point_inertia(const Vec3& c) {
-  Mat3 J = -c * c.transpose();
-  J.diagonal().array() += c.squaredNorm();
-  return J;
+// Velocity-product accelerations (D4), with w x (w x p) = w (w.p) - p |w|^2.
+inline void beta_terms(const Kinematics& k, Vec3& beta_A, Vec3& beta_P) {
+  const double ww = k.w.squaredNorm();
+  beta_A = k.w * k.w.dot(k.p_OA) - ww * k.p_OA;
+  beta_P = k.w * k.w.dot(k.p_OP) - ww * k.p_OP + (2.0 * k.phidot) * k.w.cross(k.t) -
+           (k.phidot * k.phidot) * k.rho;
 }
 
-// Velocity-product accelerations (D4).
-inline void beta_terms(const Kinematics& k, Vec3& beta_A, Vec3& beta_P) {
-  beta_A = k.w.cross(k.w.cross(k.p_OA));
-  beta_P = k.w.cross(k.w.cross(k.p_OP)) + 2.0 * k.phidot * k.w.cross(k.t) -
-           k.phidot * k.phidot * k.rho;
+// The ten distinct entries of the symmetric M (D2), row-major upper triangle.
+struct SymMat4 {
+  double m00, m01, m02, m03, m11, m12, m13, m22, m23, m33;
+};
+
+// (D2) and (D3) without the motor torque. Built entry by entry: the RHS budget is
+// ~100 ns, and the Eigen expression with outer products costs twice that.
+inline void assemble(const Model& m, const Kinematics& k, SymMat4& M, Vec4& f) {
+  const Design& d = m.design();
+  const Vec3& e1 = k.e1;
+  const Vec3& cA = k.c_A;
+  const Vec3& cP = k.c_P;
+  const double Iax = m.axle_inertia(), ma = d.m_a, mb = d.m_b;
+  // I_s 1 + I_ax (1 - e1 e1^T) + m_s R^2 (1 - ez ez^T) + sum m_i (|c_i|^2 1 - c_i c_i^T)
+  const double msR2 = d.m_s * d.R * d.R;
+  const double diag = m.shell_inertia() + Iax + ma * cA.squaredNorm() + mb * cP.squaredNorm();
+  M.m00 = diag + msR2 - Iax * e1.x() * e1.x() - ma * cA.x() * cA.x() - mb * cP.x() * cP.x();
+  M.m11 = diag + msR2 - Iax * e1.y() * e1.y() - ma * cA.y() * cA.y() - mb * cP.y() * cP.y();
+  M.m22 = diag - Iax * e1.z() * e1.z() - ma * cA.z() * cA.z() - mb * cP.z() * cP.z();
+  M.m01 = -Iax * e1.x() * e1.y() - ma * cA.x() * cA.y() - mb * cP.x() * cP.y();
+  M.m02 = -Iax * e1.x() * e1.z() - ma * cA.x() * cA.z() - mb * cP.x() * cP.z();
+  M.m12 = -Iax * e1.y() * e1.z() - ma * cA.y() * cA.z() - mb * cP.y() * cP.z();
+  const Vec3 Mwp = mb * cP.cross(k.t);
+  M.m03 = Mwp.x();
+  M.m13 = Mwp.y();
+  M.m23 = Mwp.z();
+  M.m33 = mb * d.r * d.r;
+  // (D3); -w x (I_ax (1 - e1 e1^T) w) = I_ax (e1.w) (w x e1).
+  Vec3 beta_A, beta_P;
+  beta_terms(k, beta_A, beta_P);
+  beta_A.z() += d.g;  // now g e_z + beta_i
+  beta_P.z() += d.g;
+  f.head<3>() = -ma * cA.cross(beta_A) - mb * cP.cross(beta_P) +
+                (Iax * e1.dot(k.w)) * k.w.cross(e1);
+  f[3] = -mb * k.t.dot(beta_P);
+}
+
+// In-place LDL^T solve of M x = b for the leading n x n block (n = 3 or 4); M is SPD.
+inline void ldlt_solve(const SymMat4& M, double* b, int n) {
+  const double d0 = M.m00;
+  const double l10 = M.m01 / d0, l20 = M.m02 / d0, l30 = M.m03 / d0;
+  const double d1 = M.m11 - l10 * M.m01;
+  const double l21 = (M.m12 - l20 * M.m01) / d1;
+  const double d2 = M.m22 - l20 * M.m02 - l21 * l21 * d1;
+  // forward substitution L y = b
+  b[1] -= l10 * b[0];
+  b[2] -= l20 * b[0] + l21 * b[1];
+  if (n == 4) {
+    const double l31 = (M.m13 - l30 * M.m01) / d1;
+    const double l32 = (M.m23 - l30 * M.m02 - l31 * l21 * d1) / d2;
+    const double d3 = M.m33 - l30 * M.m03 - l31 * l31 * d1 - l32 * l32 * d2;
+    b[3] -= l30 * b[0] + l31 * b[1] + l32 * b[2];
+    b[3] /= d3;
+    b[2] = b[2] / d2 - l32 * b[3];
+    b[1] = b[1] / d1 - l21 * b[2] - l31 * b[3];
+    b[0] = b[0] / d0 - l10 * b[1] - l20 * b[2] - l30 * b[3];
+  } else {
+    b[2] /= d2;
+    b[1] = b[1] / d1 - l21 * b[2];
+    b[0] = b[0] / d0 - l10 * b[1] - l20 * b[2];
+  }
 }
 }  // namespace
 
 void mass_matrix_and_force(const Model& m, const Kinematics& k, Mat4& M, Vec4& f) {
-  const Design& d = m.design();
-  // (D2)
-  Mat3 Mww = m.axle_inertia() * (Mat3::Identity() - k.e1 * k.e1.transpose());
-  Mww.diagonal().array() += m.shell_inertia();
-  // Shell centre O: c_O = R e_z -> m_s R^2 (1 - e_z e_z^T).
-  Mww(0, 0) += d.m_s * d.R * d.R;
-  Mww(1, 1) += d.m_s * d.R * d.R;
-  Mww += d.m_a * point_inertia(k.c_A) + d.m_b * point_inertia(k.c_P);
-  M.topLeftCorner<3, 3>() = Mww;
-  const Vec3 Mwp = d.m_b * k.c_P.cross(k.t);
-  M.block<3, 1>(0, 3) = Mwp;
-  M.block<1, 3>(3, 0) = Mwp.transpose();
-  M(3, 3) = d.m_b * d.r * d.r;
-
-  // (D3)
-  Vec3 beta_A, beta_P;
-  beta_terms(k, beta_A, beta_P);
-  const Vec3 gz(0.0, 0.0, d.g);
-  const Vec3 Iax_w = m.axle_inertia() * (k.w - k.e1 * k.e1.dot(k.w));
-  f.head<3>() = -d.m_a * k.c_A.cross(gz + beta_A) - d.m_b * k.c_P.cross(gz + beta_P) -
-                k.w.cross(Iax_w);
-  f[3] = -d.m_b * k.t.dot(gz + beta_P);
+  SymMat4 S;
+  assemble(m, k, S, f);
+  M << S.m00, S.m01, S.m02, S.m03,
+       S.m01, S.m11, S.m12, S.m13,
+       S.m02, S.m12, S.m22, S.m23,
+       S.m03, S.m13, S.m23, S.m33;
 }
 
 namespace {
-Accelerations solve_accelerations(const Model& m, const Kinematics& k, double u, Mat4& M,
-                                  Vec4& f) {
-  mass_matrix_and_force(m, k, M, f);
+Accelerations solve_accelerations(const Model& m, const Kinematics& k, double u) {
+  SymMat4 M;
+  Vec4 f;
+  assemble(m, k, M, f);
   Accelerations acc;
   if (m.design().motor_locked) {
     // Braked motor: phi_ddot = 0, the first three rows of (D1) alone.
-    acc.w_dot = M.topLeftCorner<3, 3>().llt().solve(f.head<3>());
+    Vec3 w_dot = f.head<3>();
+    ldlt_solve(M, w_dot.data(), 3);
+    acc.w_dot = w_dot;
     acc.phi_ddot = 0.0;
-    acc.tau = (M.block<1, 3>(3, 0) * acc.w_dot)(0) - f[3];  // torque the brake supplies
+    acc.tau = M.m03 * w_dot.x() + M.m13 * w_dot.y() + M.m23 * w_dot.z() - f[3];  // brake torque
     return acc;
   }
   acc.tau = motor_torque(m, u, k.phidot);
   f[3] += acc.tau;
-  const Vec4 nu_dot = M.llt().solve(f);
-  acc.w_dot = nu_dot.head<3>();
-  acc.phi_ddot = nu_dot[3];
+  ldlt_solve(M, f.data(), 4);
+  acc.w_dot = f.head<3>();
+  acc.phi_ddot = f[3];
   return acc;
 }
 }  // namespace
 
 Accelerations accelerations(const Model& m, const StateVector& x, double u) {
-  const Kinematics k = kinematics(m, x);
-  Mat4 M;
-  Vec4 f;
-  return solve_accelerations(m, k, u, M, f);
+  return solve_accelerations(m, kinematics(m, x), u);
 }
 
 namespace {
@@ -147,9 +197,7 @@ ContactForce contact_from(const Model& m, const Kinematics& k, const Acceleratio
 void state_derivative(const Model& m, const StateVector& x, double u, StateVector& x_dot,
                       ContactForce* cf) {
   const Kinematics k = kinematics(m, x);
-  Mat4 M;
-  Vec4 f;
-  const Accelerations acc = solve_accelerations(m, k, u, M, f);
+  const Accelerations acc = solve_accelerations(m, k, u);
   const double R = m.design().R;
   x_dot[kX] = R * k.w.y();
   x_dot[kY] = -R * k.w.x();
@@ -164,6 +212,17 @@ void state_derivative(const Model& m, const StateVector& x, double u, StateVecto
   x_dot.segment<3>(kWx) = acc.w_dot;
   x_dot[kPhidot] = acc.phi_ddot;
   if (cf) *cf = contact_from(m, k, acc);
+}
+
+double motor_rate_stiffness(const Model& m, const StateVector& x) {
+  const Design& d = m.design();
+  const double c = d.tau_max * m.inv_no_load_speed() + d.motor_damping;
+  if (c <= 0.0 || d.motor_locked) return 0.0;
+  const Kinematics k = kinematics(m, x);
+  Mat4 M;
+  Vec4 f;
+  mass_matrix_and_force(m, k, M, f);
+  return c * M.llt().solve(Vec4::UnitW())[3];
 }
 
 double kinetic_energy(const Model& m, const StateVector& x) {
@@ -192,9 +251,7 @@ Vec4 generalized_momentum(const Model& m, const StateVector& x) {
 
 Vec3 block_acceleration(const Model& m, const StateVector& x, double u) {
   const Kinematics k = kinematics(m, x);
-  Mat4 M;
-  Vec4 f;
-  const Accelerations acc = solve_accelerations(m, k, u, M, f);
+  const Accelerations acc = solve_accelerations(m, k, u);
   Vec3 beta_A, beta_P;
   beta_terms(k, beta_A, beta_P);
   return acc.w_dot.cross(k.c_P) + acc.phi_ddot * k.t + beta_P;
@@ -202,9 +259,7 @@ Vec3 block_acceleration(const Model& m, const StateVector& x, double u) {
 
 ContactForce contact_force(const Model& m, const StateVector& x, double u) {
   const Kinematics k = kinematics(m, x);
-  Mat4 M;
-  Vec4 f;
-  return contact_from(m, k, solve_accelerations(m, k, u, M, f));
+  return contact_from(m, k, solve_accelerations(m, k, u));
 }
 
 ImuReading imu(const Model& m, const StateVector& x, double u) {

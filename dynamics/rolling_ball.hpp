@@ -93,6 +93,12 @@ struct ContactForce;
 void state_derivative(const Model& m, const StateVector& x, double u, StateVector& x_dot,
                       ContactForce* cf = nullptr);
 
+// Decay rate of phidot under the DC motor's back-EMF (plus viscous damping) while the
+// driver is not current-limited: lambda = (tau_max / no_load_speed + c_damp) (M^-1)_44,
+// the one stiff eigenvalue of the reduced system (1/s). Explicit integrators must keep
+// lambda h small; for light blocks (small m_b r^2) it reaches thousands per second.
+double motor_rate_stiffness(const Model& m, const StateVector& x);
+
 // Total energy: kinetic (1/2 nu^T M nu) plus potential with the floor at zero height.
 double energy(const Model& m, const StateVector& x);
 double kinetic_energy(const Model& m, const StateVector& x);
