@@ -35,3 +35,11 @@ fizzy_test(learning_tests
   SOURCES learning/network_test.cpp learning/normalizer_test.cpp learning/ppo_sac_test.cpp
           learning/env_test.cpp learning/policy_train_test.cpp
   LIBS fizzy_learning)
+
+fizzy_test(optimize_tests
+  SOURCES optimize/cmaes_test.cpp optimize/benchmarks_test.cpp optimize/nlopt_adapter_test.cpp
+          optimize/design_search_test.cpp optimize/cli_test.cpp
+  LIBS fizzy_optimize)
+# The CLI cases run the real binary.
+target_compile_definitions(optimize_tests PRIVATE FIZZY_EXE="$<TARGET_FILE:fizzy>")
+add_dependencies(optimize_tests fizzy)
