@@ -38,7 +38,7 @@ struct IntegratorOptions {
   double rk4_step = 0.005;          // RK4 step, s
   // RK4 steps are shortened so that lambda h <= this, lambda = motor_rate_stiffness at
   // the start of each advance(): the back-EMF mode of a light block is stiff.
-  double rk4_stiffness_limit = 0.5;
+  double rk4_stiffness_limit = 1.0;
   long max_steps = 1000000;         // CVODE steps allowed per advance() call
   bool monitor_contact = true;      // track lift-off / friction demand
   double event_time_tol = 1e-9;     // RK4 stop-event location tolerance, s

@@ -1,6 +1,7 @@
 // Evaluation harness: determinism across thread counts, metrics, proxy scores.
 #include <catch2/catch.hpp>
 
+#include "common/random.hpp"
 #include "controllers/evaluation.hpp"
 
 using namespace fizzy;
@@ -62,4 +63,34 @@ TEST_CASE("proxy scores: deterministic, common trial set, non-physical designs s
   const auto res = run_trials(Model(designs[1]), [] { return std::make_unique<VmcController>(); },
                               analytic_simulator(po.integrator), random_trials(77, 6), eo);
   CHECK(summarize(res).mean_time == Approx(s1[1]).epsilon(1e-12));
+}
+
+TEST_CASE("the rollout integrator stays accurate for a light, stiff motor block", "[eval]") {
+  // m_b r^2 = 5e-6 kg m^2: the back-EMF decay rate lambda = (tau_max/w0) / J_eff is ~2000/s,
+  // so plain RK4 at the 10 ms rollout step (lambda h ~ 20) would diverge. The step cap
+  // lambda h <= rk4_stiffness_limit keeps it on the CVODE BDF reference.
+  Design d = preset_design("original");
+  d.m_b = 0.05;
+  d.r = 0.01;
+  const Model model(d);
+  const TaskStart start = sample_task_start(model, TaskOptions{}, 3);
+  REQUIRE(motor_rate_stiffness(model, start.x0) * rollout_integrator().rk4_step > 10.0);
+  IntegratorOptions ref;
+  ref.method = IntegrationMethod::kCvodeBdf;
+  ref.rtol = 1e-10;
+  ref.atol = 1e-12;
+  Integrator a(model, rollout_integrator()), b(model, ref);
+  a.reset(start.x0);
+  b.reset(start.x0);
+  Rng rng(5);
+  for (int tick = 0; tick < 20; ++tick) {
+    const double u = rng.uniform(-1, 1), t1 = 0.1 * (tick + 1);
+    a.set_control(u, t1);
+    b.set_control(u, t1);
+    a.advance(t1);
+    b.advance(t1);
+  }
+  // Measured 4e-4 (mostly phi, rad) after 2 s; uncapped RK4 diverges (inf/NaN).
+  constexpr double kCappedRk4Tol = 2e-3;
+  CHECK((a.state() - b.state()).lpNorm<Eigen::Infinity>() < kCappedRk4Tol);
 }
