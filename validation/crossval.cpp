@@ -1,6 +1,7 @@
 #include "validation/crossval.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <numbers>
@@ -252,6 +253,19 @@ std::vector<SweepVariant> sweep_variants() {
   candidate("cand_rk4_2ms_noslip_pyramidal", 0.002, MjIntegrator::kRk4, 10);
   v.back().options.cone = MjCone::kPyramidal;
   v.back().options.impratio = 1;
+  const std::array<double, 5> solimp999 = {0.99, 0.999, 0.001, 0.5, 2.0};
+  candidate("cand_rk4_2ms_solimp999", 0.002, MjIntegrator::kRk4, 0);
+  v.back().options.solimp = solimp999;
+  candidate("cand_rk4_2ms_noslip_solimp9999", 0.002, MjIntegrator::kRk4, 10);
+  v.back().options.solimp = {0.999, 0.9999, 0.001, 0.5, 2.0};
+  candidate("cand_rk4_4ms_noslip_solimp999", 0.004, MjIntegrator::kRk4, 10);
+  v.back().options.solimp = solimp999;
+  // Same cost per simulated second as RK4 at 2 ms (four force evaluations per 2 ms).
+  candidate("cand_euler_0.5ms_noslip_solimp999", 0.0005, MjIntegrator::kEuler, 10);
+  v.back().options.solimp = solimp999;
+  candidate("cand_euler_0.5ms_noslip_solimp999_solref1ms", 0.0005, MjIntegrator::kEuler, 10);
+  v.back().options.solimp = solimp999;
+  v.back().options.solref = {0.001, 1.0};
   v.push_back({"chosen_defaults", MujocoOptions{}});
   return v;
 }

@@ -32,15 +32,17 @@ std::string to_string(MjCone c);
 // MuJoCo contact and solver settings. Defaults chosen by the sweep of
 // `fizzy validate sweep` (docs/validation.md §3).
 struct MujocoOptions {
-  double timestep = 0.001;                 // s, fixed step
+  // Defaults: the most accurate row of the sweep at 2 ms (docs/validation.md §3): errors
+  // against the exact model are set by contact softness, not by the step, once RK4 runs.
+  double timestep = 0.002;                 // s, fixed step
   MjIntegrator integrator = MjIntegrator::kRk4;
   MjCone cone = MjCone::kElliptic;
   int condim = 3;                          // 3: sliding friction; 4: + spin; 6: + rolling
   double impratio = 10.0;                  // friction-to-normal impedance ratio (elliptic)
-  int noslip_iterations = 0;               // post-solve slip removal sweeps (0 = off)
+  int noslip_iterations = 10;              // post-solve slip removal sweeps (0 = off)
   double noslip_tolerance = 1e-6;
   std::array<double, 2> solref = {0.004, 1.0};   // (timeconst s, dampratio); >= 2 timestep
-  std::array<double, 5> solimp = {0.95, 0.99, 0.001, 0.5, 2.0};
+  std::array<double, 5> solimp = {0.999, 0.9999, 0.001, 0.5, 2.0};  // (dmin, dmax, width, ...)
   double torsional_friction = 0.0;         // condim >= 4 (m); SPEC: no spin resistance
   double rolling_friction = 0.0;           // condim 6 (m); SPEC: no rolling resistance
   int solver_iterations = 100;
