@@ -1,6 +1,7 @@
 // fizzy train --algorithm ppo|sac --env pendulum|fizzy [--design PRESET|FILE] --steps N
 //             [--envs 16] [--seed S] [--threads T] --out DIR [--resume DIR]
-//             [--options FILE] [--log-every N] [--checkpoint-every N] [--no-plot]
+//             [--options FILE] [--log-every N] [--checkpoint-every N]
+//             [--eval-every N --eval-episodes K] [--no-plot]
 #include <cstdlib>
 #include <iostream>
 #include <memory>
@@ -43,6 +44,12 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--log-every", a->config.log_every, "Steps between progress rows (0: automatic)")
       ->capture_default_str();
   cmd->add_option("--checkpoint-every", a->config.checkpoint_every, "Steps between checkpoints (0: at the end)")
+      ->capture_default_str();
+  cmd->add_option("--eval-every", a->config.eval_every,
+                  "Steps between deterministic evaluations (0: none; needs --eval-episodes)")
+      ->capture_default_str();
+  cmd->add_option("--eval-episodes", a->config.eval_episodes,
+                  "Episodes (pendulum) or goal-task trials (fizzy) per evaluation, also run at the end")
       ->capture_default_str();
   cmd->add_flag("--no-plot", a->no_plot, "Do not draw training.png (scripts/plot_training.py)");
   cmd->callback([a] {

@@ -11,6 +11,7 @@ add_library(fizzy_learning
   fizzy_env.cpp
   train.cpp
   pendulum_eval.cpp
+  policy_controller.cpp
 )
 target_link_libraries(fizzy_learning
   PUBLIC fizzy_common fizzy_controllers Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads

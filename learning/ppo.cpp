@@ -25,7 +25,9 @@ PpoOptions PpoOptions::Pendulum() {
   o.n_steps = 1024;
   o.batch_size = 64;
   o.n_epochs = 10;
-  o.learning_rate = 1e-3;
+  // The zoo's 1e-3 is tuned for gSDE exploration; with a state-independent log-std it
+  // shrinks σ before the swing-up is found (seed 1: −600 at 200k); 3e-4 reaches ≈ −190.
+  o.learning_rate = 3e-4;
   o.gamma = 0.9;
   o.gae_lambda = 0.95;
   o.clip_range = 0.2;

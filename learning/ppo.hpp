@@ -49,7 +49,8 @@ struct PpoOptions {
   bool normalize_reward = true;
   ArchitectureOptions network;
 
-  // rl-baselines3-zoo's Pendulum-v1 settings (without gSDE), MLP 64-64 tanh.
+  // rl-baselines3-zoo's Pendulum-v1 settings without gSDE (4 envs, 1024 steps, γ 0.9,
+  // 10 epochs, batch 64), lr 3e-4 instead of 1e-3, MLP 64-64 tanh.
   static PpoOptions Pendulum();
   bool IsValid(std::string* why = nullptr) const;
   nlohmann::json ToJson() const;

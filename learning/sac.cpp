@@ -33,7 +33,9 @@ SacOptions SacOptions::Pendulum() {
   o.normalize_obs = false;
   o.normalize_reward = false;
   o.network.kind = "mlp";
-  o.network.hidden = {256, 256};
+  // SB3's default is (256, 256); (64, 64) costs 1/16 of the compute per update on this
+  // shared 2-core machine and still reaches ≈ −140 at 20k steps (docs/learning.md).
+  o.network.hidden = {64, 64};
   o.network.activation = "relu";
   return o;
 }

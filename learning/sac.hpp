@@ -51,7 +51,7 @@ struct SacOptions {
   ArchitectureOptions network;
 
   // rl-baselines3-zoo's Pendulum-v1 settings: lr 1e-3, γ 0.99, 1 update per step, no
-  // normalization; MLP (256, 256) ReLU as SB3's SAC default.
+  // normalization; MLP (64, 64) ReLU (SB3's default is (256, 256): 16x the compute).
   static SacOptions Pendulum();
   bool IsValid(std::string* why = nullptr) const;
   nlohmann::json ToJson() const;

@@ -13,7 +13,10 @@
 #include "dynamics/design.hpp"
 #include "dynamics/model.hpp"
 #include "learning/fizzy_env.hpp"
+#include "controllers/evaluation.hpp"
 #include "learning/pendulum.hpp"
+#include "learning/pendulum_eval.hpp"
+#include "learning/policy_controller.hpp"
 #include "learning/ppo.hpp"
 #include "learning/sac.hpp"
 #include "learning/thread_pool.hpp"
@@ -24,6 +27,7 @@ namespace fizzy::learning {
 namespace {
 
 constexpr std::uint64_t kEnvStream = 0;  // learners use streams 1..3
+constexpr std::uint64_t kEvalStream = 7;
 constexpr std::size_t kEpisodeWindow = 100;  // SB3's ep_info_buffer
 constexpr int kCheckpointVersion = 1;
 
@@ -88,7 +92,40 @@ struct Window {
 };
 
 const char* kCsvHeader =
-    "steps,wall_s,episodes,ep_return_mean,ep_length_mean,success_rate,steps_per_s,rollout_steps_per_s\n";
+    "steps,wall_s,episodes,ep_return_mean,ep_length_mean,success_rate,steps_per_s,"
+    "rollout_steps_per_s,eval_return,eval_success_rate,eval_median_time_s\n";
+
+struct EvalResult {
+  double mean_return = std::nan(""), success_rate = std::nan(""), median_time = std::nan("");
+};
+
+// Deterministic policy on a fixed episode set; fizzy goes through the evaluation harness
+// (the same code path as `fizzy evaluate`).
+EvalResult evaluate_policy(const Policy& policy, const TrainConfig& c, const Model* model) {
+  EvalResult r;
+  const std::uint64_t seed = derive_seed(c.seed, kEvalStream);
+  if (c.env == "pendulum") {
+    r.mean_return = evaluate_pendulum(policy, c.eval_episodes, seed).mean_return;
+    return r;
+  }
+  EvaluationOptions eo;
+  eo.threads = c.threads;
+  const auto results = run_trials(*model, policy_controller_factory(policy),
+                                  analytic_simulator(rollout_integrator()),
+                                  random_trials(seed, c.eval_episodes), eo);
+  const EvaluationSummary s = summarize(results);
+  r.mean_return = s.mean_return;
+  r.success_rate = s.success_rate;
+  r.median_time = s.median_time;
+  return r;
+}
+
+std::string csv_number(double x) {
+  if (!std::isfinite(x)) return "";
+  std::ostringstream o;
+  o << std::setprecision(10) << x;
+  return o.str();
+}
 
 }  // namespace
 
@@ -104,6 +141,9 @@ bool TrainConfig::IsValid(std::string* why) const {
   if (threads < 1 || threads > 1024) return fail("--threads must be in [1, 1024]");
   if (out.empty()) return fail("--out is required");
   if (log_every < 0) return fail("--log-every must be >= 0");
+  if (eval_every < 0) return fail("--eval-every must be >= 0");
+  if (eval_episodes < 0) return fail("--eval-episodes must be >= 0");
+  if (eval_every > 0 && eval_episodes == 0) return fail("--eval-every needs --eval-episodes");
   if (checkpoint_every < 0) return fail("--checkpoint-every must be >= 0");
   if (!options.is_object()) return fail("--options must hold a JSON object");
   return true;
@@ -118,6 +158,11 @@ std::string TrainSummary::BriefReport() const {
     << rollout_seconds << " s, updates " << update_seconds << " s); last-100 return "
     << ep_return_mean;
   if (env == "fizzy") s << ", success " << 100.0 * success_rate << "%";
+  if (std::isfinite(eval_return)) s << "; deterministic eval return " << eval_return;
+  if (std::isfinite(eval_success_rate)) {
+    s << ", success " << 100.0 * eval_success_rate << "%, median " << std::setprecision(2)
+      << eval_median_time << " s";
+  }
   return s.str();
 }
 
@@ -132,19 +177,17 @@ nlohmann::json TrainSummary::ToJson() const {
           {"rollout_seconds", rollout_seconds},
           {"update_seconds", update_seconds},
           {"ep_return_mean", num(ep_return_mean)},
-          {"success_rate", num(success_rate)}};
+          {"success_rate", num(success_rate)},
+          {"eval_return", num(eval_return)},
+          {"eval_success_rate", num(eval_success_rate)},
+          {"eval_median_time_s", num(eval_median_time)}};
 }
 
-EnvFactory make_env_factory(const std::string& env, const std::string& design) {
+EnvFactory make_env_factory(const std::string& env, const Model* model) {
   if (env == "pendulum") return [] { return std::make_unique<PendulumEnv>(); };
   if (env == "fizzy") {
-    // One const model shared by all envs (const model, mutable data).
-    auto model = std::make_shared<const Model>(load_design_arg(design));
-    return [model]() -> std::unique_ptr<Env> {
-      // The env keeps a reference; the factory (and so the model) outlives the VecEnv
-      // because train() holds both.
-      return std::make_unique<FizzyEnv>(*model);
-    };
+    if (!model) throw std::invalid_argument("make_env_factory: fizzy needs a model");
+    return [model]() -> std::unique_ptr<Env> { return std::make_unique<FizzyEnv>(*model); };
   }
   throw InputError("--env '" + env + "' is unknown (allowed: pendulum, fizzy)");
 }
@@ -209,7 +252,10 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
   std::filesystem::create_directories(config.out, ec);
   if (ec) throw InputError("--out: cannot create '" + config.out.string() + "': " + ec.message());
 
-  const EnvFactory factory = make_env_factory(config.env, config.design);
+  // One const model shared by all envs and the evaluation (const model, mutable data).
+  std::unique_ptr<const Model> model;
+  if (config.env == "fizzy") model = std::make_unique<const Model>(load_design_arg(config.design));
+  const EnvFactory factory = make_env_factory(config.env, model.get());
   std::vector<std::unique_ptr<Env>> envs;
   for (int i = 0; i < config.envs; ++i) envs.push_back(factory());
   ThreadPool pool(config.threads);
@@ -269,28 +315,47 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
   std::int64_t next_ck = config.checkpoint_every > 0
                              ? (learner->steps() / config.checkpoint_every + 1) * config.checkpoint_every
                              : -1;
+  std::int64_t next_eval = config.eval_every > 0
+                               ? (learner->steps() / config.eval_every + 1) * config.eval_every
+                               : -1;
+  EvalResult last_eval;
   bool logged_last = false;
-  auto log_row = [&] {
+  auto log_row = [&](const EvalResult* ev) {
     const double w = wall();
     const double done = static_cast<double>(learner->steps() - steps0);
     const double sps = w > 0 ? done / w : 0.0;
     const double rsps = learner->times().rollout_seconds > 0 ? done / learner->times().rollout_seconds : 0.0;
     csv << learner->steps() << "," << wall_before + w << "," << window.total << ","
         << window.mean_return() << "," << window.mean_length() << "," << window.success_rate()
-        << "," << sps << "," << rsps << "\n";
+        << "," << sps << "," << rsps << "," << csv_number(ev ? ev->mean_return : NAN) << ","
+        << csv_number(ev ? ev->success_rate : NAN) << "," << csv_number(ev ? ev->median_time : NAN)
+        << "\n";
     log << config.algorithm << " " << config.env << ": steps " << learner->steps() << "/"
         << config.steps << "  " << std::fixed << std::setprecision(0) << sps << " steps/s"
         << " (rollout " << rsps << ")  return " << std::setprecision(1) << window.mean_return();
     if (config.env == "fizzy") log << "  success " << 100.0 * window.success_rate() << "%";
-    log << "  episodes " << window.total << "\n" << std::defaultfloat;
+    log << "  episodes " << window.total;
+    if (ev) {
+      log << "  | eval return " << ev->mean_return;
+      if (config.env == "fizzy") {
+        log << " success " << 100.0 * ev->success_rate << "% median " << std::setprecision(2)
+            << ev->median_time << " s";
+      }
+    }
+    log << "\n" << std::defaultfloat;
     log.flush();
   };
   while (learner->steps() < config.steps) {
     learner->iterate();
     for (const auto& e : learner->take_episodes()) window.add(e);
     logged_last = false;
-    if (learner->steps() >= next_log) {
-      log_row();
+    const bool eval_now = next_eval > 0 && learner->steps() >= next_eval;
+    if (eval_now) {
+      last_eval = evaluate_policy(learner->policy(config.env), config, model.get());
+      while (next_eval <= learner->steps()) next_eval += config.eval_every;
+    }
+    if (learner->steps() >= next_log || eval_now) {
+      log_row(eval_now ? &last_eval : nullptr);
       logged_last = true;
       while (next_log <= learner->steps()) next_log += log_every;
     }
@@ -299,7 +364,20 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
       while (next_ck <= learner->steps()) next_ck += config.checkpoint_every;
     }
   }
-  if (!logged_last) log_row();
+  EvalResult final_eval;
+  if (config.eval_episodes > 0) {
+    final_eval = evaluate_policy(learner->policy(config.env), config, model.get());
+    if (logged_last) {
+      // Replace the last row's empty eval columns rather than repeating the row.
+      std::string text = csv.str();
+      text.erase(text.rfind('\n', text.size() - 2) + 1);
+      csv.str("");
+      csv << text;
+    }
+    log_row(&final_eval);
+  } else if (!logged_last) {
+    log_row(nullptr);
+  }
   save_checkpoint();
 
   TrainSummary s;
@@ -313,11 +391,15 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
   s.update_seconds = learner->times().update_seconds;
   s.ep_return_mean = window.mean_return();
   s.success_rate = window.success_rate();
+  s.eval_return = final_eval.mean_return;
+  s.eval_success_rate = final_eval.success_rate;
+  s.eval_median_time = final_eval.median_time;
   nlohmann::json sj = s.ToJson();
   sj["wall_seconds_total"] = wall_before + s.wall_seconds;
   sj["threads"] = config.threads;
   sj["envs"] = config.envs;
   sj["seed"] = config.seed;
+  sj["eval_episodes"] = config.eval_episodes;
   write_json_atomic(config.out / "summary.json", sj);
   return s;
 }

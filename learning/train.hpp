@@ -3,9 +3,11 @@
 // runs to a step budget, and writes into the output folder
 //   policy.json      the deterministic policy (learning/policy.hpp format)
 //   checkpoint.json  the learner's full state and the run's configuration (--resume)
-//   progress.csv     one row per log interval (the training curve)
+//   progress.csv     one row per log interval (the training curve; eval_* columns are
+//                    filled on the rows where a deterministic evaluation ran)
 //   summary.json     budget, wall time, steps/s for rollout and training, last returns
 // Results depend only on the configuration and the seed, not on the thread count.
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -17,6 +19,10 @@
 #include <nlohmann/json.hpp>
 
 #include "learning/env.hpp"
+
+namespace fizzy {
+class Model;
+}
 
 namespace fizzy::learning {
 
@@ -33,6 +39,12 @@ struct TrainConfig {
   nlohmann::json options = nlohmann::json::object();  // algorithm option overrides
   std::int64_t log_every = 0;      // steps between progress rows; 0: automatic
   std::int64_t checkpoint_every = 0;  // steps between checkpoints; 0: only at the end
+  // Deterministic evaluation of the current policy on a fixed held-out set of episodes
+  // (pendulum: 200-step episodes; fizzy: goal-task trials through the evaluation
+  // harness): every eval_every steps (0: never) and at the end, eval_episodes each
+  // (0: no evaluation).
+  std::int64_t eval_every = 0;
+  int eval_episodes = 0;
 
   bool IsValid(std::string* why = nullptr) const;
 };
@@ -47,13 +59,17 @@ struct TrainSummary {
   double update_seconds = 0.0;   // gradient updates
   double ep_return_mean = 0.0;   // last 100 training episodes (stochastic policy)
   double success_rate = 0.0;     // last 100 training episodes
+  // Final deterministic evaluation (NaN without --eval-episodes).
+  double eval_return = std::nan("");
+  double eval_success_rate = std::nan("");
+  double eval_median_time = std::nan("");
   // "ppo on pendulum: 200000 steps in 41.2 s (4850 steps/s; rollout 20000 steps/s) ..."
   std::string BriefReport() const;
   nlohmann::json ToJson() const;
 };
 
-// Makes one environment of the named kind; for fizzy the design is loaded once and shared.
-EnvFactory make_env_factory(const std::string& env, const std::string& design);
+// Makes environments of the named kind; fizzy envs share `model`, which must outlive them.
+EnvFactory make_env_factory(const std::string& env, const Model* model);
 
 // Runs the training; progress lines go to `log`. InputError for a bad configuration.
 TrainSummary train(const TrainConfig& config, std::ostream& log);

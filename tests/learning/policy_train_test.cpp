@@ -9,7 +9,11 @@
 #include "common/io.hpp"
 #include "learning/pendulum.hpp"
 #include "learning/pendulum_eval.hpp"
+#include "controllers/evaluation.hpp"
+#include "dynamics/design.hpp"
+#include "learning/fizzy_env.hpp"
 #include "learning/policy.hpp"
+#include "learning/policy_controller.hpp"
 #include "learning/ppo.hpp"
 #include "learning/sac.hpp"
 #include "learning/train.hpp"
@@ -100,7 +104,10 @@ TEST_CASE("Policy save/load round trip gives bit-identical actions", "[learning]
     const Eigen::MatrixXd a = p.actions(obs), b = q->actions(obs);
     CHECK((a - b).cwiseAbs().maxCoeff() == 0.0);  // bit-identical
     CHECK(a.cwiseAbs().maxCoeff() <= 2.0);        // inside the torque bounds
-    CHECK(q->act(obs.col(0)) == a(0, 0));
+    // Single observations too (Eigen's matrix-vector path sums in another order than the
+    // batched product, so compare single with single).
+    CHECK(q->act(obs.col(0)) == p.act(obs.col(0)));
+    CHECK(q->act(obs.col(0)) == Approx(a(0, 0)).epsilon(1e-12));
     CHECK(q->algorithm() == p.algorithm());
   }
   nlohmann::json bad = ppo.policy("pendulum").ToJson();
@@ -158,4 +165,84 @@ TEST_CASE("Training configuration errors are InputErrors", "[learning][train]") 
   c.options = {{"network", {{"kind", "two_branch"}}}};
   CHECK_THROWS_AS(train(c, std::cerr), InputError);  // pendulum has no goal vector
   CHECK_FALSE(std::filesystem::exists(c.out));      // nothing written
+}
+
+TEST_CASE("A Fizzy policy runs in the evaluation harness; a Pendulum policy is refused",
+          "[learning][policy]") {
+  const Model model(preset_design("original"));
+  ThreadPool pool(1);
+  std::vector<std::unique_ptr<Env>> envs;
+  for (int i = 0; i < 2; ++i) envs.push_back(std::make_unique<FizzyEnv>(model));
+  VecEnv env(std::move(envs), 1, pool);
+  PpoOptions o;  // the paper's two-branch network
+  o.n_steps = 8;
+  o.batch_size = 8;
+  o.n_epochs = 1;
+  PpoTrainer t(o, env, 3);
+  t.iterate();
+  const Policy p = t.policy("fizzy");
+  EvaluationOptions eo;
+  eo.threads = 1;
+  const auto trials = random_trials(5, 2);
+  const auto results = run_trials(model, policy_controller_factory(p),
+                                  analytic_simulator(rollout_integrator()), trials, eo);
+  REQUIRE(results.size() == 2);
+  // The harness's return equals the return of the same deterministic policy in FizzyEnv.
+  FizzyEnv direct(model);
+  Eigen::VectorXd obs(kObsDim);
+  GoalTask probe(model, TaskOptions{}, analytic_simulator(rollout_integrator())(model));
+  const TaskStart start = sample_task_start(model, TaskOptions{}, trials[0].seed);
+  Observation ob = probe.reset(start.x0, start.target);
+  double ret = 0.0;
+  for (;;) {
+    const StepResult r = probe.step(p.act(ob));
+    ret += r.reward;
+    ob = r.obs;
+    if (r.done) break;
+  }
+  CHECK(results[0].episode_return == Approx(ret).epsilon(1e-12));
+
+  ThreadPool pool2(1);
+  VecEnv penv(pendulums(2), 1, pool2);
+  PpoTrainer pt(small_ppo(), penv, 1);
+  const Policy pp = pt.policy("pendulum");
+  CHECK_THROWS_AS(policy_controller_factory(pp), InputError);
+}
+
+TEST_CASE("Deterministic evaluations fill the eval columns", "[learning][train]") {
+  const auto dir = temp_dir("eval");
+  TrainConfig c;
+  c.algorithm = "sac";
+  c.env = "pendulum";
+  c.steps = 300;
+  c.out = dir;
+  c.eval_every = 150;
+  c.eval_episodes = 2;
+  c.options = {{"batch_size", 16}, {"learning_starts", 100}, {"network", {{"kind", "mlp"}, {"hidden", {8}}}}};
+  std::ostringstream log;
+  const TrainSummary s = train(c, log);
+  CHECK(std::isfinite(s.eval_return));
+  const std::string csv = read_text_file(dir / "progress.csv");
+  CHECK(csv.find("eval_return") != std::string::npos);
+  CHECK(log.str().find("eval return") != std::string::npos);
+  // Two evaluations (150 and 300 steps), one row each.
+  const auto rows = std::count(csv.begin(), csv.end(), '\n') - 1;
+  CHECK(rows >= 2);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("SAC improves on Pendulum in a short run", "[learning][slow]") {
+  // 4000 steps with a small network: the swing-up is usually found after ~3000 steps
+  // (docs/learning.md); the deterministic return must improve by a wide margin.
+  ThreadPool pool(1);
+  VecEnv env(pendulums(1), 8, pool);
+  SacOptions o = SacOptions::Pendulum();
+  o.network.hidden = {32, 32};
+  SacTrainer t(o, env, 8);
+  const double before = evaluate_pendulum(t.policy("pendulum"), 10, 77).mean_return;
+  while (t.steps() < 4000) t.iterate();
+  const double after = evaluate_pendulum(t.policy("pendulum"), 10, 77).mean_return;
+  INFO("before " << before << " after " << after);
+  CHECK(after > before + 300.0);
+  CHECK(after > -700.0);
 }
