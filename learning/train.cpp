@@ -326,7 +326,8 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
     const double sps = w > 0 ? done / w : 0.0;
     const double rsps = learner->times().rollout_seconds > 0 ? done / learner->times().rollout_seconds : 0.0;
     csv << learner->steps() << "," << wall_before + w << "," << window.total << ","
-        << window.mean_return() << "," << window.mean_length() << "," << window.success_rate()
+        << window.mean_return() << "," << window.mean_length() << ","
+        << csv_number(config.env == "fizzy" ? window.success_rate() : NAN)
         << "," << sps << "," << rsps << "," << csv_number(ev ? ev->mean_return : NAN) << ","
         << csv_number(ev ? ev->success_rate : NAN) << "," << csv_number(ev ? ev->median_time : NAN)
         << "\n";
@@ -390,7 +391,7 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
   s.rollout_seconds = learner->times().rollout_seconds;
   s.update_seconds = learner->times().update_seconds;
   s.ep_return_mean = window.mean_return();
-  s.success_rate = window.success_rate();
+  s.success_rate = config.env == "fizzy" ? window.success_rate() : std::nan("");  // no success notion
   s.eval_return = final_eval.mean_return;
   s.eval_success_rate = final_eval.success_rate;
   s.eval_median_time = final_eval.median_time;

@@ -5,7 +5,8 @@ spanning the runs of one label when several seeds share a label).
 
 Usage:
   /usr/bin/python3 scripts/plot_training.py RUN/progress.csv [...] [--label L ...] -o OUT.png
-  [--title T] [--metric ep_return_mean|success_rate] [--reference Y --reference-label L]
+  [--title T] [--metric ep_return_mean|success_rate|eval_return|eval_success_rate]
+  [--reference Y --reference-label L]
 
 Several CSVs with the same --label are seeds of one configuration: drawn as the mean with
 a min-max band. Matplotlib's Agg backend: no display needed.
@@ -18,6 +19,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker  # noqa: E402
 
 
 def read(path, metric):
@@ -28,7 +30,7 @@ def read(path, metric):
             if v in ("", "nan", "NaN", "-nan"):
                 continue
             steps.append(float(row["steps"]))
-            values.append(float(v) * (100.0 if metric == "success_rate" else 1.0))
+            values.append(float(v) * (100.0 if metric.endswith("success_rate") else 1.0))
     return steps, values
 
 
@@ -48,7 +50,8 @@ def main():
     p.add_argument("--label", action="append", default=[])
     p.add_argument("-o", "--output", required=True)
     p.add_argument("--title", default="")
-    p.add_argument("--metric", default="ep_return_mean", choices=["ep_return_mean", "success_rate"])
+    p.add_argument("--metric", default="ep_return_mean", choices=["ep_return_mean", "success_rate", "eval_return", "eval_success_rate"],
+                   help="training episodes (last-100 window) or deterministic evaluations")
     p.add_argument("--reference", type=float, action="append", default=[])
     p.add_argument("--reference-label", action="append", default=[])
     a = p.parse_args()
@@ -79,8 +82,16 @@ def main():
     for i, y in enumerate(a.reference):
         lab = a.reference_label[i] if i < len(a.reference_label) else None
         ax.axhline(y, color="gray", ls="--", lw=1, label=lab)
+    def steps_label(x, _pos):
+        return f"{x / 1e6:g}M" if abs(x) >= 1e6 else (f"{x / 1e3:g}k" if x else "0")
+
+    ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(steps_label))
     ax.set_xlabel("environment steps")
-    ax.set_ylabel("success rate, %" if a.metric == "success_rate" else "episode return")
+    names = {"ep_return_mean": "episode return (training, last 100)",
+             "success_rate": "success rate, % (training, last 100)",
+             "eval_return": "episode return (deterministic eval)",
+             "eval_success_rate": "success rate, % (deterministic eval)"}
+    ax.set_ylabel(names[a.metric])
     if a.title:
         ax.set_title(a.title)
     ax.grid(alpha=0.3)
