@@ -4,6 +4,7 @@ add_executable(fizzy
   cmd_simulate.cpp
   cmd_evaluate.cpp
   cmd_singularity.cpp
+  cmd_reproduce.cpp
   cmd_optimize.cpp
   cmd_validate.cpp
   cmd_train.cpp
@@ -12,4 +13,4 @@ target_link_libraries(fizzy PRIVATE fizzy_dynamics fizzy_controllers CLI11::CLI1
 target_link_libraries(fizzy PRIVATE fizzy_optimize)
 target_link_libraries(fizzy PRIVATE fizzy_validation)
 target_link_libraries(fizzy PRIVATE fizzy_learning)
-target_compile_definitions(fizzy PRIVATE FIZZY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(fizzy PRIVATE FIZZY_SOURCE_DIR="${PROJECT_SOURCE_DIR}" FIZZY_VERSION="${PROJECT_VERSION}")

@@ -1,5 +1,7 @@
 // fizzy evaluate --controller vmc|FILE --design PRESET|FILE --trials N --seed S
-//                [--threads T] [--json] [--trajectories FILE] [--goals K --goal-radius M]
+//                [--backend analytic|mujoco] [--threads T] [--json] [--trajectories FILE]
+//                [--goals K --goal-radius M]
+// fizzy evaluate --env pendulum --controller FILE --episodes N [--seed S] [--json]
 #include <chrono>
 #include <iostream>
 #include <memory>
@@ -11,6 +13,10 @@
 #include "common/io.hpp"
 #include "controllers/evaluation.hpp"
 #include "controllers/vmc.hpp"
+#include "learning/pendulum_eval.hpp"
+#include "learning/policy.hpp"
+#include "learning/policy_controller.hpp"
+#include "validation/backend.hpp"
 
 namespace fizzy::apps {
 
@@ -34,8 +40,9 @@ void write_trajectories_csv(std::ostream& o, const std::vector<TrialResult>& res
 void add_evaluate_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("evaluate", "Evaluate a controller on the goal-reaching task (Table I row)");
   struct Args {
-    std::string controller = "vmc", design = "original", trajectories;
-    int trials = 500, goals = 0, threads = 0;
+    std::string controller = "vmc", design = "original", trajectories, env = "fizzy",
+                backend = "analytic";
+    int trials = 500, goals = 0, threads = 0, episodes = 100;
     std::uint64_t seed = 0;
     double goal_radius = 2.0;
     bool json = false;
@@ -43,7 +50,14 @@ void add_evaluate_command(CLI::App& app) {
     RolloutArgs rollout;
   };
   auto a = std::make_shared<Args>();
-  cmd->add_option("--controller", a->controller, "vmc, or a trained policy file")->capture_default_str();
+  cmd->add_option("--env", a->env, "fizzy (goal task) or pendulum (Pendulum-v1 check of a learner)")
+      ->capture_default_str()->check(CLI::IsMember({"fizzy", "pendulum"}));
+  cmd->add_option("--controller", a->controller, "vmc, or a trained policy (file or training folder)")
+      ->capture_default_str();
+  cmd->add_option("--episodes", a->episodes, "Pendulum evaluation episodes")
+      ->capture_default_str()->check(CLI::Range(1, 1000000));
+  cmd->add_option("--backend", a->backend, "Simulator: analytic (reduced model) or mujoco (reference)")
+      ->capture_default_str();
   cmd->add_option("--design", a->design, "Preset (original, optimized) or design JSON file")->capture_default_str();
   cmd->add_option("--trials", a->trials, "Number of trials (per goal with --goals)")
       ->capture_default_str()->check(CLI::Range(1, 10000000));
@@ -59,30 +73,49 @@ void add_evaluate_command(CLI::App& app) {
   add_vmc_options(*cmd, a->vmc);
   add_rollout_options(*cmd, a->rollout);
   cmd->callback([a] {
+    if (a->env == "pendulum") {
+      if (a->controller == "vmc") throw InputError("--env pendulum needs --controller FILE (a trained policy)");
+      learning::evaluate_pendulum_command(a->controller, a->episodes, a->seed, a->json, std::cout);
+      return;
+    }
     const Design design = load_design_arg(a->design);
     const Model model(design);
-    if (a->controller != "vmc") {
-      throw InputError("--controller: '" + a->controller + "' is not 'vmc' (learned policies: see fizzy train)");
+    SimulatorOptions so;
+    so.backend = parse_backend(a->backend);
+    so.analytic = a->rollout.options();
+    std::string why;
+    if (!so.IsValid(&why)) throw InputError("--backend: " + why);
+    // The policy is loaded once and shared read-only by every worker's controller.
+    std::unique_ptr<learning::Policy> policy;
+    ControllerFactory controllers;
+    if (a->controller == "vmc") {
+      const VmcOptions vmc = a->vmc.options();
+      controllers = [vmc] { return std::make_unique<VmcController>(vmc); };
+    } else {
+      policy = learning::load_policy(a->controller);
+      if (policy->obs_dim() != kObsDim || policy->act_dim() != 1) {
+        throw InputError("--controller: '" + a->controller + "' is not a Fizzy policy (env " +
+                         policy->env() + ")");
+      }
+      controllers = learning::policy_controller_factory(*policy);
     }
-    const VmcOptions vmc = a->vmc.options();
     EvaluationOptions eo;
     eo.threads = a->threads;
     eo.record_paths = !a->trajectories.empty();
-    const long total = a->goals > 0 ? static_cast<long>(a->goals) * a->trials : a->trials;
-    if (total >= 200) {
-      eo.progress = [](long done, long n) {
-        if (done * 10 / n != (done - 1) * 10 / n || done == n) {
-          std::cerr << "evaluate: " << done << "/" << n << " trials\n";
-        }
-      };
-    }
+    // Progress at most every 2 s (short runs stay quiet).
+    auto last = std::make_shared<std::chrono::steady_clock::time_point>(std::chrono::steady_clock::now());
+    eo.progress = [last](long done, long n) {
+      const auto now = std::chrono::steady_clock::now();
+      if (now - *last > std::chrono::seconds(2)) {
+        *last = now;
+        std::cerr << "evaluate: " << done << "/" << n << " trials\n";
+      }
+    };
     const std::vector<TrialSpec> trials =
         a->goals > 0 ? fixed_goal_trials(a->seed, a->goals, a->trials, a->goal_radius)
                      : random_trials(a->seed, a->trials);
     const auto t0 = std::chrono::steady_clock::now();
-    const auto results = run_trials(
-        model, [vmc] { return std::make_unique<VmcController>(vmc); },
-        analytic_simulator(a->rollout.options()), trials, eo);
+    const auto results = run_trials(model, controllers, simulator_factory(so), trials, eo);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const EvaluationSummary s = summarize(results);
     if (!a->trajectories.empty()) {
@@ -96,7 +129,7 @@ void add_evaluate_command(CLI::App& app) {
       j["controller"] = a->controller;
       j["design"] = design_to_json(design);
       j["seed"] = a->seed;
-      j["backend"] = "analytic";
+      j["backend"] = a->backend;
       std::cout << j.dump(2) << "\n";
     } else {
       std::cout << a->controller << " on " << a->design << ": " << table_row(s)

@@ -9,6 +9,7 @@ namespace fizzy::apps {
 void add_simulate_command(CLI::App& app);
 void add_evaluate_command(CLI::App& app);
 void add_singularity_command(CLI::App& app);
+void add_reproduce_command(CLI::App& app);
 void add_optimize_command(CLI::App& app);
 void add_validate_command(CLI::App& app);
 void add_train_command(CLI::App& app);

@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   fizzy::apps::add_simulate_command(app);
   fizzy::apps::add_evaluate_command(app);
   fizzy::apps::add_singularity_command(app);
+  fizzy::apps::add_reproduce_command(app);
   fizzy::apps::add_optimize_command(app);
   fizzy::apps::add_validate_command(app);
   fizzy::apps::add_train_command(app);
