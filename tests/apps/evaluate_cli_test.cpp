@@ -1,0 +1,111 @@
+// `fizzy evaluate`, `fizzy singularity` and `fizzy reproduce` through the real binary.
+#include <catch2/catch.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include "tests/cli_runner.hpp"
+
+using fizzy::test::CliScratch;
+namespace fs = std::filesystem;
+
+namespace {
+int lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
+}  // namespace
+
+TEST_CASE("evaluate: JSON row, byte-identical for any thread count", "[cli]") {
+  CliScratch s("eval");
+  const auto one = s.fizzy("evaluate --controller vmc --design original --trials 40 --seed 5 --threads 1 --json");
+  const auto two = s.fizzy("evaluate --controller vmc --design original --trials 40 --seed 5 --threads 2 --json");
+  REQUIRE(one.status == 0);
+  REQUIRE(two.status == 0);
+  CHECK(one.out == two.out);
+  const auto j = nlohmann::json::parse(one.out);
+  for (const char* k : {"success_rate", "median_time_s", "p05_time_s", "p95_time_s", "trials"}) {
+    CHECK(j.contains(k));
+  }
+  CHECK(j["trials"] == 40);
+  CHECK(j["success_rate"].get<double>() >= 0.0);
+  CHECK(j["success_rate"].get<double>() <= 1.0);
+}
+
+TEST_CASE("evaluate: trajectories CSV for the figure scripts", "[cli]") {
+  CliScratch s("evaltraj");
+  const auto r = s.fizzy("evaluate --goals 2 --trials 3 --seed 1 --trajectories '" +
+                         s.path("t.csv").string() + "'");
+  REQUIRE(r.status == 0);
+  const std::string csv = fizzy::test::slurp(s.path("t.csv"));
+  CHECK(csv.rfind("trial,goal,success,target_x,target_y,tick,t,x,y\n", 0) == 0);
+  CHECK(csv.find("\n5,1,") != std::string::npos);  // 2 goals x 3 trials: last trial 5, goal 1
+}
+
+TEST_CASE("evaluate and reproduce: bad input is one line on stderr, exit 2, nothing written", "[cli]") {
+  CliScratch s("evalbad");
+  struct Bad {
+    const char* args;
+    const char* says;
+  };
+  const Bad bad[] = {
+      {"evaluate --trials 0", "--trials"},
+      {"evaluate --design nowhere.json", "nowhere.json"},
+      {"evaluate --backend bogus", "bogus"},
+      {"evaluate --vmc-eps 1.5", "epsilon"},
+      {"evaluate --controller missing_policy.json", "missing_policy.json"},
+      {"evaluate --env pendulum", "--controller"},
+      {"singularity --trials 5", "--out"},
+      {"reproduce --budget huge --out OUT", "huge"},
+      {"reproduce --skip-validation --validation-trials 20 --out OUT", "conflicts"},
+  };
+  for (const Bad& b : bad) {
+    std::string args = b.args;
+    if (const auto p = args.find("OUT"); p != std::string::npos) args.replace(p, 3, s.path("rep").string());
+    // evaluate is asked for a trajectories file too: it must not appear.
+    if (args.rfind("evaluate", 0) == 0) args += " --trajectories '" + s.path("t.csv").string() + "'";
+    const auto r2 = s.fizzy(args);
+    INFO(b.args << " -> " << r2.err);
+    CHECK(r2.status == 2);
+    CHECK(lines(r2.err) == 1);
+    CHECK(r2.err.find(b.says) != std::string::npos);
+    CHECK(r2.out.empty());
+    CHECK_FALSE(fs::exists(s.path("t.csv")));
+    CHECK_FALSE(fs::exists(s.path("rep")));
+  }
+}
+
+TEST_CASE("reproduce: tiny pipeline end to end, cached rerun, report matches its JSON", "[cli][slow]") {
+  CliScratch s("reproduce");
+  const std::string out = s.path("rep").string();
+  const std::string sizes = " --eval-trials 20 --population 6 --generations 2 --design-trials 2"
+                            " --ppo-steps 2000 --sac-steps 300 --validation-trials 10 --seed 3";
+  const auto r = s.fizzy("reproduce --budget quick --out '" + out + "'" + sizes);
+  INFO(r.err);
+  REQUIRE(r.status == 0);
+  const auto report = nlohmann::json::parse(fizzy::test::slurp(fs::path(out) / "report.json"));
+  const std::string md = fizzy::test::slurp(fs::path(out) / "REPORT.md");
+  for (const char* f : {"fig2.png", "fig3.png", "fig4.png", "fig5.png"}) {
+    CHECK(fs::exists(fs::path(out) / "figures" / f));
+  }
+  // Every Table I number in REPORT.md is the one in report.json, which is the stage's own.
+  for (const char* body : {"original", "found"}) {
+    for (const char* ctrl : {"ppo", "sac", "vmc"}) {
+      const auto& row = report["table1"][body][ctrl];
+      const auto stage = nlohmann::json::parse(fizzy::test::slurp(
+          fs::path(out) / "stages" / (std::string("eval_") + ctrl + "_" + body) / "result.json"));
+      CHECK(row == stage);
+      char cell[64];
+      std::snprintf(cell, sizeof cell, "%.1f%% | %.2f [%.2f, %.2f]", 100 * row["success_rate"].get<double>(),
+                    row["median_time_s"].get<double>(), row["p05_time_s"].get<double>(),
+                    row["p95_time_s"].get<double>());
+      CHECK(md.find(cell) != std::string::npos);
+    }
+  }
+  // Second run: every stage cached. A changed evaluation size reruns only evaluations.
+  const auto again = s.fizzy("reproduce --budget quick --out '" + out + "'" + sizes);
+  REQUIRE(again.status == 0);
+  CHECK(again.err.find("running") == std::string::npos);
+  const auto changed = s.fizzy("reproduce --budget quick --out '" + out + "'" +
+                               std::string(sizes).replace(sizes.find("20"), 2, "30"));
+  REQUIRE(changed.status == 0);
+  CHECK(changed.err.find("optimize cached") != std::string::npos);
+  CHECK(changed.err.find("train_ppo_original cached") != std::string::npos);
+  CHECK(changed.err.find("eval_vmc_original running") != std::string::npos);
+}
