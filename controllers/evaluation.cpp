@@ -25,6 +25,12 @@ IntegratorOptions rollout_integrator() {
   return o;
 }
 
+IntegratorOptions proxy_integrator() {
+  IntegratorOptions o = rollout_integrator();
+  o.monitor_contact = false;
+  return o;
+}
+
 std::vector<TrialSpec> random_trials(std::uint64_t seed, int n) {
   std::vector<TrialSpec> t(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) t[i].seed = derive_seed(seed, static_cast<std::uint64_t>(i));

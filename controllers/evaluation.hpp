@@ -24,6 +24,8 @@ SimulatorFactory analytic_simulator(const IntegratorOptions& options);
 // The integrator used for bulk rollouts (evaluation, design search, training): RK4 at a
 // step chosen by the accuracy sweep in docs/vmc.md.
 IntegratorOptions rollout_integrator();
+// The same without the contact monitor: the design-search proxy scores time to target only.
+IntegratorOptions proxy_integrator();
 
 // One trial: the seed draws the random start (and the target unless one is fixed).
 struct TrialSpec {
@@ -94,7 +96,7 @@ struct ProxyOptions {
   int n_trials = 20;
   VmcOptions vmc;
   TaskOptions task;
-  IntegratorOptions integrator = rollout_integrator();
+  IntegratorOptions integrator = proxy_integrator();
   bool IsValid(std::string* why = nullptr) const;
 };
 // Scores every design on the same trial set (common random numbers) drawn from
