@@ -13,5 +13,6 @@ void add_reproduce_command(CLI::App& app);
 void add_optimize_command(CLI::App& app);
 void add_validate_command(CLI::App& app);
 void add_train_command(CLI::App& app);
+void add_bench_command(CLI::App& app);
 
 }  // namespace fizzy::apps

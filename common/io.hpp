@@ -48,13 +48,16 @@ inline std::string read_text_file(const std::filesystem::path& path) {
   return ss.str();
 }
 
-// Parses a JSON file; a syntax error becomes an InputError naming the file.
+// Parses a JSON file; a syntax error, or a number too large for a double (1e999, the
+// only way JSON text can spell a non-finite number), becomes an InputError naming the file.
 inline nlohmann::json read_json_file(const std::filesystem::path& path) {
   const std::string text = read_text_file(path);
   try {
     return nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     throw InputError("'" + path.string() + "' is not valid JSON: " + e.what());
+  } catch (const nlohmann::json::out_of_range& e) {
+    throw InputError("'" + path.string() + "' holds a non-finite number: " + e.what());
   }
 }
 

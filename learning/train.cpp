@@ -319,6 +319,7 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
                                ? (learner->steps() / config.eval_every + 1) * config.eval_every
                                : -1;
   EvalResult last_eval;
+  std::int64_t last_eval_steps = -1;
   bool logged_last = false;
   auto log_row = [&](const EvalResult* ev) {
     const double w = wall();
@@ -353,6 +354,7 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
     const bool eval_now = next_eval > 0 && learner->steps() >= next_eval;
     if (eval_now) {
       last_eval = evaluate_policy(learner->policy(config.env), config, model.get());
+      last_eval_steps = learner->steps();
       while (next_eval <= learner->steps()) next_eval += config.eval_every;
     }
     if (learner->steps() >= next_log || eval_now) {
@@ -366,7 +368,9 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
     }
   }
   EvalResult final_eval;
-  if (config.eval_episodes > 0) {
+  if (config.eval_episodes > 0 && last_eval_steps == learner->steps()) {
+    final_eval = last_eval;  // the loop's last row already holds this evaluation
+  } else if (config.eval_episodes > 0) {
     final_eval = evaluate_policy(learner->policy(config.env), config, model.get());
     if (logged_last) {
       // Replace the last row's empty eval columns rather than repeating the row.

@@ -21,7 +21,10 @@ set(FIZZY_EXE $<TARGET_FILE:fizzy>)
 
 fizzy_test(dynamics_tests
   SOURCES dynamics/design_test.cpp dynamics/rolling_ball_test.cpp dynamics/integrator_test.cpp
+          dynamics/simulation_case_test.cpp dynamics/cli_test.cpp
   LIBS fizzy_dynamics)
+target_compile_definitions(dynamics_tests PRIVATE FIZZY_EXE="${FIZZY_EXE}")
+add_dependencies(dynamics_tests fizzy)
 
 fizzy_test(validation_tests
   SOURCES validation/mujoco_ball_test.cpp
