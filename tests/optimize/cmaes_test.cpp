@@ -119,6 +119,9 @@ TEST_CASE("CMA-ES keeps candidates in the box: resample, then clip", "[cmaes]") 
 TEST_CASE("CMA-ES checkpoint round trip continues bit for bit", "[cmaes]") {
   CmaesOptions o;
   o.seed = 11;
+  // Decompose every 3rd generation so the checkpoint below falls between two decompositions
+  // and the stale B, D must round-trip too (the default schedule is 1 at this size).
+  o.eigen_interval = 3;
   const Eigen::VectorXd x0 = Eigen::VectorXd::Constant(6, 0.5);
   auto step = [](Cmaes& es) {
     const auto xs = es.ask();
@@ -130,7 +133,7 @@ TEST_CASE("CMA-ES checkpoint round trip continues bit for bit", "[cmaes]") {
   for (int g = 0; g < 40; ++g) step(straight);
 
   Cmaes first(x0, o);
-  for (int g = 0; g < 17; ++g) step(first);  // 17: between two lazy eigendecompositions
+  for (int g = 0; g < 17; ++g) step(first);  // last decomposition at 15
   Cmaes resumed = Cmaes::from_json(nlohmann::json::parse(first.to_json().dump()));
   for (int g = 17; g < 40; ++g) step(resumed);
   // Exact equality on purpose: a checkpoint must reproduce the run to the last bit.
