@@ -10,6 +10,7 @@
 #include "apps/commands.hpp"
 #include "bench/bench_section.hpp"
 #include "bench/dynamics_bench.hpp"
+#include "bench/mujoco_bench.hpp"
 #include "common/error.hpp"
 
 namespace fizzy::apps {
@@ -22,6 +23,7 @@ struct Section {
 const std::vector<Section>& sections() {
   static const std::vector<Section> kSections = {
       {"dynamics", bench::dynamics_section},
+      {"mujoco", bench::mujoco_section},
   };
   return kSections;
 }

@@ -1,4 +1,5 @@
-// fizzy simulate --case FILE [--rtol X] [--atol Y] [--method adams|bdf|rk4] [--output FILE]
+// fizzy simulate --case FILE [--backend analytic|mujoco] [--rtol X] [--atol Y]
+//                [--method adams|bdf|rk4] [--output FILE]
 #include <iostream>
 #include <string>
 
@@ -6,13 +7,15 @@
 #include "common/error.hpp"
 #include "common/io.hpp"
 #include "dynamics/simulation_case.hpp"
+#include "validation/backend.hpp"
+#include "validation/mujoco_ball.hpp"
 
 namespace fizzy::apps {
 
 void add_simulate_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("simulate", "Simulate one case (JSON) and write a CSV trajectory");
   struct Args {
-    std::string case_file, output, method = "adams";
+    std::string case_file, output, method = "adams", backend = "analytic";
     IntegratorOptions opts;
   };
   auto args = std::make_shared<Args>();
@@ -26,13 +29,25 @@ void add_simulate_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--step", args->opts.rk4_step, "RK4 step, s")->capture_default_str();
   cmd->add_option("--output", args->output, "CSV file (default: standard output)");
+  cmd->add_option("--backend", args->backend,
+                  "Simulator: analytic (reduced model, the options above) or mujoco (reference, "
+                  "docs/validation.md defaults)")
+      ->capture_default_str();
   cmd->callback([args] {
     IntegratorOptions opts = args->opts;
     opts.method = parse_integration_method(args->method);
     std::string why;
     if (!opts.IsValid(&why)) throw InputError("--rtol/--atol/--step: " + why);
+    const Backend backend = parse_backend(args->backend);
     const SimulationCase c = simulation_case_from_json(read_json_file(args->case_file));
-    const SimulationResult r = run_simulation(c, opts);
+    SimulationResult r;
+    if (backend == Backend::kMujoco) {
+      const Model model(c.design);
+      MujocoBall ball(model, MujocoOptions{});
+      r = run_simulation_on(ball, c);
+    } else {
+      r = run_simulation(c, opts);
+    }
     if (args->output.empty()) {
       write_simulation_csv(std::cout, r);
     } else {

@@ -27,7 +27,7 @@ target_compile_definitions(dynamics_tests PRIVATE FIZZY_EXE="${FIZZY_EXE}")
 add_dependencies(dynamics_tests fizzy)
 
 fizzy_test(validation_tests
-  SOURCES validation/mujoco_ball_test.cpp
+  SOURCES validation/mujoco_ball_test.cpp validation/backend_test.cpp
   LIBS fizzy_validation)
 
 fizzy_test(controllers_tests

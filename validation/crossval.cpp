@@ -99,6 +99,9 @@ std::vector<ValidationCase> flagged_cases(const Design& design, std::uint64_t se
 
   // SPEC §2: the ideal source at full command spins the block up until it lifts the ball.
   c.name = "liftoff_ideal";
+  // Kept short: phidot grows without bound, and past ~1.2 s MuJoCo's 2 ms RK4 step is
+  // unstable (phidot h > 2 rad per step).
+  c.duration = std::min(duration, 1.0);
   c.design = design;
   c.design.no_load_speed.reset();
   c.x0 = upright_rest();
@@ -108,6 +111,7 @@ std::vector<ValidationCase> flagged_cases(const Design& design, std::uint64_t se
   // Full-range random 10 Hz commands: each reversal demands more than mu N of friction
   // and briefly a negative normal force.
   c.name = "random10hz_full";
+  c.duration = duration;
   c.design = design;
   c.x0 = tilted_rolling_start();
   c.command = random_schedule(seed, duration, c.tick, 1.0);

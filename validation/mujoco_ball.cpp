@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include <mujoco/mujoco.h>
@@ -144,6 +145,8 @@ void MujocoBall::record_contact(double t) {
     touching = true;
   }
   const double mu = model_.design().mu;
+  normal_ = touching ? N : 0.0;
+  friction_ratio_ = touching && N > 0.0 ? Ft / (mu * N) : std::numeric_limits<double>::infinity();
   events_.min_normal = std::min(events_.min_normal, touching ? N : 0.0);
   if (touching && N > 0.0) {
     events_.max_friction_ratio = std::max(events_.max_friction_ratio, Ft / (mu * N));
@@ -168,7 +171,15 @@ void MujocoBall::step(double h) {
   const bool shortened = h < m_->opt.timestep;
   const double dt = m_->opt.timestep;
   if (shortened) m_->opt.timestep = h;
+  // MuJoCo resets the data silently (with a printed warning) when an acceleration blows
+  // up; a reset ball would be a wrong result, so it becomes an error here.
+  const int bad_before = d_->warning[mjWARN_BADQACC].number;
   mj_step(m_, d_);
+  if (d_->warning[mjWARN_BADQACC].number != bad_before) {
+    if (shortened) m_->opt.timestep = dt;
+    throw std::runtime_error("MuJoCo became unstable (bad acceleration) at t = " +
+                             std::to_string(t0) + " s; reduce the timestep");
+  }
   if (shortened) m_->opt.timestep = dt;
   t_int_ = t0 + h;
   ++stats_.steps;

@@ -68,6 +68,10 @@ class MujocoBall final : public BallSimulator {
   Vec3 centre_velocity() const;     // v_WO, m/s
   double slip_speed() const;        // current contact-point slip speed, m/s
   double equilibrium_depth() const { return depth_; }  // sink found at the last reset, m
+  // Floor force at the start of the last step: normal N (0 without contact) and
+  // |F_t| / (mu N) (<= 1 inside MuJoCo's friction cone; +inf without contact).
+  double normal_force() const { return normal_; }
+  double friction_ratio() const { return friction_ratio_; }
   // MuJoCo's own energy (kinetic + gravity potential, floor z = 0) of the current data.
   double energy() const;
   const mjModel_* mj_model() const { return m_; }
@@ -84,7 +88,7 @@ class MujocoBall final : public BallSimulator {
   StateVector x_ = StateVector::Zero();
   double t_ = 0.0;        // reported time (interpolated after a stop)
   double t_int_ = 0.0;    // time of the MuJoCo data
-  double u_ = 0.0, t_hold_ = 0.0, depth_ = 0.0;
+  double u_ = 0.0, t_hold_ = 0.0, depth_ = 0.0, normal_ = 0.0, friction_ratio_ = 0.0;
   ContactEvents events_;
   MujocoContactStats stats_;
 };

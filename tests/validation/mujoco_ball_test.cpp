@@ -157,10 +157,11 @@ TEST_CASE("ideal torque source at full command: analytic flags lift-off, MuJoCo 
   MujocoBall mj(model, MujocoOptions{});
   ref.reset(x0);
   mj.reset(x0);
-  ref.set_control(1.0, 3.0);
-  mj.set_control(1.0, 3.0);
-  ref.advance(3.0);
-  mj.advance(3.0);
+  // 1 s: the block's rate grows without bound; MuJoCo's 2 ms step stays stable to ~1.2 s.
+  ref.set_control(1.0, 1.0);
+  mj.set_control(1.0, 1.0);
+  ref.advance(1.0);
+  mj.advance(1.0);
   CHECK(ref.contact_events().lift_off);
   CHECK(mj.contact_events().lift_off);
   CHECK(mj.contact_stats().max_hop > kHopMin);
