@@ -112,6 +112,9 @@ void MujocoBall::set_control(double u, double t_hold) {
   u_ = u;
   t_hold_ = t_hold;
   d_->ctrl[0] = std::clamp(u, -1.0, 1.0);
+  // Refresh the contact force for the new command (a sample at this instant reports it).
+  mj_forward(m_, d_);
+  record_contact(t_int_);
 }
 
 double MujocoBall::height() const { return d_->qpos[2]; }
