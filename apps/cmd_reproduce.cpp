@@ -57,7 +57,7 @@ Budget budget_preset(const std::string& name) {
     b.generations = 15;
     b.design_trials = 10;
     b.ppo_steps = 150'000;
-    b.sac_steps = 3'000;
+    b.sac_steps = 2'000;
     b.fig5_per_goal = 20;
     b.validation_trials = 50;
     return b;
