@@ -15,7 +15,7 @@ inline nlohmann::json valid_case_json() {
     "design": {"preset": "original", "m_b": 0.2},
     "state": {"position": [0.0, 0.0], "quaternion": [1.0, 0.0, 0.0, 0.0],
               "motor_angle": 0.0, "angular_velocity": [0.0, 2.0, 0.0], "motor_rate": 0.0},
-    "torque_profile": [[0.0, 0.5], [0.5, -0.5]],
+    "torque_profile": [[0.0, 0.1], [0.5, -0.1]],
     "duration": 1.0,
     "dt_out": 0.25
   })");

@@ -124,7 +124,7 @@ TEST_CASE("fizzy simulate rejects every bad case: exit 2, one line naming the fi
   check_bad("{ not json", "not valid JSON");
   // Bad flags.
   check_bad(valid_case_json().dump(), "rtol", " --rtol 0");
-  check_bad(valid_case_json().dump(), "--method", " --method euler");
+  check_bad(valid_case_json().dump(), "integration method", " --method euler");
   check_bad(valid_case_json().dump(), "rk4_step", " --method rk4 --step 1");
   fs::remove(csv);
   const Run missing = s.fizzy("simulate --case '" + s.path("nope.json").string() + "'");

@@ -77,7 +77,7 @@ TEST_CASE("rows at every multiple of dt_out, and the same numbers as a hand-driv
   sim.advance(0.62);
   sim.set_control(0.25, 1.0);
   sim.advance(1.0);
-  CHECK((r.rows.back().x - sim.state()).norm() < 1e-9);
+  CHECK((r.rows.back().x - sim.state()).norm() < 1e-8);  // both at rtol 1e-10
   // Energy and contact columns are those of the row's state.
   for (const SampleRow& row : r.rows) {
     CHECK(row.energy == Approx(energy(m, row.x)).epsilon(kRoundoffRel));
