@@ -51,15 +51,16 @@ Budget budget_preset(const std::string& name) {
   Budget b;
   if (name == "paper") return b;
   if (name == "quick") {
-    // Sized for <= 15 minutes on a 2-core machine (README): the learned rows are then
-    // far from converged, which REPORT.md says.
-    b.population = 40;
-    b.generations = 15;
-    b.design_trials = 10;
-    b.ppo_steps = 150'000;
-    b.sac_steps = 2'000;
+    // Sized for about 10 minutes on an idle 2-core machine (README; measured: PPO ~4,000
+    // steps/s, SAC ~170 steps/s on Fizzy): PPO gets 16 % of the paper's 5M steps, SAC far
+    // less, which REPORT.md says.
+    b.population = 100;
+    b.generations = 20;
+    b.design_trials = 20;
+    b.ppo_steps = 800'000;
+    b.sac_steps = 8'000;
     b.fig5_per_goal = 20;
-    b.validation_trials = 50;
+    b.validation_trials = 100;
     return b;
   }
   throw InputError("--budget: '" + name + "' (allowed: quick, paper)");
@@ -83,7 +84,7 @@ struct Stage {
   std::vector<std::string> deps;      // stages whose results it reads
   bool resumable = false;             // optimize / train: rerun with --resume DIR
   bool json_stdout = false;           // stdout is the stage's JSON result
-  double weight = 1.0;                // rough relative cost, for the time-left estimate
+  double weight = 1.0;                // expected seconds on an idle 2-core machine (time left)
 };
 
 class Pipeline {
@@ -252,7 +253,7 @@ void add_reproduce_command(CLI::App& app) {
         s.deps.push_back("train_" + ctrl + "_" + body);
       }
       s.json_stdout = true;
-      s.weight = ctrl == "vmc" ? 0.2 : 1.0;
+      s.weight = ctrl == "vmc" ? 0.3 : 1.0;
       return s;
     };
     auto figure_stage = [&](const std::string& fig, const std::string& ctrl, const std::string& body,
@@ -260,7 +261,7 @@ void add_reproduce_command(CLI::App& app) {
       Stage s = eval_stage(ctrl, body, per_goal);
       s.name = fig + "_" + ctrl + "_" + body;
       s.args.insert(s.args.end(), {"--goals", std::to_string(goals), "--trajectories", "{dir}/trajectories.csv"});
-      s.weight = 0.2;
+      s.weight = 0.3;
       return s;
     };
 
@@ -273,7 +274,7 @@ void add_reproduce_command(CLI::App& app) {
                 "--seed", seed, "--threads", threads, "--out", "{dir}", "--json"};
       s.resumable = true;
       s.json_stdout = true;
-      s.weight = 1e-5 * b.population * b.generations * b.design_trials;
+      s.weight = 4e-4 * b.population * b.generations * b.design_trials;
       p.add(s);
     }
     const std::vector<std::pair<std::string, long>> learners = {{"ppo", b.ppo_steps}, {"sac", b.sac_steps}};
@@ -286,7 +287,7 @@ void add_reproduce_command(CLI::App& app) {
                   "--checkpoint-every", std::to_string(std::max(1000L, steps / 10)), "--out", "{dir}"};
         s.deps = design_deps(body);
         s.resumable = true;
-        s.weight = algo == "ppo" ? steps / 1000.0 : steps / 30.0;  // measured steps/s on 2 cores
+        s.weight = algo == "ppo" ? steps / 4000.0 : steps / 170.0;  // measured steps/s, 2 cores
         p.add(s);
       }
     }
@@ -308,7 +309,7 @@ void add_reproduce_command(CLI::App& app) {
       s.args = {"validate", "stats", "--trials", std::to_string(b.validation_trials), "--seed", seed,
                 "--threads", threads, "--out", "{dir}", "--json"};
       s.json_stdout = true;
-      s.weight = 0.01 * b.validation_trials;
+      s.weight = 0.13 * b.validation_trials;
       p.add(s);
     }
 
@@ -407,8 +408,20 @@ void add_reproduce_command(CLI::App& app) {
     if (b.validation_trials > 0) {
       const json v = p.result("validation");
       report["validation"] = v;
-      md << "## Validation: analytic model vs MuJoCo (VMC, " << b.validation_trials << " trials per design)\n\n"
-         << "```json\n" << v.dump(2) << "\n```\n\n";
+      md << "## Validation: analytic model vs MuJoCo (VMC, " << b.validation_trials
+         << " paired trials per design)\n\n"
+         << "| design | backend | success [95% CI] | median time / s [95% CI] | contact flags |\n"
+         << "|---|---|---|---|---|\n";
+      for (const auto& [design, by_backend] : v.at("designs").items()) {
+        for (const char* backend : {"analytic", "mujoco"}) {
+          const json& r = by_backend.at(backend);
+          md << "| " << design << " | " << backend << " | " << pct(r.at("success_rate")) << " ["
+             << pct(r.at("success_ci95")[0]) << ", " << pct(r.at("success_ci95")[1]) << "] | "
+             << num(r.at("median_time_s")) << " [" << num(r.at("median_time_ci95")[0]) << ", "
+             << num(r.at("median_time_ci95")[1]) << "] | " << pct(r.value("contact_flag_rate", 0.0)) << " |\n";
+        }
+      }
+      md << "\nPaired comparison and every setting: `report.json` (`validation`).\n\n";
     }
     md << "## Time per stage (this machine)\n\n| stage | seconds |\n|---|---|\n";
     double total = 0.0;
