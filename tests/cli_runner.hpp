@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -20,6 +21,10 @@ struct CliRun {
   int status = -1;
   std::string out, err;
 };
+
+inline int count_lines(const std::string& s) {
+  return static_cast<int>(std::count(s.begin(), s.end(), '\n'));
+}
 
 inline std::string slurp(const std::filesystem::path& p) {
   std::ifstream in(p);
@@ -38,6 +43,10 @@ class CliScratch {
   }
   ~CliScratch() { std::filesystem::remove_all(dir_); }
   std::filesystem::path path(const std::string& name) const { return dir_ / name; }
+  std::filesystem::path write(const std::string& name, const std::string& text) const {
+    std::ofstream(path(name)) << text;
+    return path(name);
+  }
   CliRun fizzy(const std::string& args) const {
     const std::string cmd = std::string("'") + FIZZY_EXE + "' " + args + " >'" +
                             path("stdout").string() + "' 2>'" + path("stderr").string() + "'";

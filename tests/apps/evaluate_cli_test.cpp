@@ -8,9 +8,6 @@
 using fizzy::test::CliScratch;
 namespace fs = std::filesystem;
 
-namespace {
-int lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
-}  // namespace
 
 TEST_CASE("evaluate: JSON row, byte-identical for any thread count", "[cli]") {
   CliScratch s("eval");
@@ -63,7 +60,7 @@ TEST_CASE("evaluate and reproduce: bad input is one line on stderr, exit 2, noth
     const auto r2 = s.fizzy(args);
     INFO(b.args << " -> " << r2.err);
     CHECK(r2.status == 2);
-    CHECK(lines(r2.err) == 1);
+    CHECK(fizzy::test::count_lines(r2.err) == 1);
     CHECK(r2.err.find(b.says) != std::string::npos);
     CHECK(r2.out.empty());
     CHECK_FALSE(fs::exists(s.path("t.csv")));

@@ -2,68 +2,21 @@
 // one line on stderr naming the field, and no CSV written on bad input.
 #include <catch2/catch.hpp>
 
-#include <sys/wait.h>
-#include <unistd.h>
-
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
 
+#include "tests/cli_runner.hpp"
 #include "tests/dynamics/bad_cases.hpp"
-
-#ifndef FIZZY_EXE
-#error "FIZZY_EXE (path of the fizzy binary) must be defined by the build"
-#endif
 
 namespace fs = std::filesystem;
 using namespace fizzy::test;
 
 namespace {
-
-struct Run {
-  int status = -1;
-  std::string out, err;
+using Run = CliRun;
+// Scratch folder and runner shared by every CLI test (tests/cli_runner.hpp).
+struct Scratch : CliScratch {
+  Scratch() : CliScratch("cli_test") {}
 };
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-int count_lines(const std::string& s) {
-  return static_cast<int>(std::count(s.begin(), s.end(), '\n'));
-}
-
-class Scratch {
- public:
-  Scratch() : dir_(fs::temp_directory_path() / ("fizzy_cli_test_" + std::to_string(::getpid()))) {
-    fs::create_directories(dir_);
-  }
-  ~Scratch() { fs::remove_all(dir_); }
-  fs::path path(const std::string& name) const { return dir_ / name; }
-  fs::path write(const std::string& name, const std::string& text) const {
-    std::ofstream(path(name)) << text;
-    return path(name);
-  }
-  Run fizzy(const std::string& args) const {
-    const std::string cmd = std::string("'") + FIZZY_EXE + "' " + args + " >'" +
-                            path("stdout").string() + "' 2>'" + path("stderr").string() + "'";
-    const int raw = std::system(cmd.c_str());
-    Run r;
-    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-    r.out = slurp(path("stdout"));
-    r.err = slurp(path("stderr"));
-    return r;
-  }
-
- private:
-  fs::path dir_;
-};
-
 }  // namespace
 
 TEST_CASE("fizzy simulate writes the SPEC CSV", "[cli]") {
