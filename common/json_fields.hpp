@@ -56,6 +56,19 @@ inline double number(const json& j, const std::string& where, const char* key) {
   return as_number(j.at(key), join(where, key));
 }
 
+// Overwrite x with j[key] when present (options structs read from JSON over defaults).
+inline void optional_into(const json& j, const std::string& where, const char* key, double& x) {
+  if (j.contains(key)) x = number(j, where, key);
+}
+inline void optional_into(const json& j, const std::string& where, const char* key, int& x) {
+  if (j.contains(key)) x = static_cast<int>(number(j, where, key));
+}
+inline void optional_into(const json& j, const std::string& where, const char* key, bool& x) {
+  if (!j.contains(key)) return;
+  if (!j.at(key).is_boolean()) throw InputError("'" + join(where, key) + "' must be true or false");
+  x = j.at(key).get<bool>();
+}
+
 inline std::vector<double> number_array(const json& j, const std::string& where,
                                         const char* key, std::size_t n) {
   const std::string name = join(where, key);

@@ -84,32 +84,21 @@ PpoOptions PpoOptions::FromJson(const nlohmann::json& j, PpoOptions o) {
                     "clip_range", "ent_coef", "vf_coef", "max_grad_norm", "log_std_init",
                     "adam_epsilon", "normalize_advantage", "normalize_obs", "normalize_reward",
                     "network"});
-  auto num = [&](const char* k, double& x) {
-    if (j.contains(k)) x = number(j, w, k);
-  };
-  auto integer = [&](const char* k, int& x) {
-    if (j.contains(k)) x = static_cast<int>(number(j, w, k));
-  };
-  auto flag = [&](const char* k, bool& x) {
-    if (!j.contains(k)) return;
-    if (!j.at(k).is_boolean()) throw InputError("'" + join(w, k) + "' must be true or false");
-    x = j.at(k).get<bool>();
-  };
-  integer("n_steps", o.n_steps);
-  integer("batch_size", o.batch_size);
-  integer("n_epochs", o.n_epochs);
-  num("learning_rate", o.learning_rate);
-  num("gamma", o.gamma);
-  num("gae_lambda", o.gae_lambda);
-  num("clip_range", o.clip_range);
-  num("ent_coef", o.ent_coef);
-  num("vf_coef", o.vf_coef);
-  num("max_grad_norm", o.max_grad_norm);
-  num("log_std_init", o.log_std_init);
-  num("adam_epsilon", o.adam_epsilon);
-  flag("normalize_advantage", o.normalize_advantage);
-  flag("normalize_obs", o.normalize_obs);
-  flag("normalize_reward", o.normalize_reward);
+  optional_into(j, w, "n_steps", o.n_steps);
+  optional_into(j, w, "batch_size", o.batch_size);
+  optional_into(j, w, "n_epochs", o.n_epochs);
+  optional_into(j, w, "learning_rate", o.learning_rate);
+  optional_into(j, w, "gamma", o.gamma);
+  optional_into(j, w, "gae_lambda", o.gae_lambda);
+  optional_into(j, w, "clip_range", o.clip_range);
+  optional_into(j, w, "ent_coef", o.ent_coef);
+  optional_into(j, w, "vf_coef", o.vf_coef);
+  optional_into(j, w, "max_grad_norm", o.max_grad_norm);
+  optional_into(j, w, "log_std_init", o.log_std_init);
+  optional_into(j, w, "adam_epsilon", o.adam_epsilon);
+  optional_into(j, w, "normalize_advantage", o.normalize_advantage);
+  optional_into(j, w, "normalize_obs", o.normalize_obs);
+  optional_into(j, w, "normalize_reward", o.normalize_reward);
   if (j.contains("network")) o.network = ArchitectureOptions::FromJson(j.at("network"), "ppo.network");
   std::string why;
   if (!o.IsValid(&why)) throw InputError("ppo options: " + why);

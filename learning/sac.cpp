@@ -80,32 +80,21 @@ SacOptions SacOptions::FromJson(const nlohmann::json& j, SacOptions o) {
   check_keys(j, w, {"learning_rate", "buffer_size", "batch_size", "tau", "gamma", "learning_starts",
                     "gradient_steps", "init_entropy_coef", "auto_entropy", "target_entropy",
                     "normalize_obs", "normalize_reward", "network"});
-  auto num = [&](const char* k, double& x) {
-    if (j.contains(k)) x = number(j, w, k);
-  };
-  auto integer = [&](const char* k, int& x) {
-    if (j.contains(k)) x = static_cast<int>(number(j, w, k));
-  };
-  auto flag = [&](const char* k, bool& x) {
-    if (!j.contains(k)) return;
-    if (!j.at(k).is_boolean()) throw InputError("'" + join(w, k) + "' must be true or false");
-    x = j.at(k).get<bool>();
-  };
-  num("learning_rate", o.learning_rate);
-  integer("buffer_size", o.buffer_size);
-  integer("batch_size", o.batch_size);
-  num("tau", o.tau);
-  num("gamma", o.gamma);
-  integer("learning_starts", o.learning_starts);
-  integer("gradient_steps", o.gradient_steps);
-  num("init_entropy_coef", o.init_entropy_coef);
-  flag("auto_entropy", o.auto_entropy);
+  optional_into(j, w, "learning_rate", o.learning_rate);
+  optional_into(j, w, "buffer_size", o.buffer_size);
+  optional_into(j, w, "batch_size", o.batch_size);
+  optional_into(j, w, "tau", o.tau);
+  optional_into(j, w, "gamma", o.gamma);
+  optional_into(j, w, "learning_starts", o.learning_starts);
+  optional_into(j, w, "gradient_steps", o.gradient_steps);
+  optional_into(j, w, "init_entropy_coef", o.init_entropy_coef);
+  optional_into(j, w, "auto_entropy", o.auto_entropy);
   if (j.contains("target_entropy")) {
     o.target_entropy = j.at("target_entropy").is_null() ? std::numeric_limits<double>::quiet_NaN()
                                                         : number(j, w, "target_entropy");
   }
-  flag("normalize_obs", o.normalize_obs);
-  flag("normalize_reward", o.normalize_reward);
+  optional_into(j, w, "normalize_obs", o.normalize_obs);
+  optional_into(j, w, "normalize_reward", o.normalize_reward);
   if (j.contains("network")) o.network = ArchitectureOptions::FromJson(j.at("network"), "sac.network");
   std::string why;
   if (!o.IsValid(&why)) throw InputError("sac options: " + why);
