@@ -21,6 +21,25 @@ find_package(CLI11 REQUIRED)
 find_package(mujoco REQUIRED)
 find_package(Threads REQUIRED)
 
+# OpenBLAS (libopenblas-pthread-dev, Debian's default variant) for the learners' matrix
+# products: kernels chosen at run time for the CPU (AVX2/FMA here), about 8x Eigen's
+# double products in float. The learning library sets its own thread count to 1 (results
+# then do not depend on any thread count; our pools supply the parallelism); this variant
+# is safe to call from several threads at once, the serial one is not (tested: concurrent
+# sgemm calls on libopenblas0-serial 0.3.21 return wrong products). Looked up in the
+# variant's own folders and found there at run time (RUNPATH): the generic libblas.so or
+# libopenblas.so.0 may point to another BLAS through Debian's alternatives.
+set(_fizzy_openblas_lib /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/openblas-pthread)
+find_library(FIZZY_OPENBLAS_LIBRARY NAMES openblas PATHS ${_fizzy_openblas_lib} NO_DEFAULT_PATH)
+find_path(FIZZY_OPENBLAS_INCLUDE_DIR cblas.h
+  PATHS /usr/include/${CMAKE_LIBRARY_ARCHITECTURE}/openblas-pthread NO_DEFAULT_PATH)
+if(NOT FIZZY_OPENBLAS_LIBRARY OR NOT FIZZY_OPENBLAS_INCLUDE_DIR)
+  message(FATAL_ERROR "OpenBLAS (pthread variant) not found: install libopenblas-pthread-dev (scripts/install-deps.sh)")
+endif()
+add_library(fizzy_openblas INTERFACE)
+target_include_directories(fizzy_openblas SYSTEM INTERFACE ${FIZZY_OPENBLAS_INCLUDE_DIR})
+target_link_libraries(fizzy_openblas INTERFACE ${FIZZY_OPENBLAS_LIBRARY})
+
 # Warnings as an INTERFACE target that every project target links privately.
 add_library(fizzy_warnings INTERFACE)
 target_compile_options(fizzy_warnings INTERFACE -Wall -Wextra -Wshadow -Wnon-virtual-dtor -Wpedantic)

@@ -15,4 +15,4 @@ add_library(fizzy_learning
 )
 target_link_libraries(fizzy_learning
   PUBLIC fizzy_common fizzy_controllers Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE fizzy_warnings)
+  PRIVATE fizzy_warnings fizzy_openblas)

@@ -1,6 +1,9 @@
 #include "learning/network.hpp"
 
+#include <atomic>
 #include <cmath>
+
+#include <cblas.h>
 
 #include <Eigen/QR>
 
@@ -159,6 +162,7 @@ Network::Network(const NetworkSpec& spec) : spec_(spec) {
   }
   trunk_layers_.push_back(add_layer(in, spec.output_dim, false));
   params_ = Vector::Zero(offset);
+  touch();
 }
 
 void Network::set_params(const Vector& p) {
@@ -167,9 +171,11 @@ void Network::set_params(const Vector& p) {
                      " numbers, got " + std::to_string(p.size()));
   }
   params_ = p;
+  touch();
 }
 
 void Network::init_orthogonal(Rng& rng, double hidden_gain, double output_gain) {
+  touch();
   for (const Layer& l : layers_) {
     // Q of the QR of a Gaussian matrix (sign-fixed by diag(R)) is Haar-orthogonal.
     const int rows = std::max(l.out, l.in), cols = std::min(l.out, l.in);
@@ -195,6 +201,7 @@ void Network::init_orthogonal(Rng& rng, double hidden_gain, double output_gain) 
 }
 
 void Network::init_uniform_fan_in(Rng& rng) {
+  touch();
   for (const Layer& l : layers_) {
     const double bound = 1.0 / std::sqrt(static_cast<double>(l.in));
     for (Eigen::Index i = 0; i < static_cast<Eigen::Index>(l.in) * l.out + l.out; ++i) {
@@ -203,103 +210,188 @@ void Network::init_uniform_fan_in(Rng& rng) {
   }
 }
 
-void NetworkWorkspace::resize(const Network& net, Eigen::Index batch_size) {
-  if (batch == batch_size && act.size() == net.layers_.size()) return;
-  batch = batch_size;
-  const std::size_t nb = net.spec_.branches.size();
-  branch_in.resize(nb);
-  grad_branch_in.resize(nb);
-  for (std::size_t b = 0; b < nb; ++b) {
-    ensure_size(branch_in[b], static_cast<Eigen::Index>(net.spec_.branches[b].inputs.size()), batch);
-    ensure_size(grad_branch_in[b], branch_in[b].rows(), batch);
-  }
-  act.resize(net.layers_.size());
-  grad_act.resize(net.layers_.size());
-  for (std::size_t l = 0; l < net.layers_.size(); ++l) {
-    ensure_size(act[l], net.layers_[l].out, batch);
-    ensure_size(grad_act[l], net.layers_[l].out, batch);
-  }
-  ensure_size(concat, net.concat_dim_, batch);
-  ensure_size(grad_concat, net.concat_dim_, batch);
+namespace {
+
+template <class S>
+using MatX = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
+
+template <class M>
+void ensure_shape(M& m, Eigen::Index rows, Eigen::Index cols) {
+  if (m.rows() != rows || m.cols() != cols) m.resize(rows, cols);
 }
 
-void Network::dense_forward(int l, const Matrix& in, Matrix& out) const {
-  const Layer& L = layers_[l];
-  const Eigen::Map<const Matrix> w(params_.data() + L.w_offset, L.out, L.in);
-  const Eigen::Map<const Vector> b(params_.data() + L.b_offset, L.out);
-  out.noalias() = w * in;
-  out.colwise() += b;
-  if (L.hidden) {
-    if (spec_.activation == Activation::kTanh) {
-      out = out.array().tanh();
-    } else {
-      out = out.cwiseMax(0.0);
+// OpenBLAS computes every product on the calling thread: a product then does not depend
+// on a thread count, and the callers' own pools (environments, evaluation trials) are not
+// oversubscribed. Calls from several threads at once are safe in this variant.
+void single_threaded_blas() {
+  static const bool once = [] {
+    openblas_set_num_threads(1);
+    return true;
+  }();
+  (void)once;
+}
+
+// C = op(A) op(B) + beta C, column-major, through OpenBLAS (runtime-dispatched AVX2/FMA
+// kernels).
+void gemm(bool ta, bool tb, Eigen::Index m, Eigen::Index n, Eigen::Index k, const float* a,
+          Eigen::Index lda, const float* b, Eigen::Index ldb, float beta, float* c,
+          Eigen::Index ldc) {
+  single_threaded_blas();
+  cblas_sgemm(CblasColMajor, ta ? CblasTrans : CblasNoTrans, tb ? CblasTrans : CblasNoTrans,
+              static_cast<blasint>(m), static_cast<blasint>(n), static_cast<blasint>(k), 1.0f, a,
+              static_cast<blasint>(lda), b, static_cast<blasint>(ldb), beta, c,
+              static_cast<blasint>(ldc));
+}
+void gemm(bool ta, bool tb, Eigen::Index m, Eigen::Index n, Eigen::Index k, const double* a,
+          Eigen::Index lda, const double* b, Eigen::Index ldb, double beta, double* c,
+          Eigen::Index ldc) {
+  single_threaded_blas();
+  cblas_dgemm(CblasColMajor, ta ? CblasTrans : CblasNoTrans, tb ? CblasTrans : CblasNoTrans,
+              static_cast<blasint>(m), static_cast<blasint>(n), static_cast<blasint>(k), 1.0, a,
+              static_cast<blasint>(lda), b, static_cast<blasint>(ldb), beta, c,
+              static_cast<blasint>(ldc));
+}
+
+template <class S>
+void resize_buffers(PassBuffers<S>& p, const std::vector<NetworkSpec::Branch>& branches,
+                    const std::vector<Network::Layer>& layers, int concat_dim, Eigen::Index batch) {
+  const std::size_t nb = branches.size();
+  p.branch_in.resize(nb);
+  p.grad_branch_in.resize(nb);
+  for (std::size_t b = 0; b < nb; ++b) {
+    ensure_shape(p.branch_in[b], static_cast<Eigen::Index>(branches[b].inputs.size()), batch);
+    ensure_shape(p.grad_branch_in[b], p.branch_in[b].rows(), batch);
+  }
+  p.act.resize(layers.size());
+  p.grad_act.resize(layers.size());
+  for (std::size_t l = 0; l < layers.size(); ++l) {
+    ensure_shape(p.act[l], layers[l].out, batch);
+    ensure_shape(p.grad_act[l], layers[l].out, batch);
+  }
+  ensure_shape(p.concat, concat_dim, batch);
+  ensure_shape(p.grad_concat, concat_dim, batch);
+}
+
+std::atomic<std::uint64_t> g_stamp{0};
+
+}  // namespace
+
+void Network::touch() { stamp_ = ++g_stamp; }
+
+void NetworkWorkspace::resize(const Network& net, Eigen::Index batch_size) {
+  const bool same = batch == batch_size;
+  batch = batch_size;
+  if (precision == Precision::kFloat64) {
+    if (same && d.act.size() == net.layers_.size()) return;
+    resize_buffers(d, net.spec_.branches, net.layers_, net.concat_dim_, batch);
+  } else {
+    if (!(same && f.act.size() == net.layers_.size())) {
+      resize_buffers(f, net.spec_.branches, net.layers_, net.concat_dim_, batch);
+    }
+    if (f.stamp != net.stamp_ || f.weights.size() != net.params_.size()) {
+      f.weights = net.params_.cast<float>();
+      f.stamp = net.stamp_;
     }
   }
 }
 
-void Network::forward(const Eigen::Ref<const Matrix>& x, NetworkWorkspace& ws) const {
-  ws.resize(*this, x.cols());
+// Dense layer l: z = W a + b (one GEMM, then the bias), a = f(z) for hidden layers.
+template <class S>
+void Network::forward_impl(const Eigen::Ref<const Matrix>& x, PassBuffers<S>& ws,
+                           const S* w) const {
+  using Mat = MatX<S>;
+  const Eigen::Index B = x.cols();
+  auto dense = [&](int l, const Mat& in, Mat& out) {
+    const Layer& L = layers_[l];
+    gemm(false, false, L.out, B, L.in, w + L.w_offset, L.out, in.data(), L.in, S(0), out.data(),
+         L.out);
+    out.colwise() += Eigen::Map<const Eigen::Matrix<S, Eigen::Dynamic, 1>>(w + L.b_offset, L.out);
+    if (L.hidden) {
+      if (spec_.activation == Activation::kTanh) {
+        out = out.array().tanh();
+      } else {
+        out = out.cwiseMax(S(0));
+      }
+    }
+  };
   Eigen::Index row = 0;
   for (std::size_t b = 0; b < branch_layers_.size(); ++b) {
     const auto& inputs = spec_.branches[b].inputs;
-    for (std::size_t k = 0; k < inputs.size(); ++k) ws.branch_in[b].row(k) = x.row(inputs[k]);
-    const Matrix* in = &ws.branch_in[b];
+    for (std::size_t k = 0; k < inputs.size(); ++k) {
+      ws.branch_in[b].row(k) = x.row(inputs[k]).template cast<S>();
+    }
+    const Mat* in = &ws.branch_in[b];
     for (int l : branch_layers_[b]) {
-      dense_forward(l, *in, ws.act[l]);
+      dense(l, *in, ws.act[l]);
       in = &ws.act[l];
     }
     ws.concat.middleRows(row, branch_out_[b]) = *in;
     row += branch_out_[b];
   }
-  const Matrix* in = &ws.concat;
+  const Mat* in = &ws.concat;
   for (int l : trunk_layers_) {
-    dense_forward(l, *in, ws.act[l]);
+    dense(l, *in, ws.act[l]);
     in = &ws.act[l];
   }
 }
 
-void Network::backward(const Eigen::Ref<const Matrix>& grad_out, NetworkWorkspace& ws,
-                       Vector* grad, Matrix* grad_x) const {
-  // Back-propagates through one chain of layers; `input`/`grad_input` are the chain's
-  // input and where dL/dinput goes (nullptr: not needed).
-  auto chain_backward = [&](const std::vector<int>& chain, const Matrix& input,
-                            Matrix* grad_input) {
+void Network::forward(const Eigen::Ref<const Matrix>& x, NetworkWorkspace& ws) const {
+  ws.resize(*this, x.cols());
+  if (ws.precision == Precision::kFloat64) {
+    forward_impl<double>(x, ws.d, params_.data());
+  } else {
+    forward_impl<float>(x, ws.f, ws.f.weights.data());
+    ws.out = ws.f.act.back().cast<double>();
+  }
+}
+
+// Backward through dense layer l: g_z = g_a ⊙ f'(z), dW (+)= g_z a_{l-1}ᵀ, db (+)= Σ_cols g_z,
+// g_{a,l-1} = Wᵀ g_z. grad_w (if given) is written (accumulate = false) or added to.
+// The output layer's gradient must already be in ws.grad_act.back().
+template <class S>
+void Network::backward_impl(PassBuffers<S>& ws, const S* w, Eigen::Index B, S* grad_w,
+                            bool accumulate, Matrix* grad_x) const {
+  using Mat = MatX<S>;
+  using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
+  auto chain_backward = [&](const std::vector<int>& chain, const Mat& input, Mat* grad_input) {
     for (int k = static_cast<int>(chain.size()) - 1; k >= 0; --k) {
       const int l = chain[k];
       const Layer& L = layers_[l];
-      Matrix& g = ws.grad_act[l];
+      Mat& g = ws.grad_act[l];
       if (L.hidden) {
         if (spec_.activation == Activation::kTanh) {
-          g.array() *= 1.0 - ws.act[l].array().square();
+          g.array() *= S(1) - ws.act[l].array().square();
         } else {
-          g.array() *= (ws.act[l].array() > 0.0).cast<double>();
+          g.array() *= (ws.act[l].array() > S(0)).template cast<S>();
         }
       }
-      const Matrix& in = k > 0 ? ws.act[chain[k - 1]] : input;
-      if (grad) {
-        Eigen::Map<Matrix> dw(grad->data() + L.w_offset, L.out, L.in);
-        Eigen::Map<Vector> db(grad->data() + L.b_offset, L.out);
-        dw.noalias() += g * in.transpose();
-        db.noalias() += g.rowwise().sum();
+      const Mat& in = k > 0 ? ws.act[chain[k - 1]] : input;
+      if (grad_w) {
+        gemm(false, true, L.out, L.in, B, g.data(), L.out, in.data(), L.in,
+             accumulate ? S(1) : S(0), grad_w + L.w_offset, L.out);
+        Eigen::Map<Vec> db(grad_w + L.b_offset, L.out);
+        if (accumulate) {
+          db.noalias() += g.rowwise().sum();
+        } else {
+          db.noalias() = g.rowwise().sum();
+        }
       }
-      Matrix* target = k > 0 ? &ws.grad_act[chain[k - 1]] : grad_input;
+      Mat* target = k > 0 ? &ws.grad_act[chain[k - 1]] : grad_input;
       if (target) {
-        const Eigen::Map<const Matrix> w(params_.data() + L.w_offset, L.out, L.in);
-        target->noalias() = w.transpose() * g;
+        gemm(true, false, L.in, B, L.out, w + L.w_offset, L.out, g.data(), L.out, S(0),
+             target->data(), L.in);
       }
     }
   };
-  ws.grad_act[trunk_layers_.back()] = grad_out;
   chain_backward(trunk_layers_, ws.concat, &ws.grad_concat);
   if (grad_x) {
-    ensure_size(*grad_x, spec_.input_dim, ws.batch);
+    ensure_size(*grad_x, spec_.input_dim, B);
     grad_x->setZero();
   }
   Eigen::Index row = 0;
   for (std::size_t b = 0; b < branch_layers_.size(); ++b) {
     const auto& chain = branch_layers_[b];
-    Matrix* gin = grad_x ? &ws.grad_branch_in[b] : nullptr;
+    Mat* gin = grad_x ? &ws.grad_branch_in[b] : nullptr;
     if (chain.empty()) {
       if (gin) *gin = ws.grad_concat.middleRows(row, branch_out_[b]);
     } else {
@@ -308,9 +400,26 @@ void Network::backward(const Eigen::Ref<const Matrix>& grad_out, NetworkWorkspac
     }
     if (grad_x) {
       const auto& inputs = spec_.branches[b].inputs;
-      for (std::size_t k = 0; k < inputs.size(); ++k) grad_x->row(inputs[k]) += gin->row(k);
+      for (std::size_t k = 0; k < inputs.size(); ++k) {
+        grad_x->row(inputs[k]) += gin->row(k).template cast<double>();
+      }
     }
     row += branch_out_[b];
+  }
+}
+
+void Network::backward(const Eigen::Ref<const Matrix>& grad_out, NetworkWorkspace& ws,
+                       Vector* grad, Matrix* grad_x) const {
+  if (ws.precision == Precision::kFloat64) {
+    ws.d.grad_act[trunk_layers_.back()] = grad_out;
+    backward_impl<double>(ws.d, params_.data(), ws.batch, grad ? grad->data() : nullptr, true,
+                          grad_x);
+  } else {
+    ws.f.grad_act[trunk_layers_.back()] = grad_out.cast<float>();
+    if (grad) ensure_shape(ws.f.grad, params_.size(), 1);
+    backward_impl<float>(ws.f, ws.f.weights.data(), ws.batch, grad ? ws.f.grad.data() : nullptr,
+                         false, grad_x);
+    if (grad) *grad += ws.f.grad.cast<double>();
   }
 }
 
@@ -329,21 +438,26 @@ bool ArchitectureOptions::IsValid(std::string* why) const {
     if (h < 1) return fail("network.hidden sizes must be >= 1");
   }
   if (goal_dim < 1) return fail("network.goal_dim must be >= 1");
+  if (precision != "float32" && precision != "float64") {
+    return fail("network.precision must be float32 or float64");
+  }
   return true;
 }
 
 nlohmann::json ArchitectureOptions::ToJson() const {
-  return {{"kind", kind}, {"hidden", hidden}, {"activation", activation}, {"goal_dim", goal_dim}};
+  return {{"kind", kind}, {"hidden", hidden}, {"activation", activation}, {"goal_dim", goal_dim},
+          {"precision", precision}};
 }
 
 ArchitectureOptions ArchitectureOptions::FromJson(const nlohmann::json& j, const std::string& where) {
   using namespace json_fields;
-  check_keys(j, where, {"kind", "hidden", "activation", "goal_dim"});
+  check_keys(j, where, {"kind", "hidden", "activation", "goal_dim", "precision"});
   ArchitectureOptions a;
   if (j.contains("kind")) a.kind = string(j, where, "kind");
   if (j.contains("hidden")) a.hidden = int_array(j.at("hidden"), join(where, "hidden"));
   if (j.contains("activation")) a.activation = string(j, where, "activation");
   if (j.contains("goal_dim")) a.goal_dim = static_cast<int>(number(j, where, "goal_dim"));
+  if (j.contains("precision")) a.precision = string(j, where, "precision");
   std::string why;
   if (!a.IsValid(&why)) throw InputError(why);
   return a;

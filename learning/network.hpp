@@ -60,20 +60,45 @@ struct NetworkSpec {
 
 class Network;
 
+// Arithmetic of a pass. Learners train in float32 (as PyTorch/SB3 do: the matrix products
+// run through OpenBLAS sgemm at ~8x the double Eigen speed on this machine, and tanh is
+// vectorized only for float); parameters, gradients and Adam stay double. float64 is the
+// reference the gradient checks and the deterministic policy use.
+enum class Precision { kFloat64, kFloat32 };
+
+// Buffers of one pass in scalar type S.
+template <class S>
+struct PassBuffers {
+  using Mat = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
+  using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
+  std::vector<Mat> branch_in;       // gathered inputs per branch (|inputs| x B)
+  std::vector<Mat> act;             // a_l per layer (out_l x B)
+  Mat concat;                       // concatenated branch outputs (sum x B)
+  std::vector<Mat> grad_act;        // dL/da_l, then dL/dz_l in place (out_l x B)
+  Mat grad_concat;                  // dL/d concat
+  std::vector<Mat> grad_branch_in;
+  // float32 only: rounded copy of the parameters (valid while stamp == the network's)
+  // and the pass's parameter gradient before it is added to the double one.
+  Vec weights;
+  std::uint64_t stamp = 0;
+  Vec grad;
+};
+
 // Per-pass buffers: layer outputs, gathered branch inputs, gradients. Sized by resize();
-// a pass with the same batch size reuses them.
+// a pass with the same batch size reuses them. `precision` selects the arithmetic.
 struct NetworkWorkspace {
+  NetworkWorkspace() = default;
+  explicit NetworkWorkspace(Precision p) : precision(p) {}
+
+  Precision precision = Precision::kFloat64;
   Eigen::Index batch = -1;
-  std::vector<Matrix> branch_in;   // gathered inputs per branch (|inputs| x B)
-  std::vector<Matrix> act;         // a_l per layer (out_l x B)
-  Matrix concat;                   // concatenated branch outputs (sum x B)
-  std::vector<Matrix> grad_act;    // dL/da_l, then dL/dz_l in place (out_l x B)
-  Matrix grad_concat;              // dL/d concat
-  std::vector<Matrix> grad_branch_in;
+  PassBuffers<double> d;
+  PassBuffers<float> f;
+  Matrix out;  // float32: the last forward pass's output, converted to double
 
   void resize(const Network& net, Eigen::Index batch_size);
   // The last forward pass's output (output_dim x B).
-  const Matrix& output() const { return act.back(); }
+  const Matrix& output() const { return precision == Precision::kFloat64 ? d.act.back() : out; }
 };
 
 class Network {
@@ -86,7 +111,12 @@ class Network {
   int output_dim() const { return spec_.output_dim; }
   Eigen::Index num_params() const { return params_.size(); }
   const Vector& params() const { return params_; }
-  Vector& params() { return params_; }
+  // Mutable access marks the parameters changed (float32 workspaces re-round them on their
+  // next pass), so write through the reference before the next forward().
+  Vector& params() {
+    touch();
+    return params_;
+  }
   void set_params(const Vector& p);  // size-checked
 
   // Orthogonal weights (gain `hidden_gain` for hidden layers, `output_gain` for the
@@ -112,7 +142,12 @@ class Network {
 
  private:
   friend struct NetworkWorkspace;
-  void dense_forward(int l, const Matrix& in, Matrix& out) const;
+  void touch();  // new parameter stamp (globally unique)
+  template <class S>
+  void forward_impl(const Eigen::Ref<const Matrix>& x, PassBuffers<S>& ws, const S* w) const;
+  template <class S>
+  void backward_impl(PassBuffers<S>& ws, const S* w, Eigen::Index batch, S* grad_w,
+                     bool accumulate, Matrix* grad_x) const;
 
   NetworkSpec spec_;
   std::vector<Layer> layers_;
@@ -121,6 +156,7 @@ class Network {
   std::vector<int> trunk_layers_;                // trunk layers, output layer last
   int concat_dim_ = 0;
   Vector params_;
+  std::uint64_t stamp_ = 0;  // identifies the parameter values (copies share it)
 };
 
 }  // namespace fizzy::learning
@@ -133,12 +169,16 @@ struct ArchitectureOptions {
   std::vector<int> hidden = {64, 64};  // mlp only
   std::string activation = "tanh";
   int goal_dim = 2;                    // two_branch: last goal_dim obs numbers are the goal
+  std::string precision = "float32";   // arithmetic of training passes: float32 or float64
 
   bool IsValid(std::string* why = nullptr) const;
   nlohmann::json ToJson() const;
   static ArchitectureOptions FromJson(const nlohmann::json& j, const std::string& where);
   // Inputs [obs (obs_dim); extra (extra_dim)], output output_dim.
   NetworkSpec Spec(int obs_dim, int extra_dim, int output_dim) const;
+  Precision pass_precision() const {
+    return precision == "float64" ? Precision::kFloat64 : Precision::kFloat32;
+  }
 };
 
 }  // namespace fizzy::learning

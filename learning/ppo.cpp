@@ -185,6 +185,8 @@ PpoTrainer::PpoTrainer(const PpoOptions& options, VecEnv& env, std::uint64_t see
   actor_.init_orthogonal(init, std::sqrt(2.0), 0.01);
   critic_.init_orthogonal(init, std::sqrt(2.0), 1.0);
   log_std_ = Vector::Constant(act_dim, options.log_std_init);
+  ws_actor_ = NetworkWorkspace(options.network.pass_precision());
+  ws_critic_ = NetworkWorkspace(options.network.pass_precision());
   AdamOptions adam;
   adam.epsilon = options.adam_epsilon;
   adam_actor_ = Adam(actor_.num_params(), adam);
@@ -315,20 +317,31 @@ void PpoTrainer::update() {
         mb_adv_[k] = adv_flat[c];
         mb_ret_[k] = ret_flat[c];
       }
-      actor_.forward(mb_obs_, ws_actor_);
-      critic_.forward(mb_obs_, ws_critic_);
+      // Actor and critic are independent networks: their passes and Adam steps run side
+      // by side on the environment pool (each writes only its own buffers).
+      ThreadPool& pool = env_.pool();
+      pool.both([&] { actor_.forward(mb_obs_, ws_actor_); },
+                [&] { critic_.forward(mb_obs_, ws_critic_); });
       const Vector values = ws_critic_.output().row(0).transpose();
       last_loss_ = ppo_loss(mb_act_, ws_actor_.output(), log_std_, mb_logp_, mb_adv_, mb_ret_,
                             values, options_);
-      grad_actor_.setZero();
-      grad_critic_.setZero();
-      actor_.backward(last_loss_.grad_mean, ws_actor_, &grad_actor_, nullptr);
-      critic_.backward(last_loss_.grad_value.transpose(), ws_critic_, &grad_critic_, nullptr);
+      pool.both(
+          [&] {
+            grad_actor_.setZero();
+            actor_.backward(last_loss_.grad_mean, ws_actor_, &grad_actor_, nullptr);
+          },
+          [&] {
+            grad_critic_.setZero();
+            critic_.backward(last_loss_.grad_value.transpose(), ws_critic_, &grad_critic_, nullptr);
+          });
       grad_log_std_ = last_loss_.grad_log_std;
       clip_grad_norm({&grad_actor_, &grad_log_std_, &grad_critic_}, options_.max_grad_norm);
-      adam_actor_.step(actor_.params(), grad_actor_, options_.learning_rate);
-      adam_log_std_.step(log_std_, grad_log_std_, options_.learning_rate);
-      adam_critic_.step(critic_.params(), grad_critic_, options_.learning_rate);
+      pool.both(
+          [&] {
+            adam_actor_.step(actor_.params(), grad_actor_, options_.learning_rate);
+            adam_log_std_.step(log_std_, grad_log_std_, options_.learning_rate);
+          },
+          [&] { adam_critic_.step(critic_.params(), grad_critic_, options_.learning_rate); });
     }
   }
 }

@@ -1,6 +1,7 @@
 #include "learning/sac.hpp"
 
 #include <chrono>
+#include <utility>
 #include <cmath>
 #include <numbers>
 
@@ -184,6 +185,9 @@ SacTrainer::SacTrainer(const SacOptions& options, VecEnv& env, std::uint64_t see
   adam_q2_ = Adam(q2_.num_params(), {});
   adam_alpha_ = Adam(1, {});
   log_alpha_ = Vector::Constant(1, std::log(options.init_entropy_coef));
+  for (NetworkWorkspace* ws : {&ws_roll_, &ws_actor_, &ws_actor_next_, &ws_q1_, &ws_q2_, &ws_q1t_, &ws_q2t_}) {
+    *ws = NetworkWorkspace(options.network.pass_precision());
+  }
   obs_norm_ = ObsNormalizer(obs_dim, options.normalize_obs);
   reward_norm_ = RewardNormalizer(N, options.gamma, options.normalize_reward);
   reseed(seed);
@@ -284,10 +288,19 @@ void SacTrainer::gradient_update() {
   obs_norm_.normalize(b_obs_, b_obs_);
   obs_norm_.normalize(b_next_, b_next_);
 
-  // Entropy coefficient, from the current policy's log-probabilities.
-  actor_.forward(b_obs_, ws_actor_);
+  // Independent passes (the actor at s and s', Q1 beside Q2, the actor's step beside the
+  // Polyak update) run side by side on the environment pool; each writes only its own
+  // buffers and every random number is drawn on this thread first, so the update does not
+  // depend on the thread count.
+  ThreadPool& pool = env_.pool();
   fill_normal(eps_);
+  fill_normal(eps_next_);
+  pool.both([&] { actor_.forward(b_obs_, ws_actor_); },
+            [&] { actor_.forward(b_next_, ws_actor_next_); });
   squashed_sample(ws_actor_.output(), eps_, sample_);
+  squashed_sample(ws_actor_next_.output(), eps_next_, sample_next_);
+
+  // Entropy coefficient, from the current policy's log-probabilities.
   const double alpha = std::exp(log_alpha_[0]);
   if (options_.auto_entropy) {
     Vector g(1);
@@ -296,13 +309,10 @@ void SacTrainer::gradient_update() {
   }
 
   // Critic targets.
-  actor_.forward(b_next_, ws_actor_next_);
-  fill_normal(eps_next_);
-  squashed_sample(ws_actor_next_.output(), eps_next_, sample_next_);
   q_in_next_.topRows(obs_dim) = b_next_;
   q_in_next_.bottomRows(A) = sample_next_.y;
-  q1_target_.forward(q_in_next_, ws_q1t_);
-  q2_target_.forward(q_in_next_, ws_q2t_);
+  pool.both([&] { q1_target_.forward(q_in_next_, ws_q1t_); },
+            [&] { q2_target_.forward(q_in_next_, ws_q2t_); });
   for (int k = 0; k < B; ++k) {
     target_[k] = sac_critic_target(b_rew_[k], b_term_[k] > 0.5, ws_q1t_.output()(0, k),
                                    ws_q2t_.output()(0, k), sample_next_.log_prob[k], alpha,
@@ -312,22 +322,22 @@ void SacTrainer::gradient_update() {
   // Critic step.
   q_in_.topRows(obs_dim) = b_obs_;
   q_in_.bottomRows(A) = b_act_;
-  critic_loss_ = 0.0;
   auto critic_step = [&](Network& q, NetworkWorkspace& ws, Vector& g, Adam& adam) {
     q.forward(q_in_, ws);
     const Matrix diff = ws.output() - target_.transpose();
-    critic_loss_ += 0.5 * diff.squaredNorm() * inv_b;
     g.setZero();
     q.backward(diff * inv_b, ws, &g, nullptr);
     adam.step(q.params(), g, options_.learning_rate);
+    return 0.5 * diff.squaredNorm() * inv_b;
   };
-  critic_step(q1_, ws_q1_, g_q1_, adam_q1_);
-  critic_step(q2_, ws_q2_, g_q2_, adam_q2_);
+  double loss1 = 0.0, loss2 = 0.0;
+  pool.both([&] { loss1 = critic_step(q1_, ws_q1_, g_q1_, adam_q1_); },
+            [&] { loss2 = critic_step(q2_, ws_q2_, g_q2_, adam_q2_); });
+  critic_loss_ = loss1 + loss2;
 
   // Actor step through min(Q1, Q2) at the reparameterized action.
   q_in_.bottomRows(A) = sample_.y;
-  q1_.forward(q_in_, ws_q1_);
-  q2_.forward(q_in_, ws_q2_);
+  pool.both([&] { q1_.forward(q_in_, ws_q1_); }, [&] { q2_.forward(q_in_, ws_q2_); });
   ensure_size(grad_out_, 1, B);
   Matrix grad_out2(1, B);
   actor_loss_ = 0.0;
@@ -338,19 +348,23 @@ void SacTrainer::gradient_update() {
     grad_out2(0, k) = first ? 0.0 : -inv_b;
     actor_loss_ += (alpha * sample_.log_prob[k] - std::min(a1, a2)) * inv_b;
   }
-  q1_.backward(grad_out_, ws_q1_, nullptr, &grad_x1_);
-  q2_.backward(grad_out2, ws_q2_, nullptr, &grad_x2_);
+  pool.both([&] { q1_.backward(grad_out_, ws_q1_, nullptr, &grad_x1_); },
+            [&] { q2_.backward(grad_out2, ws_q2_, nullptr, &grad_x2_); });
   grad_y_ = grad_x1_.bottomRows(A) + grad_x2_.bottomRows(A);
   const Vector grad_logp = Vector::Constant(B, alpha * inv_b);
   Matrix grad_actor_out;
   squashed_backward(ws_actor_.output(), eps_, sample_, grad_y_, grad_logp, grad_actor_out);
-  g_actor_.setZero();
-  actor_.backward(grad_actor_out, ws_actor_, &g_actor_, nullptr);
-  adam_actor_.step(actor_.params(), g_actor_, options_.learning_rate);
-
-  // Polyak averaging of the targets.
-  q1_target_.params() = (1.0 - options_.tau) * q1_target_.params() + options_.tau * q1_.params();
-  q2_target_.params() = (1.0 - options_.tau) * q2_target_.params() + options_.tau * q2_.params();
+  pool.both(
+      [&] {
+        g_actor_.setZero();
+        actor_.backward(grad_actor_out, ws_actor_, &g_actor_, nullptr);
+        adam_actor_.step(actor_.params(), g_actor_, options_.learning_rate);
+      },
+      [&] {
+        // Polyak averaging of the targets.
+        q1_target_.params() = (1.0 - options_.tau) * q1_target_.params() + options_.tau * std::as_const(q1_).params();
+        q2_target_.params() = (1.0 - options_.tau) * q2_target_.params() + options_.tau * std::as_const(q2_).params();
+      });
 }
 
 Policy SacTrainer::policy(const std::string& env_name) const {

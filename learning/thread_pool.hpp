@@ -26,6 +26,17 @@ class ThreadPool {
   // Runs fn(i) for i in [0, n); the caller's thread takes part. Rethrows the first
   // exception of any job after all jobs stopped.
   void parallel_for(int n, const std::function<void(int)>& fn);
+  // Runs a() and b() concurrently (on one thread, a then b). They must not share writes.
+  template <class A, class B>
+  void both(A&& a, B&& b) {
+    parallel_for(2, [&](int i) {
+      if (i == 0) {
+        a();
+      } else {
+        b();
+      }
+    });
+  }
 
  private:
   void worker_loop();

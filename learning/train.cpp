@@ -353,7 +353,12 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
     logged_last = false;
     const bool eval_now = next_eval > 0 && learner->steps() >= next_eval;
     if (eval_now) {
-      last_eval = evaluate_policy(learner->policy(config.env), config, model.get());
+      // The evaluated policy is kept (snapshots/policy_<steps>.json) so that any point of the
+      // curve can be re-evaluated, e.g. the first one past a success target.
+      const Policy snapshot = learner->policy(config.env);
+      std::filesystem::create_directories(config.out / "snapshots");
+      snapshot.Save(config.out / "snapshots" / ("policy_" + std::to_string(learner->steps()) + ".json"));
+      last_eval = evaluate_policy(snapshot, config, model.get());
       last_eval_steps = learner->steps();
       while (next_eval <= learner->steps()) next_eval += config.eval_every;
     }

@@ -48,6 +48,10 @@ class VecEnv {
   // Episodes that ended in the last step(), in env order.
   const std::vector<EpisodeRecord>& finished() const { return finished_; }
 
+  // The pool the environments step on; learners run independent network passes on it
+  // (actor beside critic, Q1 beside Q2) between steps.
+  ThreadPool& pool() { return pool_; }
+
  private:
   std::vector<std::unique_ptr<Env>> envs_;
   ThreadPool& pool_;

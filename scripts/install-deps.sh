@@ -6,7 +6,7 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake pkg-config
   libeigen3-dev libsundials-dev libnlopt-cxx-dev catch2 libmujoco-dev
-  nlohmann-json3-dev libcli11-dev
+  nlohmann-json3-dev libcli11-dev libopenblas-pthread-dev
   python3-matplotlib python3-numpy
 )
 

@@ -100,11 +100,11 @@ TEST_CASE("Forward passes reuse the workspace", "[learning][network]") {
   const Matrix x = random_matrix(rng, 12, 16);
   net.forward(x, ws);
   const double* out = ws.output().data();
-  const double* first = ws.act[0].data();
+  const double* first = ws.d.act[0].data();
   const Matrix y = ws.output();
   net.forward(x, ws);
   CHECK(ws.output().data() == out);
-  CHECK(ws.act[0].data() == first);
+  CHECK(ws.d.act[0].data() == first);
   CHECK((ws.output() - y).norm() == 0.0);
 }
 
