@@ -17,4 +17,8 @@ inline constexpr double kMergeRel = 1e-10;
 // batch by ~1e-4 relative.
 inline constexpr double kPriorRel = 1e-3;
 
+// A float32 pass against the float64 one on the paper's network (fan-in ≤ 256, O(1)
+// activations): each layer adds ~sqrt(fan-in) * 6e-8 relative error, six layers.
+inline constexpr double kFloat32PassRel = 1e-5;
+
 }  // namespace fizzy::test

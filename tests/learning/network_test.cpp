@@ -1,5 +1,7 @@
 #include <catch2/catch.hpp>
 
+#include <thread>
+
 #include "common/random.hpp"
 #include "learning/network.hpp"
 #include "learning/optim.hpp"
@@ -106,6 +108,79 @@ TEST_CASE("Forward passes reuse the workspace", "[learning][network]") {
   CHECK(ws.output().data() == out);
   CHECK(ws.d.act[0].data() == first);
   CHECK((ws.output() - y).norm() == 0.0);
+}
+
+TEST_CASE("float32 passes agree with float64 and follow parameter changes", "[learning][network]") {
+  Network net(NetworkSpec::TwoBranch(12, 2, 1, 2));
+  Rng rng(11);
+  net.init_uniform_fan_in(rng);
+  const Matrix x = random_matrix(rng, 13, 40);
+  const Matrix c = random_matrix(rng, 2, 40);
+  NetworkWorkspace wd, wf(Precision::kFloat32);
+  auto pass = [&](NetworkWorkspace& ws, Vector& g, Matrix& gx) {
+    net.forward(x, ws);
+    g = Vector::Zero(net.num_params());
+    net.backward(c, ws, &g, &gx);
+    return Matrix(ws.output());
+  };
+  Vector gd, gf;
+  Matrix gxd, gxf;
+  Matrix yd = pass(wd, gd, gxd), yf = pass(wf, gf, gxf);
+  const double tol = test::kFloat32PassRel;
+  CHECK((yf - yd).norm() <= tol * yd.norm());
+  CHECK((gf - gd).norm() <= tol * gd.norm());
+  CHECK((gxf - gxd).norm() <= tol * gxd.norm());
+  // Gradients accumulate into the caller's vector in both precisions.
+  Vector twice = gf;
+  net.forward(x, wf);
+  net.backward(c, wf, &twice, nullptr);
+  CHECK((twice - 2.0 * gf).norm() <= 1e-12 * gf.norm());
+
+  // Writing through params() (what Adam does) must reach the float32 copy on the next pass;
+  // a stale copy would reproduce the old output.
+  net.params() *= 0.5;
+  yd = pass(wd, gd, gxd);
+  yf = pass(wf, gf, gxf);
+  CHECK((yf - yd).norm() <= tol * yd.norm());
+  // A copy of the network with other parameters, passed through the same workspace.
+  Network other = net;
+  other.init_uniform_fan_in(rng);
+  NetworkWorkspace od;
+  other.forward(x, od);
+  other.forward(x, wf);
+  CHECK((wf.output() - od.output()).norm() <= tol * od.output().norm());
+}
+
+TEST_CASE("Concurrent passes give the single-thread results", "[learning][network]") {
+  // Policies are evaluated on several threads at once: the BLAS underneath must be safe to
+  // call concurrently (libopenblas0-serial is not and fails this test).
+  Network net(NetworkSpec::TwoBranch(12, 2, 0, 1));
+  Rng rng(12);
+  net.init_orthogonal(rng, std::sqrt(2.0), 1.0);
+  std::vector<Matrix> xs;
+  for (int b : {1, 16, 64, 256}) xs.push_back(random_matrix(rng, 12, b));
+  for (Precision p : {Precision::kFloat64, Precision::kFloat32}) {
+    std::vector<Matrix> ref;
+    for (const Matrix& x : xs) {
+      NetworkWorkspace ws(p);
+      net.forward(x, ws);
+      ref.push_back(ws.output());
+    }
+    std::vector<int> mismatches(3, 0);
+    std::vector<std::thread> threads;
+    for (int t = 0; t < 3; ++t) {
+      threads.emplace_back([&, t] {
+        NetworkWorkspace ws(p);
+        for (int it = 0; it < 300; ++it) {
+          const std::size_t k = static_cast<std::size_t>(it + t) % xs.size();
+          net.forward(xs[k], ws);
+          if (ws.output() != ref[k]) ++mismatches[static_cast<std::size_t>(t)];
+        }
+      });
+    }
+    for (auto& th : threads) th.join();
+    CHECK(mismatches == std::vector<int>(3, 0));
+  }
 }
 
 TEST_CASE("Orthogonal initialization", "[learning][network]") {
