@@ -9,6 +9,7 @@
 
 #include "apps/commands.hpp"
 #include "bench/bench_section.hpp"
+#include "bench/learning_bench.hpp"
 #include "bench/dynamics_bench.hpp"
 #include "bench/mujoco_bench.hpp"
 #include "common/error.hpp"
@@ -24,6 +25,7 @@ const std::vector<Section>& sections() {
   static const std::vector<Section> kSections = {
       {"dynamics", bench::dynamics_section},
       {"mujoco", bench::mujoco_section},
+      {"learning", bench::learning_section},
   };
   return kSections;
 }

@@ -1,8 +1,10 @@
 # Benchmark sections for `fizzy bench` (bench/bench_section.hpp): one library, one source
 # per area. Figures go to docs/performance.md; nothing here is a timed test.
-add_library(fizzy_bench dynamics_bench.cpp mujoco_bench.cpp)
+add_library(fizzy_bench dynamics_bench.cpp mujoco_bench.cpp learning_bench.cpp)
 target_include_directories(fizzy_bench PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(fizzy_bench PUBLIC fizzy_dynamics nlohmann_json::nlohmann_json
                                   PRIVATE fizzy_warnings)
 # The MuJoCo section (bench/mujoco_bench.hpp) runs the same work on both backends.
 target_link_libraries(fizzy_bench PUBLIC fizzy_validation)
+# The learning section (bench/learning_bench.hpp) times PPO and SAC on Fizzy.
+target_link_libraries(fizzy_bench PUBLIC fizzy_learning)

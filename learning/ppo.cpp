@@ -47,6 +47,9 @@ bool PpoOptions::IsValid(std::string* why) const {
   if (batch_size < 1) return fail("batch_size must be >= 1");
   if (n_epochs < 1) return fail("n_epochs must be >= 1");
   if (!(learning_rate > 0)) return fail("learning_rate must be > 0");
+  if (lr_schedule != "constant" && lr_schedule != "linear") {
+    return fail("lr_schedule must be constant or linear");
+  }
   if (!(gamma > 0 && gamma <= 1)) return fail("gamma must be in (0, 1]");
   if (!(gae_lambda >= 0 && gae_lambda <= 1)) return fail("gae_lambda must be in [0, 1]");
   if (!(clip_range > 0)) return fail("clip_range must be > 0");
@@ -63,6 +66,7 @@ nlohmann::json PpoOptions::ToJson() const {
           {"batch_size", batch_size},
           {"n_epochs", n_epochs},
           {"learning_rate", learning_rate},
+          {"lr_schedule", lr_schedule},
           {"gamma", gamma},
           {"gae_lambda", gae_lambda},
           {"clip_range", clip_range},
@@ -80,7 +84,7 @@ nlohmann::json PpoOptions::ToJson() const {
 PpoOptions PpoOptions::FromJson(const nlohmann::json& j, PpoOptions o) {
   using namespace json_fields;
   const std::string w = "ppo";
-  check_keys(j, w, {"n_steps", "batch_size", "n_epochs", "learning_rate", "gamma", "gae_lambda",
+  check_keys(j, w, {"n_steps", "batch_size", "n_epochs", "learning_rate", "lr_schedule", "gamma", "gae_lambda",
                     "clip_range", "ent_coef", "vf_coef", "max_grad_norm", "log_std_init",
                     "adam_epsilon", "normalize_advantage", "normalize_obs", "normalize_reward",
                     "network"});
@@ -88,6 +92,7 @@ PpoOptions PpoOptions::FromJson(const nlohmann::json& j, PpoOptions o) {
   optional_into(j, w, "batch_size", o.batch_size);
   optional_into(j, w, "n_epochs", o.n_epochs);
   optional_into(j, w, "learning_rate", o.learning_rate);
+  if (j.contains("lr_schedule")) o.lr_schedule = string(j, w, "lr_schedule");
   optional_into(j, w, "gamma", o.gamma);
   optional_into(j, w, "gae_lambda", o.gae_lambda);
   optional_into(j, w, "clip_range", o.clip_range);
@@ -287,7 +292,15 @@ void PpoTrainer::collect_rollout() {
               options_.gae_lambda, adv_, ret_);
 }
 
+double PpoTrainer::current_learning_rate() const {
+  if (options_.lr_schedule == "constant" || horizon_ <= 0) return options_.learning_rate;
+  // SB3: progress_remaining = 1 − steps/total, taken after the rollout.
+  const double remaining = 1.0 - static_cast<double>(steps_) / static_cast<double>(horizon_);
+  return options_.learning_rate * std::max(0.0, remaining);
+}
+
 void PpoTrainer::update() {
+  const double lr = current_learning_rate();
   const int N = env_.num_envs();
   const int TN = options_.n_steps * N;
   const int obs_dim = env_.obs_dim(), A = env_.act_dim();
@@ -338,10 +351,10 @@ void PpoTrainer::update() {
       clip_grad_norm({&grad_actor_, &grad_log_std_, &grad_critic_}, options_.max_grad_norm);
       pool.both(
           [&] {
-            adam_actor_.step(actor_.params(), grad_actor_, options_.learning_rate);
-            adam_log_std_.step(log_std_, grad_log_std_, options_.learning_rate);
+            adam_actor_.step(actor_.params(), grad_actor_, lr);
+            adam_log_std_.step(log_std_, grad_log_std_, lr);
           },
-          [&] { adam_critic_.step(critic_.params(), grad_critic_, options_.learning_rate); });
+          [&] { adam_critic_.step(critic_.params(), grad_critic_, lr); });
     }
   }
 }

@@ -36,6 +36,9 @@ struct PpoOptions {
   int batch_size = 256;         // minibatch size
   int n_epochs = 3;
   double learning_rate = 3e-4;
+  // "constant", or "linear": lr · (1 − steps/horizon) with the horizon the run's step
+  // budget (rl-baselines3-zoo's lin_ schedules), so the last updates are small.
+  std::string lr_schedule = "constant";
   double gamma = 0.995;
   double gae_lambda = 0.95;
   double clip_range = 0.2;
@@ -94,6 +97,9 @@ class PpoTrainer {
   void iterate();
 
   std::int64_t steps() const { return steps_; }
+  // The step count at which a linear learning-rate schedule reaches 0 (the run's budget).
+  void set_schedule_horizon(std::int64_t steps) { horizon_ = steps; }
+  double current_learning_rate() const;
   const PpoOptions& options() const { return options_; }
   const TrainerTimes& times() const { return times_; }
   const PpoLoss& last_loss() const { return last_loss_; }
@@ -122,6 +128,7 @@ class PpoTrainer {
   RewardNormalizer reward_norm_;
   Rng noise_rng_, shuffle_rng_;
   std::int64_t steps_ = 0;
+  std::int64_t horizon_ = 0;
   bool started_ = false;
   TrainerTimes times_;
   PpoLoss last_loss_;

@@ -60,6 +60,7 @@ class LearnerOf final : public Learner {
   nlohmann::json SaveState() const override { return t_.SaveState(); }
   void LoadState(const nlohmann::json& j) override { t_.LoadState(j); }
   nlohmann::json options() const override { return t_.options().ToJson(); }
+  Trainer& trainer() { return t_; }
 
  private:
   Trainer t_;
@@ -267,8 +268,10 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
                                                    static_cast<std::uint64_t>(start_steps));
   VecEnv venv(std::move(envs), env_seed, pool);
   if (config.algorithm == "ppo") {
-    learner = std::make_unique<LearnerOf<PpoTrainer, PpoOptions>>(
+    auto ppo_learner = std::make_unique<LearnerOf<PpoTrainer, PpoOptions>>(
         ppo, venv, config.seed, static_cast<std::int64_t>(ppo.n_steps) * config.envs);
+    ppo_learner->trainer().set_schedule_horizon(config.steps);
+    learner = std::move(ppo_learner);
   } else {
     learner = std::make_unique<LearnerOf<SacTrainer, SacOptions>>(sac, venv, config.seed, config.envs);
   }

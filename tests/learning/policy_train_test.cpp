@@ -85,6 +85,26 @@ TEST_CASE("PPO and SAC results do not depend on the thread count", "[learning][d
   CHECK(t.SaveState() != a);
 }
 
+TEST_CASE("PPO linear learning-rate schedule reaches zero at the horizon", "[learning][ppo]") {
+  ThreadPool pool(1);
+  VecEnv env(pendulums(4), 3, pool);
+  PpoOptions o = small_ppo();
+  o.lr_schedule = "linear";
+  PpoTrainer t(o, env, 5);
+  const std::int64_t per_iteration = static_cast<std::int64_t>(o.n_steps) * 4;
+  t.set_schedule_horizon(2 * per_iteration);
+  const auto p0 = t.SaveState().at("actor");
+  t.iterate();  // updates after per_iteration steps: lr = lr0 / 2
+  CHECK(t.current_learning_rate() == Approx(0.5 * o.learning_rate));
+  const auto p1 = t.SaveState().at("actor");
+  t.iterate();  // at the horizon: lr = 0, the update leaves the parameters alone
+  CHECK(t.current_learning_rate() == 0.0);
+  CHECK(p1 != p0);
+  CHECK(t.SaveState().at("actor") == p1);
+  o.lr_schedule = "cosine";
+  CHECK_FALSE(o.IsValid());
+}
+
 TEST_CASE("Policy save/load round trip gives bit-identical actions", "[learning][policy]") {
   ThreadPool pool(1);
   VecEnv env(pendulums(4), 3, pool);
