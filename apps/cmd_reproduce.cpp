@@ -51,14 +51,14 @@ Budget budget_preset(const std::string& name) {
   Budget b;
   if (name == "paper") return b;
   if (name == "quick") {
-    // Sized for about 10 minutes on an idle 2-core machine (README; measured: PPO ~4,000
-    // steps/s, SAC ~170 steps/s on Fizzy): PPO gets 16 % of the paper's 5M steps, SAC far
-    // less, which REPORT.md says.
+    // Sized for about 10 minutes on an idle 2-core machine (README; measured: PPO ~33,000
+    // steps/s, SAC ~1,700 steps/s on Fizzy): PPO gets 80 % of the paper's 5M steps, SAC
+    // 4 %, which REPORT.md says.
     b.population = 100;
     b.generations = 20;
     b.design_trials = 20;
-    b.ppo_steps = 800'000;
-    b.sac_steps = 8'000;
+    b.ppo_steps = 4'000'000;
+    b.sac_steps = 200'000;
     b.fig5_per_goal = 20;
     b.validation_trials = 100;
     return b;
@@ -285,9 +285,12 @@ void add_reproduce_command(CLI::App& app) {
         s.args = {"train", "--algorithm", algo, "--env", "fizzy", "--design", designs.at(body),
                   "--steps", std::to_string(steps), "--seed", seed, "--threads", train_threads,
                   "--checkpoint-every", std::to_string(std::max(1000L, steps / 10)), "--out", "{dir}"};
+        // PPO anneals its learning rate to 0 at the budget (docs/learning.md: 89 % vs 70-81 %
+        // success on `original` at 6M steps with the constant rate).
+        if (std::string(algo) == "ppo") s.args.insert(s.args.end(), {"--lr-schedule", "linear"});
         s.deps = design_deps(body);
         s.resumable = true;
-        s.weight = algo == "ppo" ? steps / 4000.0 : steps / 170.0;  // measured steps/s, 2 cores
+        s.weight = algo == "ppo" ? steps / 33000.0 : steps / 1700.0;  // measured steps/s, 2 cores
         p.add(s);
       }
     }
@@ -433,9 +436,10 @@ void add_reproduce_command(CLI::App& app) {
     md << "| **total** | " << num(total, 1) << " |\n";
     report["seconds_total"] = total;
     if (a->budget == "quick") {
-      md << "\nThe `quick` budget trains each learner for a small fraction of the paper's 5M steps, so its\n"
-            "learned rows show the pipeline working, not converged controllers; `--budget paper`\n"
-            "runs the paper's sizes.\n";
+      md << "\nThe `quick` budget trains PPO for " << b.ppo_steps << " and SAC for " << b.sac_steps
+         << " of the paper's 5M steps per agent, so the SAC rows in particular show the pipeline\n"
+            "working, not converged controllers; `--budget paper` runs the paper's sizes\n"
+            "(docs/learning.md has converged runs).\n";
     }
     write_json_atomic(out / "report.json", report);
     write_text_atomic(out / "REPORT.md", md.str());

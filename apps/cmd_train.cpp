@@ -1,6 +1,7 @@
 // fizzy train --algorithm ppo|sac --env pendulum|fizzy [--design PRESET|FILE] --steps N
 //             [--envs 16] [--seed S] [--threads T] --out DIR [--resume DIR]
-//             [--options FILE] [--log-every N] [--checkpoint-every N]
+//             [--options FILE] [--lr-schedule constant|linear] [--log-every N]
+//             [--checkpoint-every N]
 //             [--eval-every N --eval-episodes K] [--no-plot]
 #include <cstdlib>
 #include <iostream>
@@ -22,7 +23,7 @@ void add_train_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("train", "Train a PPO or SAC policy (Pendulum-v1 or the Fizzy goal task)");
   struct Args {
     learning::TrainConfig config;
-    std::string out, resume, options_file;
+    std::string out, resume, options_file, lr_schedule;
     bool no_plot = false;
   };
   auto a = std::make_shared<Args>();
@@ -41,6 +42,9 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--resume", a->resume, "Continue the run saved in this folder (its configuration is kept)");
   cmd->add_option("--options", a->options_file,
                   "JSON file of algorithm options overriding the defaults (SPEC §5 for fizzy)");
+  cmd->add_option("--lr-schedule", a->lr_schedule,
+                  "PPO learning rate: constant (SB3 default) or linear to 0 at --steps (overrides --options)")
+      ->check(CLI::IsMember({"constant", "linear"}));
   cmd->add_option("--log-every", a->config.log_every, "Steps between progress rows (0: automatic)")
       ->capture_default_str();
   cmd->add_option("--checkpoint-every", a->config.checkpoint_every, "Steps between checkpoints (0: at the end)")
@@ -57,6 +61,13 @@ void add_train_command(CLI::App& app) {
     c.out = a->out;
     c.resume = a->resume;
     if (!a->options_file.empty()) c.options = read_json_file(a->options_file);
+    if (!a->lr_schedule.empty()) {
+      if (c.algorithm != "ppo") throw InputError("--lr-schedule applies to --algorithm ppo only");
+      if (!c.options.is_null() && !c.options.is_object()) {
+        throw InputError("--options: '" + a->options_file + "' must hold a JSON object");
+      }
+      c.options["lr_schedule"] = a->lr_schedule;
+    }
     const learning::TrainSummary s = learning::train(c, std::cerr);
     std::cerr << s.BriefReport() << "\n";
     if (!a->no_plot) {

@@ -35,7 +35,7 @@ TEST_CASE("evaluate: trajectories CSV for the figure scripts", "[cli]") {
   CHECK(csv.find("\n5,1,") != std::string::npos);  // 2 goals x 3 trials: last trial 5, goal 1
 }
 
-TEST_CASE("evaluate and reproduce: bad input is one line on stderr, exit 2, nothing written", "[cli]") {
+TEST_CASE("evaluate, reproduce and train: bad input is one line on stderr, exit 2, nothing written", "[cli]") {
   CliScratch s("evalbad");
   struct Bad {
     const char* args;
@@ -51,6 +51,8 @@ TEST_CASE("evaluate and reproduce: bad input is one line on stderr, exit 2, noth
       {"singularity --trials 5", "--out"},
       {"reproduce --budget huge --out OUT", "huge"},
       {"reproduce --skip-validation --validation-trials 20 --out OUT", "conflicts"},
+      {"train --algorithm sac --env fizzy --steps 1000 --lr-schedule linear --out OUT", "--lr-schedule"},
+      {"train --algorithm ppo --env fizzy --steps 1000 --lr-schedule cosine --out OUT", "--lr-schedule"},
   };
   for (const Bad& b : bad) {
     std::string args = b.args;
