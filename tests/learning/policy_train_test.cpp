@@ -266,3 +266,29 @@ TEST_CASE("SAC improves on Pendulum in a short run", "[learning][slow]") {
   CHECK(after > before + 300.0);
   CHECK(after > -700.0);
 }
+
+TEST_CASE("PPO learns the Fizzy goal task in a short run", "[learning][slow]") {
+  // The paper's settings, 400k steps (~15 s on 2 cores): the untrained policy reaches
+  // ~5 % of 100 targets, docs/learning.md's runs pass 60 % by 500k steps.
+  const Model model(preset_design("original"));
+  const EnvFactory factory = make_env_factory("fizzy", &model);
+  std::vector<std::unique_ptr<Env>> envs;
+  for (int i = 0; i < 16; ++i) envs.push_back(factory());
+  ThreadPool pool(2);
+  VecEnv env(std::move(envs), 4, pool);
+  PpoTrainer t(PpoOptions{}, env, 4);
+  auto success = [&] {
+    EvaluationOptions eo;
+    eo.threads = 2;
+    const auto policy = t.policy("fizzy");
+    return summarize(run_trials(model, policy_controller_factory(policy),
+                                analytic_simulator(rollout_integrator()), random_trials(99, 100), eo))
+        .success_rate;
+  };
+  const double before = success();
+  while (t.steps() < 400000) t.iterate();
+  const double after = success();
+  INFO("success before " << before << " after " << after);
+  CHECK(before < 0.2);
+  CHECK(after > 0.4);
+}
