@@ -2,6 +2,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <type_traits>
 
 #include <cblas.h>
 
@@ -232,24 +233,20 @@ void single_threaded_blas() {
 }
 
 // C = op(A) op(B) + beta C, column-major, through OpenBLAS (runtime-dispatched AVX2/FMA
-// kernels).
-void gemm(bool ta, bool tb, Eigen::Index m, Eigen::Index n, Eigen::Index k, const float* a,
-          Eigen::Index lda, const float* b, Eigen::Index ldb, float beta, float* c,
-          Eigen::Index ldc) {
+// kernels): sgemm for float, dgemm for double.
+template <class S>
+void gemm(bool ta, bool tb, Eigen::Index m, Eigen::Index n, Eigen::Index k, const S* a,
+          Eigen::Index lda, const S* b, Eigen::Index ldb, S beta, S* c, Eigen::Index ldc) {
   single_threaded_blas();
-  cblas_sgemm(CblasColMajor, ta ? CblasTrans : CblasNoTrans, tb ? CblasTrans : CblasNoTrans,
-              static_cast<blasint>(m), static_cast<blasint>(n), static_cast<blasint>(k), 1.0f, a,
-              static_cast<blasint>(lda), b, static_cast<blasint>(ldb), beta, c,
-              static_cast<blasint>(ldc));
-}
-void gemm(bool ta, bool tb, Eigen::Index m, Eigen::Index n, Eigen::Index k, const double* a,
-          Eigen::Index lda, const double* b, Eigen::Index ldb, double beta, double* c,
-          Eigen::Index ldc) {
-  single_threaded_blas();
-  cblas_dgemm(CblasColMajor, ta ? CblasTrans : CblasNoTrans, tb ? CblasTrans : CblasNoTrans,
-              static_cast<blasint>(m), static_cast<blasint>(n), static_cast<blasint>(k), 1.0, a,
-              static_cast<blasint>(lda), b, static_cast<blasint>(ldb), beta, c,
-              static_cast<blasint>(ldc));
+  const auto op = [](bool t) { return t ? CblasTrans : CblasNoTrans; };
+  const auto i = [](Eigen::Index x) { return static_cast<blasint>(x); };
+  if constexpr (std::is_same_v<S, float>) {
+    cblas_sgemm(CblasColMajor, op(ta), op(tb), i(m), i(n), i(k), 1.0f, a, i(lda), b, i(ldb), beta,
+                c, i(ldc));
+  } else {
+    cblas_dgemm(CblasColMajor, op(ta), op(tb), i(m), i(n), i(k), 1.0, a, i(lda), b, i(ldb), beta,
+                c, i(ldc));
+  }
 }
 
 template <class S>
