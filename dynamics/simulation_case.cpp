@@ -75,10 +75,10 @@ double profile_command(const std::vector<std::pair<double, double>>& profile, do
   return u;
 }
 
-SimulationResult run_simulation(const SimulationCase& c, const IntegratorOptions& opts) {
-  const Model model(c.design);
-  Integrator integ(model, opts);
-  integ.reset(to_vector(c.state), 0.0);
+SimulationResult run_simulation(BallSimulator& sim, const SimulationCase& c,
+                                const ContactColumns& contact) {
+  const Model& model = sim.model();
+  sim.reset(to_vector(c.state), 0.0);
   SimulationResult res;
   // Command switch times inside (0, duration), then the end: each is a restart point.
   std::vector<double> switches;
@@ -88,11 +88,11 @@ SimulationResult run_simulation(const SimulationCase& c, const IntegratorOptions
   switches.push_back(c.duration);
   std::size_t k = 0;  // next switch
   auto hold_next = [&](double t_now) {
-    integ.set_control(profile_command(c.torque_profile, t_now), switches[k]);
+    sim.set_control(profile_command(c.torque_profile, t_now), switches[k]);
   };
   auto sample = [&](double t) {
-    const StateVector& x = integ.state();
-    const ContactForce cf = contact_force(model, x, integ.control());
+    const StateVector& x = sim.state();
+    const ContactForce cf = contact ? contact(sim) : contact_force(model, x, sim.control());
     res.rows.push_back({t, x, energy(model, x), cf.normal, cf.friction_ratio});
   };
   constexpr double kTimeEps = 1e-12;
@@ -102,18 +102,25 @@ SimulationResult run_simulation(const SimulationCase& c, const IntegratorOptions
   for (long i = 1; i <= n_out; ++i) {
     const double t_out = std::min(i * c.dt_out, c.duration);
     while (switches[k] < t_out - kTimeEps) {  // command changes before this sample
-      integ.advance(switches[k]);
+      sim.advance(switches[k]);
       const double ts = switches[k++];
       hold_next(ts);
     }
-    integ.advance(t_out);
+    sim.advance(t_out);
     sample(t_out);
     if (std::abs(switches[k] - t_out) <= kTimeEps && k + 1 < switches.size()) {
       ++k;
       hold_next(t_out);
     }
   }
-  res.contact = integ.contact_events();
+  res.contact = sim.contact_events();
+  return res;
+}
+
+SimulationResult run_simulation(const SimulationCase& c, const IntegratorOptions& opts) {
+  const Model model(c.design);
+  Integrator integ(model, opts);
+  SimulationResult res = run_simulation(integ, c);
   res.rhs_evaluations = integ.rhs_evaluations();
   return res;
 }

@@ -1,6 +1,7 @@
 #pragma once
 // A simulation case (SPEC §7 `fizzy simulate`): design, initial state, zero-order-hold
 // torque profile, duration and output interval; and the run that samples it.
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -10,6 +11,7 @@
 #include "dynamics/design.hpp"
 #include "dynamics/integrator.hpp"
 #include "dynamics/rolling_ball.hpp"
+#include "dynamics/simulator.hpp"
 
 namespace fizzy {
 
@@ -48,6 +50,13 @@ struct SimulationResult {
 double profile_command(const std::vector<std::pair<double, double>>& profile, double t);
 
 SimulationResult run_simulation(const SimulationCase& c, const IntegratorOptions& opts);
+
+// The case on any backend (starting from c.state, the profile held between its switch
+// times, a row at every multiple of dt_out). The contact columns come from
+// `contact(sim)`; by default the reduced model's contact_force at the sim's state.
+using ContactColumns = std::function<ContactForce(const BallSimulator&)>;
+SimulationResult run_simulation(BallSimulator& sim, const SimulationCase& c,
+                                const ContactColumns& contact = {});
 
 // CSV header and rows: t,x,y,qw,qx,qy,qz,phi,wx,wy,wz,phidot,energy,normal_force,friction_ratio
 std::string simulation_csv_header();
