@@ -50,6 +50,7 @@ add_subdirectory(controllers)
 add_subdirectory(learning)
 add_subdirectory(optimize)
 add_subdirectory(validation)
+add_subdirectory(experiments)
 add_subdirectory(apps)
 
 if(CMAKE_CURRENT_SOURCE_DIR STREQUAL CMAKE_SOURCE_DIR)

@@ -52,3 +52,11 @@ fizzy_test(apps_tests
   LIBS nlohmann_json::nlohmann_json)
 target_compile_definitions(apps_tests PRIVATE FIZZY_EXE="$<TARGET_FILE:fizzy>")
 add_dependencies(apps_tests fizzy)
+
+fizzy_test(common_tests
+  SOURCES common/checkpoint_test.cpp common/folder_lock_test.cpp
+  LIBS fizzy_common)
+
+fizzy_test(experiments_tests
+  SOURCES experiments/stage_engine_test.cpp
+  LIBS fizzy_experiments)
