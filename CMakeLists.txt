@@ -51,6 +51,7 @@ add_subdirectory(learning)
 add_subdirectory(optimize)
 add_subdirectory(validation)
 add_subdirectory(experiments)
+add_subdirectory(viewer)
 add_subdirectory(apps)
 
 if(CMAKE_CURRENT_SOURCE_DIR STREQUAL CMAKE_SOURCE_DIR)

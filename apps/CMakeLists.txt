@@ -9,10 +9,12 @@ add_executable(fizzy
   cmd_validate.cpp
   cmd_train.cpp
   cmd_bench.cpp
+  cmd_view.cpp
 )
 target_link_libraries(fizzy PRIVATE fizzy_dynamics fizzy_controllers CLI11::CLI11 fizzy_warnings)
 target_link_libraries(fizzy PRIVATE fizzy_optimize)
 target_link_libraries(fizzy PRIVATE fizzy_validation)
 target_link_libraries(fizzy PRIVATE fizzy_learning)
 target_link_libraries(fizzy PRIVATE fizzy_bench)
+target_link_libraries(fizzy PRIVATE fizzy_viewer)
 target_compile_definitions(fizzy PRIVATE FIZZY_SOURCE_DIR="${PROJECT_SOURCE_DIR}" FIZZY_VERSION="${PROJECT_VERSION}")

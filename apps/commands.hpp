@@ -14,5 +14,6 @@ void add_optimize_command(CLI::App& app);
 void add_validate_command(CLI::App& app);
 void add_train_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
+void add_view_command(CLI::App& app);
 
 }  // namespace fizzy::apps

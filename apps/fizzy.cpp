@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   fizzy::apps::add_validate_command(app);
   fizzy::apps::add_train_command(app);
   fizzy::apps::add_bench_command(app);
+  fizzy::apps::add_view_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

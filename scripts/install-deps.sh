@@ -8,6 +8,7 @@ PACKAGES=(
   libeigen3-dev libsundials-dev libnlopt-cxx-dev catch2 libmujoco-dev
   nlohmann-json3-dev libcli11-dev libopenblas-pthread-dev
   python3-matplotlib python3-numpy
+  libjs-three chromium  # fizzy view (three.js inlined) and its headless-browser test
 )
 
 missing=()

@@ -60,3 +60,11 @@ fizzy_test(common_tests
 fizzy_test(experiments_tests
   SOURCES experiments/stage_engine_test.cpp
   LIBS fizzy_experiments)
+
+# The trajectory viewer: reader, page writer, the `fizzy view` contract, and the page
+# itself in headless Chromium (browser_test.py: console, pixels, slider read-back).
+fizzy_test(viewer_tests
+  SOURCES viewer/trajectory_test.cpp viewer/html_writer_test.cpp
+  LIBS fizzy_viewer)
+target_compile_definitions(viewer_tests PRIVATE FIZZY_EXE="$<TARGET_FILE:fizzy>")
+add_dependencies(viewer_tests fizzy)
