@@ -68,3 +68,6 @@ fizzy_test(viewer_tests
   LIBS fizzy_viewer)
 target_compile_definitions(viewer_tests PRIVATE FIZZY_EXE="$<TARGET_FILE:fizzy>")
 add_dependencies(viewer_tests fizzy)
+add_test(NAME viewer_browser
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/viewer/browser_test.py --fizzy $<TARGET_FILE:fizzy>)
+set_tests_properties(viewer_browser PROPERTIES LABELS unit TIMEOUT 120)

@@ -20,6 +20,7 @@
   const FLAG_NAMES = { lift_off: 'lift-off (N \u2264 0)', friction: 'friction > \u03bcN' };
   const STEEL_DENSITY = 7800;  // kg/m^3: the point-mass block is drawn as a steel cube of its mass
 
+  const scriptStart = performance.now();
   const data = JSON.parse(document.getElementById('fizzy-data').textContent);
   const $ = (id) => document.getElementById(id);
   const errors = window.fizzyErrors || [];
@@ -127,24 +128,44 @@
   const gridSize = Math.max(2, Math.ceil(2 * Math.max(box.max.x - gridCentre.x, gridCentre.x - box.min.x,
     box.max.y - gridCentre.y, gridCentre.y - box.min.y)));
 
-  const floor = new THREE.Mesh(new THREE.PlaneBufferGeometry(gridSize, gridSize),
-    new THREE.MeshLambertMaterial({ color: 0xf1f2f4 }));
+  // Everything on the floor is drawn first, in layers, without writing depth: nothing is
+  // below the floor, so the ball hides it where it should, and coplanar layers cannot
+  // z-fight (software WebGL's depth buffer is too coarse for millimetre lifts).
+  function onFloor(obj, layer) {
+    obj.renderOrder = layer;
+    obj.material.depthWrite = false;
+    return obj;
+  }
+  const floor = onFloor(new THREE.Mesh(new THREE.PlaneBufferGeometry(gridSize, gridSize),
+    new THREE.MeshBasicMaterial({ color: 0xf3f4f6 })), -5);
   floor.position.set(gridCentre.x, gridCentre.y, 0);
   scene.add(floor);
-  // GridHelper lies in its xz plane: turn it into the floor (xy) plane.
-  function grid(step, color, lift) {
-    const g = new THREE.GridHelper(gridSize, Math.round(gridSize / step), color, color);
-    g.rotation.x = Math.PI / 2;
-    g.position.set(gridCentre.x, gridCentre.y, lift);
+  // Grid lines as short segments (one per cell): software WebGL (SwiftShader) drops a
+  // line whose far end lies behind the camera, which with long lines blanks the grid
+  // around a followed ball.
+  function grid(step, color, layer) {
+    const n = Math.round(gridSize / step), h = gridSize / 2;
+    const pos = [];
+    for (let i = 0; i <= n; i++) {
+      const u = -h + i * step;
+      for (let j = 0; j < n; j++) {
+        const v0 = -h + j * step, v1 = v0 + step;
+        pos.push(u, v0, 0, u, v1, 0, v0, u, 0, v1, u, 0);
+      }
+    }
+    const geo = new THREE.BufferGeometry();
+    geo.setAttribute('position', new THREE.Float32BufferAttribute(pos, 3));
+    const g = onFloor(new THREE.LineSegments(geo, new THREE.LineBasicMaterial({ color: color })), layer);
+    g.position.set(gridCentre.x, gridCentre.y, 0);
     scene.add(g);
   }
-  grid(0.1, 0xdadde2, 0.0003);
-  grid(0.5, 0xa6adb8, 0.0006);
+  grid(0.1, 0xd5d9df, -4);
+  grid(0.5, 0x9ea6b2, -3);
   // World axes at the origin: x red, y green.
   [[1, 0, 0xcc3333], [0, 1, 0x33aa33]].forEach(([ux, uy, c]) => {
     const geo = new THREE.BufferGeometry().setFromPoints([new THREE.Vector3(0, 0, 0.001),
       new THREE.Vector3(0.3 * ux, 0.3 * uy, 0.001)]);
-    scene.add(new THREE.Line(geo, new THREE.LineBasicMaterial({ color: c })));
+    scene.add(onFloor(new THREE.Line(geo, new THREE.LineBasicMaterial({ color: c })), -1));
   });
 
   function lineFromRows(tr, z) {
@@ -213,33 +234,33 @@
     tr.ball = buildBall(tr);
     tr.group.add(tr.ball.body);
     // Shadow under O, for depth.
-    tr.shadow = new THREE.Mesh(new THREE.CircleBufferGeometry(0.9 * tr.design.R, 32),
-      new THREE.MeshBasicMaterial({ color: 0x000000, transparent: true, opacity: 0.14, depthWrite: false }));
+    tr.shadow = onFloor(new THREE.Mesh(new THREE.CircleBufferGeometry(0.9 * tr.design.R, 32),
+      new THREE.MeshBasicMaterial({ color: 0x000000, transparent: true, opacity: 0.14 })), -2);
     tr.group.add(tr.shadow);
     // Whole path faint, path so far solid (its last vertex follows the ball).
-    const ghost = new THREE.Line(lineFromRows(tr, 0.0008),
-      new THREE.LineBasicMaterial({ color: tr.color, transparent: true, opacity: 0.22 }));
+    const ghost = onFloor(new THREE.Line(lineFromRows(tr, 0.0008),
+      new THREE.LineBasicMaterial({ color: tr.color, transparent: true, opacity: 0.22 })), -1);
     ghost.geometry.setDrawRange(0, tr.n);
     tr.group.add(ghost);
-    tr.trace = new THREE.Line(lineFromRows(tr, 0.0012), new THREE.LineBasicMaterial({ color: tr.color }));
+    tr.trace = onFloor(new THREE.Line(lineFromRows(tr, 0.0012), new THREE.LineBasicMaterial({ color: tr.color })), -1);
     tr.trace.frustumCulled = false;
     tr.traceEdited = -1;
     tr.group.add(tr.trace);
     // Start.
-    const start = new THREE.Mesh(new THREE.RingBufferGeometry(0.02, 0.03, 24),
-      new THREE.MeshBasicMaterial({ color: tr.color }));
+    const start = onFloor(new THREE.Mesh(new THREE.RingBufferGeometry(0.02, 0.03, 24),
+      new THREE.MeshBasicMaterial({ color: tr.color })), -1);
     start.position.set(tr.x[0], tr.y[0], 0.001);
     tr.group.add(start);
     // Goal: the success disc's rim, a pole and a flag.
     if (tr.goal) {
       const g = new THREE.Group();
       g.position.set(tr.goal[0], tr.goal[1], 0);
-      const rim = new THREE.Mesh(new THREE.RingBufferGeometry(data.success_radius - 0.008, data.success_radius, 64),
-        new THREE.MeshBasicMaterial({ color: 0x15803d }));
+      const rim = onFloor(new THREE.Mesh(new THREE.RingBufferGeometry(data.success_radius - 0.008, data.success_radius, 64),
+        new THREE.MeshBasicMaterial({ color: 0x15803d })), -1);
       rim.position.z = 0.0015;
       g.add(rim);
-      const disc = new THREE.Mesh(new THREE.CircleBufferGeometry(data.success_radius, 64),
-        new THREE.MeshBasicMaterial({ color: 0x22c55e, transparent: true, opacity: 0.15, depthWrite: false }));
+      const disc = onFloor(new THREE.Mesh(new THREE.CircleBufferGeometry(data.success_radius, 64),
+        new THREE.MeshBasicMaterial({ color: 0x22c55e, transparent: true, opacity: 0.15 })), -2);
       disc.position.z = 0.001;
       g.add(disc);
       const pole = new THREE.Mesh(new THREE.CylinderBufferGeometry(0.004, 0.004, 0.35, 8),
@@ -256,7 +277,7 @@
   });
 
   // ---------------------------------------------------------------- camera
-  const camera = new THREE.PerspectiveCamera(40, 1, 0.01, 200);
+  const camera = new THREE.PerspectiveCamera(40, 1, 0.03, 200);
   const viewCam = camera.clone();
   const controls = new THREE.OrbitControls(camera, canvas);
   controls.enableDamping = false;
@@ -665,6 +686,8 @@
   ui.dirty = true;
   window.fizzyViewer = {
     ready: true,
+    readyAt: performance.now(),  // ms since navigation: load cost, for diagnostics
+    scriptStart: scriptStart,
     start: T0,
     end: T1,
     setTime: setTime,
