@@ -1,10 +1,12 @@
 // fizzy evaluate --controller vmc|FILE --design PRESET|FILE --trials N --seed S
 //                [--backend analytic|mujoco] [--threads T] [--json] [--trajectories FILE]
-//                [--goals K --goal-radius M]
+//                [--goals K --goal-radius M] [--animation FILE.gif|.mp4 [--animation-trials N]]
 // fizzy evaluate --env pendulum --controller FILE --episodes N [--seed S] [--json]
 #include <chrono>
+#include <filesystem>
 #include <iostream>
 #include <memory>
+#include <sstream>
 #include <string>
 
 #include "apps/commands.hpp"
@@ -12,7 +14,9 @@
 #include "common/error.hpp"
 #include "common/io.hpp"
 #include "controllers/evaluation.hpp"
+#include "controllers/trajectories.hpp"
 #include "controllers/vmc.hpp"
+#include "experiments/figures.hpp"
 #include "learning/pendulum_eval.hpp"
 #include "learning/policy.hpp"
 #include "learning/policy_controller.hpp"
@@ -21,19 +25,12 @@
 namespace fizzy::apps {
 
 namespace {
-void write_trajectories_csv(std::ostream& o, const std::vector<TrialResult>& results,
-                            double dt) {
-  o << "trial,goal,success,target_x,target_y,tick,t,x,y\n";
+// R,a,b,r for the animation script (SPEC §2 geometry: it draws the axle and the block).
+std::string animation_geometry(const Design& d) {
+  std::ostringstream o;
   o.precision(9);
-  for (std::size_t i = 0; i < results.size(); ++i) {
-    const TrialResult& r = results[i];
-    for (std::size_t k = 0; k < r.path.size(); ++k) {
-      const bool last = k + 1 == r.path.size();
-      o << i << "," << r.group << "," << (r.success ? 1 : 0) << "," << r.target.x() << ","
-        << r.target.y() << "," << k << "," << (last ? r.time : k * dt) << "," << r.path[k].x()
-        << "," << r.path[k].y() << "\n";
-    }
-  }
+  o << d.R << "," << d.a << "," << d.b << "," << d.r;
+  return o.str();
 }
 }  // namespace
 
@@ -41,8 +38,8 @@ void add_evaluate_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("evaluate", "Evaluate a controller on the goal-reaching task (Table I row)");
   struct Args {
     std::string controller = "vmc", design = "original", trajectories, env = "fizzy",
-                backend = "analytic";
-    int trials = 500, goals = 0, threads = 0, episodes = 100;
+                backend = "analytic", animation;
+    int trials = 500, goals = 0, threads = 0, episodes = 100, animation_trials = 4;
     std::uint64_t seed = 0;
     double goal_radius = 2.0;
     bool json = false;
@@ -65,7 +62,10 @@ void add_evaluate_command(CLI::App& app) {
   cmd->add_option("--threads", a->threads, "Worker threads (0: all cores)")
       ->capture_default_str()->check(CLI::Range(0, 1024));
   cmd->add_flag("--json", a->json, "Print the summary as JSON");
-  cmd->add_option("--trajectories", a->trajectories, "Write every trial's path as CSV (for scripts/plot_trajectories.py)");
+  cmd->add_option("--trajectories", a->trajectories, "Write every trial's full state at every tick as CSV (plot_trajectories.py, fizzy view)");
+  cmd->add_option("--animation", a->animation, "With --trajectories: also a short top-view animation of a few trials (.gif or .mp4)");
+  cmd->add_option("--animation-trials", a->animation_trials, "Trials in the animation (spread over the goals)")
+      ->capture_default_str()->check(CLI::Range(1, 16));
   cmd->add_option("--goals", a->goals, "Fixed goals evenly spaced on a circle (paper Fig. 2: 4, Fig. 5: 8); 0: random targets")
       ->capture_default_str()->check(CLI::Range(0, 64));
   cmd->add_option("--goal-radius", a->goal_radius, "Radius of the fixed goals, m")
@@ -77,6 +77,11 @@ void add_evaluate_command(CLI::App& app) {
       if (a->controller == "vmc") throw InputError("--env pendulum needs --controller FILE (a trained policy)");
       learning::evaluate_pendulum_command(a->controller, a->episodes, a->seed, a->json, std::cout);
       return;
+    }
+    if (!a->animation.empty()) {
+      if (a->trajectories.empty()) throw InputError("--animation needs --trajectories FILE (the animation is drawn from it)");
+      const std::string ext = std::filesystem::path(a->animation).extension().string();
+      if (ext != ".gif" && ext != ".mp4") throw InputError("--animation '" + a->animation + "': expected a .gif or .mp4 file");
     }
     const Design design = load_design_arg(a->design);
     const Model model(design);
@@ -101,7 +106,6 @@ void add_evaluate_command(CLI::App& app) {
     }
     EvaluationOptions eo;
     eo.threads = a->threads;
-    eo.record_paths = !a->trajectories.empty();
     // Progress at most every 2 s (short runs stay quiet).
     auto last = std::make_shared<std::chrono::steady_clock::time_point>(std::chrono::steady_clock::now());
     eo.progress = [last](long done, long n) {
@@ -114,14 +118,27 @@ void add_evaluate_command(CLI::App& app) {
     const std::vector<TrialSpec> trials =
         a->goals > 0 ? fixed_goal_trials(a->seed, a->goals, a->trials, a->goal_radius)
                      : random_trials(a->seed, a->trials);
+    // Full states for --trajectories, through the per-tick observer.
+    std::unique_ptr<TrajectoryRecorder> recorder;
+    if (!a->trajectories.empty()) {
+      recorder = std::make_unique<TrajectoryRecorder>(model, eo.task, trials);
+      eo.on_tick = recorder->observer();
+    }
     const auto t0 = std::chrono::steady_clock::now();
     const auto results = run_trials(model, controllers, simulator_factory(so), trials, eo);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const EvaluationSummary s = summarize(results);
     if (!a->trajectories.empty()) {
       write_file_atomic(a->trajectories, [&](std::ostream& o) {
-        write_trajectories_csv(o, results, eo.task.control_dt);
+        write_trajectories_csv(o, model, results, *recorder, eo.task.control_dt);
       });
+      if (!a->animation.empty()) {
+        experiments::draw_figure_or_warn("animation " + a->animation, "animate_trajectories.py",
+                                         {a->trajectories, "--out", a->animation, "--trials",
+                                          std::to_string(a->animation_trials), "--title",
+                                          a->controller + " on " + a->design, "--geometry",
+                                          animation_geometry(design)});
+      }
     }
     std::cerr << "evaluate: " << s.trials << " trials in " << wall << " s wall\n";
     if (a->json) {

@@ -4,5 +4,6 @@ add_library(fizzy_controllers
   vmc.cpp
   evaluation.cpp
   singularity.cpp
+  trajectories.cpp
 )
 target_link_libraries(fizzy_controllers PUBLIC fizzy_dynamics Threads::Threads PRIVATE fizzy_warnings)

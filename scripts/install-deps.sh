@@ -9,6 +9,7 @@ PACKAGES=(
   nlohmann-json3-dev libcli11-dev libopenblas-pthread-dev
   python3-matplotlib python3-numpy
   libjs-three chromium  # fizzy view (three.js inlined) and its headless-browser test
+  python3-pil ffmpeg    # report animations: matplotlib's Pillow (GIF) and ffmpeg (MP4) writers
 )
 
 missing=()

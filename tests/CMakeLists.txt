@@ -32,6 +32,7 @@ fizzy_test(validation_tests
 
 fizzy_test(controllers_tests
   SOURCES controllers/vmc_test.cpp controllers/goal_task_test.cpp controllers/evaluation_test.cpp
+          controllers/trajectories_test.cpp
   LIBS fizzy_controllers)
 
 fizzy_test(learning_tests
@@ -65,9 +66,13 @@ fizzy_test(experiments_tests
 # itself in headless Chromium (browser_test.py: console, pixels, slider read-back).
 fizzy_test(viewer_tests
   SOURCES viewer/trajectory_test.cpp viewer/html_writer_test.cpp
-  LIBS fizzy_viewer)
+  LIBS fizzy_viewer nlohmann_json::nlohmann_json)
 target_compile_definitions(viewer_tests PRIVATE FIZZY_EXE="$<TARGET_FILE:fizzy>")
 add_dependencies(viewer_tests fizzy)
 add_test(NAME viewer_browser
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/viewer/browser_test.py --fizzy $<TARGET_FILE:fizzy>)
 set_tests_properties(viewer_browser PROPERTIES LABELS unit TIMEOUT 120)
+add_test(NAME viewer_animation
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/viewer/animation_test.py --fizzy $<TARGET_FILE:fizzy>
+          --script ${PROJECT_SOURCE_DIR}/scripts/animate_trajectories.py)
+set_tests_properties(viewer_animation PROPERTIES LABELS unit TIMEOUT 120)

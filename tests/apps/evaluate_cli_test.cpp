@@ -31,7 +31,9 @@ TEST_CASE("evaluate: trajectories CSV for the figure scripts", "[cli]") {
                          s.path("t.csv").string() + "'");
   REQUIRE(r.status == 0);
   const std::string csv = fizzy::test::slurp(s.path("t.csv"));
-  CHECK(csv.rfind("trial,goal,success,target_x,target_y,tick,t,x,y\n", 0) == 0);
+  // The figure scripts' path columns first, then the full state (controllers/trajectories.hpp).
+  CHECK(csv.rfind("trial,goal,success,target_x,target_y,tick,t,x,y,qw,qx,qy,qz,phi,wx,wy,wz,phidot,"
+                  "u,energy,normal_force,friction_ratio\n", 0) == 0);
   CHECK(csv.find("\n5,1,") != std::string::npos);  // 2 goals x 3 trials: last trial 5, goal 1
 }
 

@@ -132,3 +132,50 @@ TEST_CASE("fizzy view: bad input is one line on stderr, exit 2, no page written"
   CHECK(ok.status == 0);
   CHECK(fs::file_size(out) > 500000);  // three.js inlined
 }
+
+TEST_CASE("fizzy evaluate --trajectories feeds fizzy view; --animation's bad input", "[viewer][cli]") {
+  CliScratch s("viewer_eval");
+  const std::string csv = s.path("t.csv").string();
+  const auto r = s.fizzy("evaluate --design optimized --goals 2 --trials 2 --seed 3 --trajectories '" + csv + "'");
+  REQUIRE(r.status == 0);
+  // Every trial parses strictly and its energy column matches the design it ran on.
+  const auto trials = parse_trajectory_csv(fizzy::test::slurp(csv), csv);
+  REQUIRE(trials.size() == 4);
+  const Model optimized(preset_design("optimized")), original(preset_design("original"));
+  for (const Trial& t : trials) {
+    CHECK(design_mismatch(t, optimized).empty());
+    CHECK_FALSE(design_mismatch(t, original).empty());
+    CHECK(t.u.size() == t.rows());
+    CHECK(t.target);
+  }
+  const std::string out = s.path("v.html").string();
+  const auto v = s.fizzy("view --trajectory '" + csv + "' --trial 1 --trial 3 --out '" + out + "'");
+  INFO(v.err);
+  REQUIRE(v.status == 0);
+  const nlohmann::json d = embedded_data(fizzy::test::slurp(out));
+  REQUIRE(d["trials"].size() == 2);
+  CHECK(d["trials"][1]["index"] == 3);
+  CHECK(d["trials"][1]["design_name"] == "optimized");  // told by the energy column
+  CHECK(d["trials"][1]["goal"][0].get<double>() == Approx(trials[3].target->x()));
+
+  struct Bad {
+    std::string args, says;
+  };
+  const std::string anim = s.path("a.gif").string();
+  const Bad bad[] = {
+      {"evaluate --trials 2 --animation '" + anim + "'", "--trajectories"},
+      {"evaluate --trials 2 --trajectories '" + s.path("u.csv").string() + "' --animation '" +
+           s.path("a.png").string() + "'", "a.png"},
+      {"evaluate --trials 2 --trajectories '" + s.path("u.csv").string() + "' --animation '" + anim +
+           "' --animation-trials 0", "--animation-trials"},
+  };
+  for (const Bad& b : bad) {
+    const auto e = s.fizzy(b.args);
+    INFO(b.args << " -> " << e.err);
+    CHECK(e.status == 2);
+    CHECK(fizzy::test::count_lines(e.err) == 1);
+    CHECK(e.err.find(b.says) != std::string::npos);
+    CHECK_FALSE(fs::exists(s.path("u.csv")));
+    CHECK_FALSE(fs::exists(anim));
+  }
+}
