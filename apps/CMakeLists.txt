@@ -15,6 +15,7 @@ target_link_libraries(fizzy PRIVATE fizzy_dynamics fizzy_controllers CLI11::CLI1
 target_link_libraries(fizzy PRIVATE fizzy_optimize)
 target_link_libraries(fizzy PRIVATE fizzy_validation)
 target_link_libraries(fizzy PRIVATE fizzy_learning)
+target_link_libraries(fizzy PRIVATE fizzy_experiments)
 target_link_libraries(fizzy PRIVATE fizzy_bench)
 target_link_libraries(fizzy PRIVATE fizzy_viewer)
 target_link_libraries(fizzy PRIVATE fizzy_experiments)

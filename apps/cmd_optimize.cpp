@@ -12,9 +12,9 @@
 #include "apps/commands.hpp"
 #include "common/error.hpp"
 #include "common/io.hpp"
+#include "experiments/figures.hpp"
 #include "optimize/benchmarks.hpp"
 #include "optimize/design_search.hpp"
-#include "optimize/figure.hpp"
 #include "optimize/nlopt_adapter.hpp"
 #include "optimize/vmc_objective.hpp"
 
@@ -211,10 +211,8 @@ void run_search_mode(const OptimizeArgs& a, const CLI::App& cmd) {
     return;
   }
   if (!a.no_plot) {
-    std::string plot_why;
-    if (!optimize::plot_history(dir / "history.csv", dir / "figure3.png", &plot_why)) {
-      std::cerr << "warning: Figure 3 not drawn: " << plot_why << "\n";
-    }
+    experiments::draw_figure_or_warn("Figure 3", "plot_optimization.py",
+                                     {"--history", (dir / "history.csv").string(), "--out", (dir / "figure3.png").string()});
   }
   const nlohmann::json table = table_ii(r.best);
   if (a.json) {

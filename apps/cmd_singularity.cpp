@@ -5,9 +5,9 @@
 
 #include "apps/commands.hpp"
 #include "apps/common_options.hpp"
-#include "apps/plotting.hpp"
 #include "common/io.hpp"
 #include "controllers/singularity.hpp"
+#include "experiments/figures.hpp"
 
 namespace fizzy::apps {
 
@@ -77,7 +77,8 @@ void add_singularity_command(CLI::App& app) {
     all["threshold"] = o.threshold;
     const auto json_path = std::filesystem::path(a->out) / "singularity.json";
     write_json_atomic(json_path, all);
-    run_plot_script("plot_singularity.py", {json_path.string(), (std::filesystem::path(a->out) / "singularity.png").string()});
+    experiments::draw_figure_or_warn("singularity.png", "plot_singularity.py",
+                                     {json_path.string(), (std::filesystem::path(a->out) / "singularity.png").string()});
     if (a->json) std::cout << all.dump(2) << "\n";
   });
 }

@@ -3,7 +3,6 @@
 //             [--options FILE] [--lr-schedule constant|linear] [--log-every N]
 //             [--checkpoint-every N]
 //             [--eval-every N --eval-episodes K] [--no-plot]
-#include <cstdlib>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -11,11 +10,8 @@
 #include "apps/commands.hpp"
 #include "common/error.hpp"
 #include "common/io.hpp"
+#include "experiments/figures.hpp"
 #include "learning/train.hpp"
-
-#ifndef FIZZY_SOURCE_DIR
-#define FIZZY_SOURCE_DIR "."
-#endif
 
 namespace fizzy::apps {
 
@@ -72,14 +68,9 @@ void add_train_command(CLI::App& app) {
     std::cerr << s.BriefReport() << "\n";
     if (!a->no_plot) {
       // The figure is a convenience: a missing matplotlib only warns.
-      const std::string script = std::string(FIZZY_SOURCE_DIR) + "/scripts/plot_training.py";
-      const std::string command = "/usr/bin/python3 '" + script + "' '" + (c.out / "progress.csv").string() +
-                                  "' --label '" + c.algorithm + " " + c.env + "' -o '" +
-                                  (c.out / "training.png").string() + "' > /dev/null 2>&1";
-      if (std::system(command.c_str()) != 0) {
-        std::cerr << "warning: could not draw " << (c.out / "training.png").string()
-                  << " (needs /usr/bin/python3 with matplotlib)\n";
-      }
+      experiments::draw_figure_or_warn((c.out / "training.png").string(), "plot_training.py",
+                                       {(c.out / "progress.csv").string(), "--label", c.algorithm + " " + c.env,
+                                        "-o", (c.out / "training.png").string()});
     }
   });
 }

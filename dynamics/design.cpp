@@ -6,6 +6,7 @@
 #include "common/error.hpp"
 #include "common/io.hpp"
 #include "common/json_fields.hpp"
+#include "common/paper.hpp"
 
 namespace fizzy {
 
@@ -26,7 +27,7 @@ Design preset_design(const std::string& name) {
   d.no_load_speed = 20.0;
   if (name == "original") return d;
   if (name == "optimized") {
-    return with_design_params(d, {0.0569, 0.1491, 0.2765, 0.0013, 0.0487, 0.0015});
+    return with_design_params(d, paper::kTableIIOptimized);
   }
   throw InputError("unknown design preset '" + name + "' (allowed: original, optimized)");
 }

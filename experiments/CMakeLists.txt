@@ -5,10 +5,12 @@ add_library(fizzy_experiments
   process.cpp
   stage_engine.cpp
   figures.cpp
+  report.cpp
+  reproduce.cpp
 )
 target_include_directories(fizzy_experiments PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(fizzy_experiments
-  PUBLIC fizzy_common nlohmann_json::nlohmann_json
+  PUBLIC fizzy_common fizzy_dynamics nlohmann_json::nlohmann_json
   PRIVATE fizzy_warnings)
 # figures.cpp runs the plot scripts in scripts/ of this source tree.
 target_compile_definitions(fizzy_experiments PRIVATE FIZZY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -7,6 +7,7 @@
 #include <ostream>
 #include <sstream>
 
+#include "common/checkpoint.hpp"
 #include "common/error.hpp"
 #include "common/io.hpp"
 #include "common/random.hpp"
@@ -29,7 +30,9 @@ namespace {
 constexpr std::uint64_t kEnvStream = 0;  // learners use streams 1..3
 constexpr std::uint64_t kEvalStream = 7;
 constexpr std::size_t kEpisodeWindow = 100;  // SB3's ep_info_buffer
-constexpr int kCheckpointVersion = 1;
+// checkpoint.json (common/checkpoint.hpp): the learner's state, the run's configuration,
+// and policy.json and progress.csv as companions; "complete" marks the final one.
+const checkpoint::Format kCheckpointFormat{"fizzy-checkpoint", 1};
 
 // The two learners behind one interface for the driver.
 class Learner {
@@ -203,12 +206,11 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
   double wall_before = 0.0;
   long episodes_before = 0;
   if (!config.resume.empty()) {
-    checkpoint = read_json_file(config.resume / "checkpoint.json");
+    checkpoint = checkpoint::read_checkpoint(config.resume / "checkpoint.json", kCheckpointFormat,
+                                             {"config", "wall_seconds_total", "episodes_total", "trainer"});
+    // The checkpoint's fields get the same checks as fresh options (a damaged or hand-edited
+    // checkpoint is an input error, not a crash or a silently different run).
     try {
-      if (checkpoint.at("format").get<std::string>() != "fizzy-checkpoint" ||
-          checkpoint.at("version").get<int>() != kCheckpointVersion) {
-        throw InputError("--resume: not a version-1 fizzy checkpoint");
-      }
       const auto& c = checkpoint.at("config");
       config.algorithm = c.at("algorithm").get<std::string>();
       config.env = c.at("env").get<std::string>();
@@ -218,13 +220,32 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
       config.options = c.at("options");
       wall_before = checkpoint.at("wall_seconds_total").get<double>();
       episodes_before = checkpoint.at("episodes_total").get<long>();
+      if (!checkpoint.at("trainer").is_object()) throw InputError("--resume: checkpoint field 'trainer' must be an object");
+      const std::int64_t done = checkpoint.at("trainer").at("steps").get<std::int64_t>();
+      if (done < 0) throw InputError("--resume: checkpoint field 'trainer.steps' must be >= 0");
     } catch (const nlohmann::json::exception& e) {
       throw InputError(std::string("--resume: malformed checkpoint: ") + e.what());
     }
-    const auto csv = config.resume / "progress.csv";
-    if (std::filesystem::exists(csv)) {
-      csv_prefix = read_text_file(csv);
-      if (csv_prefix.rfind(kCsvHeader, 0) != 0) csv_prefix.clear();
+    if (!std::isfinite(wall_before) || wall_before < 0 || episodes_before < 0) {
+      throw InputError("--resume: checkpoint fields 'wall_seconds_total' and 'episodes_total' must be >= 0");
+    }
+    if (config.envs < 1 || !config.IsValid(&why)) {
+      throw InputError("--resume: checkpoint config: " + (config.envs < 1 ? "envs must be in [1, 4096]" : why));
+    }
+    // progress.csv as of the checkpoint (a kill after the CSV's rename and before the
+    // checkpoint's leaves the file ahead of it; a damaged file is not used).
+    csv_prefix = checkpoint::companion_text(checkpoint, "progress.csv");
+    if (csv_prefix.empty()) {  // a checkpoint from before companions were stored
+      const auto csv = config.resume / "progress.csv";
+      if (std::filesystem::exists(csv)) {
+        csv_prefix = read_text_file(csv);
+        if (csv_prefix.rfind(kCsvHeader, 0) != 0) {
+          log << "warning: " << csv.string() << " is not a progress file; starting a new one\n";
+          csv_prefix.clear();
+        }
+      }
+    } else if (csv_prefix.rfind(kCsvHeader, 0) != 0) {
+      throw InputError("--resume: checkpoint field 'files.progress.csv' is not a progress file");
     }
   }
   if (config.envs == 0) {
@@ -298,20 +319,23 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
   }
   Window window;
   window.total = episodes_before;
-  const auto t0 = std::chrono::steady_clock::now();
-  auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  const checkpoint::RunClock clock(wall_before);
+  auto wall = [&] { return clock.session(); };
   const std::int64_t steps0 = learner->steps();
 
-  auto save_checkpoint = [&] {
-    nlohmann::json ck = {{"format", "fizzy-checkpoint"},
-                         {"version", kCheckpointVersion},
+  // policy.json and progress.csv first, checkpoint.json last (the commit point); the
+  // checkpoint holds both, so a resume or a stage engine restores them as they were.
+  auto save_checkpoint = [&](bool complete) {
+    nlohmann::json ck = {{"format", kCheckpointFormat.name},
+                         {"version", kCheckpointFormat.version},
                          {"config", run_config},
-                         {"wall_seconds_total", wall_before + wall()},
+                         {"wall_seconds_total", clock.total()},
                          {"episodes_total", window.total},
+                         {"complete", complete},
                          {"trainer", learner->SaveState()}};
-    write_text_atomic(config.out / "checkpoint.json", ck.dump() + "\n");
-    learner->policy(config.env).Save(config.out / "policy.json");
-    write_text_atomic(config.out / "progress.csv", csv.str());
+    checkpoint::write_checkpoint(config.out, std::move(ck),
+                                 {{"policy.json", learner->policy(config.env).ToJson().dump() + "\n"},
+                                  {"progress.csv", csv.str()}});
   };
 
   std::int64_t next_log = (learner->steps() / log_every + 1) * log_every;
@@ -370,8 +394,9 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
       logged_last = true;
       while (next_log <= learner->steps()) next_log += log_every;
     }
-    if (next_ck > 0 && learner->steps() >= next_ck) {
-      save_checkpoint();
+    // The checkpoint at the budget is the final one, written after the loop (complete).
+    if (next_ck > 0 && learner->steps() >= next_ck && learner->steps() < config.steps) {
+      save_checkpoint(false);
       while (next_ck <= learner->steps()) next_ck += config.checkpoint_every;
     }
   }
@@ -391,7 +416,7 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
   } else if (!logged_last) {
     log_row(nullptr);
   }
-  save_checkpoint();
+  save_checkpoint(true);
 
   TrainSummary s;
   s.algorithm = config.algorithm;
@@ -399,7 +424,7 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
   s.steps = learner->steps();
   s.steps_this_run = s.steps - steps0;
   s.episodes = window.total;
-  s.wall_seconds = wall();
+  s.wall_seconds = clock.session();
   s.rollout_seconds = learner->times().rollout_seconds;
   s.update_seconds = learner->times().update_seconds;
   s.ep_return_mean = window.mean_return();
@@ -408,7 +433,7 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
   s.eval_success_rate = final_eval.success_rate;
   s.eval_median_time = final_eval.median_time;
   nlohmann::json sj = s.ToJson();
-  sj["wall_seconds_total"] = wall_before + s.wall_seconds;
+  sj["wall_seconds_total"] = clock.before() + s.wall_seconds;
   sj["threads"] = config.threads;
   sj["envs"] = config.envs;
   sj["seed"] = config.seed;

@@ -6,7 +6,6 @@ add_library(fizzy_optimize
   nlopt_adapter.cpp
   design_search.cpp
   vmc_objective.cpp
-  figure.cpp
 )
 # The Debian NLopt package installs two configs; find_package(NLopt) resolves to
 # cmake/nlopt (target NLopt::nlopt, the C library). nlopt.hpp is a header-only wrapper over
@@ -14,5 +13,3 @@ add_library(fizzy_optimize
 target_link_libraries(fizzy_optimize
   PUBLIC fizzy_common fizzy_dynamics fizzy_controllers Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE NLopt::nlopt fizzy_warnings)
-# figure.cpp runs scripts/plot_optimization.py from this source tree.
-target_compile_definitions(fizzy_optimize PRIVATE FIZZY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -22,12 +22,21 @@ import matplotlib.pyplot as plt  # noqa: E402
 import matplotlib.ticker  # noqa: E402
 
 
+# The training metrics are means over the last 100 episodes (SB3's ep_info_buffer); a row
+# logged before 100 episodes exist averages fewer (a first success is a "100 %" point), so
+# such rows are not drawn.
+WINDOW = 100
+WINDOWED = ("ep_return_mean", "success_rate")
+
+
 def read(path, metric):
     steps, values = [], []
     with open(path, newline="") as f:
         for row in csv.DictReader(f):
             v = row.get(metric, "")
             if v in ("", "nan", "NaN", "-nan"):
+                continue
+            if metric in WINDOWED and row.get("episodes", "") and float(row["episodes"]) < WINDOW:
                 continue
             steps.append(float(row["steps"]))
             values.append(float(v) * (100.0 if metric.endswith("success_rate") else 1.0))
@@ -52,6 +61,9 @@ def main():
     p.add_argument("--title", default="")
     p.add_argument("--metric", default="ep_return_mean", choices=["ep_return_mean", "success_rate", "eval_return", "eval_success_rate"],
                    help="training episodes (last-100 window) or deterministic evaluations")
+    p.add_argument("--xscale", default="auto", choices=["auto", "linear", "log"],
+                   help="steps axis; auto: log when the runs' lengths differ more than 10x "
+                        "(a 200k-step SAC run beside a 4M-step PPO run)")
     p.add_argument("--reference", type=float, action="append", default=[])
     p.add_argument("--reference-label", action="append", default=[])
     a = p.parse_args()
@@ -82,11 +94,18 @@ def main():
     for i, y in enumerate(a.reference):
         lab = a.reference_label[i] if i < len(a.reference_label) else None
         ax.axhline(y, color="gray", ls="--", lw=1, label=lab)
+    ends = [r[0][-1] for runs in groups.values() for r in runs if r[0]]
+    log_x = a.xscale == "log" or (a.xscale == "auto" and ends and max(ends) > 10 * min(ends))
+    if log_x:
+        ax.set_xscale("log")
+
     def steps_label(x, _pos):
         return f"{x / 1e6:g}M" if abs(x) >= 1e6 else (f"{x / 1e3:g}k" if x else "0")
 
     ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(steps_label))
-    ax.set_xlabel("environment steps")
+    if log_x:
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+    ax.set_xlabel("environment steps" + (" (log scale)" if log_x else ""))
     names = {"ep_return_mean": "episode return (training, last 100)",
              "success_rate": "success rate, % (training, last 100)",
              "eval_return": "episode return (deterministic eval)",

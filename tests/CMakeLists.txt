@@ -59,7 +59,8 @@ fizzy_test(common_tests
   LIBS fizzy_common)
 
 fizzy_test(experiments_tests
-  SOURCES experiments/stage_engine_test.cpp
+  SOURCES experiments/stage_engine_test.cpp experiments/process_test.cpp experiments/report_test.cpp
+          experiments/figures_test.cpp
   LIBS fizzy_experiments)
 
 # The trajectory viewer: reader, page writer, the `fizzy view` contract, and the page

@@ -7,6 +7,7 @@
 #include <limits>
 #include <sstream>
 
+#include "common/paper.hpp"
 #include "common/random.hpp"
 #include "controllers/evaluation.hpp"
 #include "controllers/vmc.hpp"
@@ -291,7 +292,8 @@ nlohmann::json run_sensitivity_study(const SensitivityOptions& o) {
   nlohmann::json j;
   j["trials"] = o.trials;
   j["seed"] = o.seed;
-  j["paper_original"] = {{"success_rate", 0.46}, {"median_time_s", 20.0}};
+  const paper::TableIRow& paper_vmc = paper::kTableIOriginalVmc;
+  j["paper_original"] = {{"success_rate", paper_vmc.success_rate}, {"median_time_s", paper_vmc.median_time_s}};
   const std::vector<TrialSpec> trials = random_trials(o.seed, o.trials);
   const std::vector<double> taus = {0.05, 0.1, 0.2, 0.4};
   const std::vector<double> speeds = {5.0, 10.0, 20.0, 40.0, 0.0};  // 0: ideal source
@@ -316,8 +318,10 @@ nlohmann::json run_sensitivity_study(const SensitivityOptions& o) {
       row["no_load_speed"] = w0 > 0 ? nlohmann::json(w0) : nlohmann::json("ideal");
       const Interval ci = wilson_interval(std::lround(s.success_rate * s.trials), s.trials);
       row["success_ci95"] = {ci.lo, ci.hi};
-      // Distance to the paper's row: success-rate gap plus the median gap in units of 20 s.
-      const double dist = std::abs(s.success_rate - 0.46) + std::abs(s.median_time - 20.0) / 20.0;
+      // Distance to the paper's row: success-rate gap plus the median gap in units of the
+      // 20 s time limit.
+      const double dist = std::abs(s.success_rate - paper_vmc.success_rate) +
+                          std::abs(s.median_time - paper_vmc.median_time_s) / paper::kTimeLimitS;
       row["distance_to_paper"] = dist;
       if (dist < best) {
         best = dist;

@@ -109,4 +109,31 @@ TEST_CASE("reproduce: tiny pipeline end to end, cached rerun, report matches its
   CHECK(changed.err.find("optimize cached") != std::string::npos);
   CHECK(changed.err.find("train_ppo_original cached") != std::string::npos);
   CHECK(changed.err.find("eval_vmc_original running") != std::string::npos);
+
+  // Kill points (issue 13): a training stage killed after its final checkpoint but before
+  // its record says done completes from the checkpoint (its files restored from it); a
+  // truncated record or cached result reruns that stage only.
+  const std::string sizes30 = std::string(sizes).replace(sizes.find("20"), 2, "30");
+  const fs::path train_dir = fs::path(out) / "stages" / "train_sac_original";
+  const std::string progress = fizzy::test::slurp(train_dir / "progress.csv");
+  auto record = nlohmann::json::parse(fizzy::test::slurp(train_dir / "stage.json"));
+  record["complete"] = false;
+  std::ofstream(train_dir / "stage.json") << record.dump();
+  std::ofstream(train_dir / "progress.csv") << progress.substr(0, progress.size() / 2);
+  fs::remove(train_dir / "summary.json");
+  const fs::path eval_dir = fs::path(out) / "stages" / "eval_vmc_found";
+  const std::string eval_result = fizzy::test::slurp(eval_dir / "result.json");
+  std::ofstream(eval_dir / "result.json") << eval_result.substr(0, 10);
+  const std::string opt_record = fizzy::test::slurp(fs::path(out) / "stages" / "optimize" / "stage.json");
+  std::ofstream(fs::path(out) / "stages" / "fig2_vmc_found" / "stage.json") << opt_record.substr(0, 30);
+  const auto killed = s.fizzy("reproduce --budget quick --out '" + out + "'" + sizes30);
+  INFO(killed.err);
+  REQUIRE(killed.status == 0);
+  CHECK(killed.err.find("train_sac_original complete in its folder") != std::string::npos);
+  CHECK(fizzy::test::slurp(train_dir / "progress.csv") == progress);
+  CHECK(killed.err.find("eval_vmc_found running") != std::string::npos);
+  CHECK(fizzy::test::slurp(eval_dir / "result.json") == eval_result);
+  CHECK(killed.err.find("fig2_vmc_found running") != std::string::npos);
+  CHECK(killed.err.find("optimize cached") != std::string::npos);
+  CHECK(killed.err.find("eval_sac_found cached") != std::string::npos);
 }

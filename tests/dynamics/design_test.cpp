@@ -2,6 +2,7 @@
 #include <catch2/catch.hpp>
 
 #include "common/error.hpp"
+#include "common/paper.hpp"
 #include "dynamics/design.hpp"
 #include "dynamics/model.hpp"
 
@@ -15,6 +16,9 @@ TEST_CASE("presets match paper Table II in SI units", "[design]") {
   const Design p = preset_design("optimized");
   CHECK(p.m_b == Approx(0.2765));
   CHECK(p.r == Approx(0.0487));
+  // The presets are the one copy of the paper's Table II (common/paper.hpp), exactly.
+  CHECK(design_params(o) == paper::kTableIIOriginal);
+  CHECK(design_params(p) == paper::kTableIIOptimized);
   CHECK_THROWS_AS(preset_design("fast"), InputError);
 }
 

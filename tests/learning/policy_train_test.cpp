@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <sstream>
 
@@ -170,6 +171,59 @@ TEST_CASE("Training run writes its files and --resume continues it", "[learning]
   const auto j = nlohmann::json::parse(out.str());
   CHECK(j.at("episodes") == 3);
   CHECK(j.at("mean_return").get<double>() < 0.0);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("Training checkpoints: commit point, companions restored, damaged fields refused", "[learning][train]") {
+  const auto dir = temp_dir("train_ckpt");
+  TrainConfig c;
+  c.algorithm = "ppo";
+  c.env = "pendulum";
+  c.steps = 2 * 4 * 32;
+  c.checkpoint_every = 4 * 32;
+  c.seed = 5;
+  c.out = dir;
+  c.options = {{"n_steps", 32}, {"batch_size", 32}, {"n_epochs", 1}, {"network", {{"kind", "mlp"}, {"hidden", {8}}}}};
+  std::ostringstream log;
+  train(c, log);
+  const nlohmann::json ck = read_json_file(dir / "checkpoint.json");
+  // The final checkpoint is marked complete and holds the files as written with it.
+  CHECK(ck.at("complete") == true);
+  CHECK(ck.at("files").at("progress.csv") == read_text_file(dir / "progress.csv"));
+  CHECK(ck.at("files").at("policy.json") == read_text_file(dir / "policy.json"));
+  const std::string rows = read_text_file(dir / "progress.csv");
+  // A kill between the CSV's rename and the checkpoint's (the CSV ahead), or a damaged CSV:
+  // the resume continues from the checkpoint's rows, none lost, none doubled.
+  write_text_atomic(dir / "progress.csv", rows + "999,1,2,3\ngarbage");
+  TrainConfig r;
+  r.steps = 3 * 4 * 32;
+  r.out = dir;
+  r.resume = dir;
+  train(r, log);
+  const std::string resumed = read_text_file(dir / "progress.csv");
+  CHECK(resumed.rfind(rows, 0) == 0);
+  CHECK(std::count(resumed.begin(), resumed.end(), '\n') == std::count(rows.begin(), rows.end(), '\n') + 1);
+  // Checkpoint fields get the checks fresh options get: exit-2 errors, not crashes.
+  const nlohmann::json good = read_json_file(dir / "checkpoint.json");
+  auto refused = [&](const std::function<void(nlohmann::json&)>& edit, const std::string& says) {
+    nlohmann::json bad = good;
+    edit(bad);
+    write_text_atomic(dir / "checkpoint.json", bad.dump());
+    TrainConfig rr = r;
+    rr.steps = 10 * 4 * 32;
+    INFO(says);
+    CHECK_THROWS_AS(train(rr, log), InputError);
+    CHECK_THROWS_WITH(train(rr, log), Catch::Contains(says));
+  };
+  refused([](nlohmann::json& j) { j["config"]["envs"] = -1; }, "envs");
+  refused([](nlohmann::json& j) { j["config"]["envs"] = 100000; }, "--envs must be in [1, 4096]");
+  refused([](nlohmann::json& j) { j["config"]["algorithm"] = "dqn"; }, "--algorithm must be ppo or sac");
+  refused([](nlohmann::json& j) { j["config"] = "a string"; }, "malformed checkpoint");
+  refused([](nlohmann::json& j) { j["trainer"] = 3; }, "'trainer' must be an object");
+  refused([](nlohmann::json& j) { j["trainer"]["steps"] = -5; }, "'trainer.steps' must be >= 0");
+  refused([](nlohmann::json& j) { j["wall_seconds_total"] = -1.0; }, "wall_seconds_total");
+  refused([](nlohmann::json& j) { j["version"] = 2; }, "is not a fizzy-checkpoint checkpoint (version 1)");
+  refused([](nlohmann::json& j) { j["files"]["progress.csv"] = "not,a,progress,file\n"; }, "not a progress file");
   std::filesystem::remove_all(dir);
 }
 
