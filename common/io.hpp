@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/error.hpp"
+#include "common/json_reader.hpp"
 
 namespace fizzy {
 
@@ -40,25 +41,12 @@ inline void write_json_atomic(const std::filesystem::path& path, const nlohmann:
   write_text_atomic(path, j.dump(2) + "\n");
 }
 
+// Reads a whole text file (at most kJsonMaxBytes; folders and missing files are InputErrors).
 inline std::string read_text_file(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError("cannot read '" + path.string() + "': no such file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  return read_text_file_bounded(path, kJsonMaxBytes);
 }
 
-// Parses a JSON file; a syntax error, or a number too large for a double (1e999, the
-// only way JSON text can spell a non-finite number), becomes an InputError naming the file.
-inline nlohmann::json read_json_file(const std::filesystem::path& path) {
-  const std::string text = read_text_file(path);
-  try {
-    return nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InputError("'" + path.string() + "' is not valid JSON: " + e.what());
-  } catch (const nlohmann::json::out_of_range& e) {
-    throw InputError("'" + path.string() + "' holds a non-finite number: " + e.what());
-  }
-}
+// read_json_file (the one JSON reader, with its size and depth policy) is in
+// common/json_reader.hpp, included above.
 
 }  // namespace fizzy
