@@ -80,7 +80,7 @@ class StrictDomBuilder : public nlohmann::json_sax<nlohmann::json> {
   bool parse_error(std::size_t, const std::string&,
                    const nlohmann::detail::exception& e) override {
     const std::string what = strip_library_prefix(e.what());
-    if (e.id == 406) fail("holds a number outside the double range: " + what);
+    if (e.id == 406) fail("holds a non-finite number (outside the double range): " + what);
     fail("is not valid JSON: " + what);
   }
 
