@@ -154,15 +154,19 @@ def main():
     fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 4.4), dpi=80, squeeze=False)
     cmap = plt.get_cmap("tab10")
     artists = []
+    # One scale for every panel, wide enough for what is shown (rows up to t_end, goals).
+    lim = 0.5
+    for p in panels:
+        R = p["geom"][0]
+        for t in p["trials"]:
+            shown = [row for row in t["rows"] if row[0] <= t_end]
+            xs = [row[1] for row in shown] + [t["target"][0]]
+            ys = [row[2] for row in shown] + [t["target"][1]]
+            lim = max(lim, max(map(abs, xs)) + 2 * R, max(map(abs, ys)) + 2 * R)
+    lim = min(lim, 6.0)
     for ax, p in zip(axes[0], panels):
         R, a, b, r = p["geom"]
         L = 2 * math.sqrt(R * R - b * b)
-        lim = 0.5
-        for t in p["trials"]:
-            xs = [row[1] for row in t["rows"]] + [t["target"][0]]
-            ys = [row[2] for row in t["rows"]] + [t["target"][1]]
-            lim = max(lim, max(map(abs, xs)) + 2 * R, max(map(abs, ys)) + 2 * R)
-        lim = min(lim, 6.0)
         ax.set_xlim(-lim, lim)
         ax.set_ylim(-lim, lim)
         ax.set_aspect("equal")

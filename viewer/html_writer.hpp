@@ -40,7 +40,7 @@ struct ViewOptions {
   Layout layout = Layout::kOverlay;        // initial layout (the page can switch)
   std::string title = "Fizzy trajectory viewer";
   double success_radius = 0.2;             // m, radius of the goal disc (SPEC §4)
-  std::size_t max_rows = 400000;           // page size guard (all trials together)
+  std::size_t max_rows = 200000;           // page size guard (all trials together, ~40 MB)
   // Debian libjs-three (found by CMake; FIZZY_THREE_DIR at build time).
   std::filesystem::path three_js;
   std::filesystem::path orbit_controls_js;

@@ -12,7 +12,8 @@ no network) with software WebGL (SwiftShader), and checks:
     with the CSV (interpolated as the page documents) and with SPEC §2 geometry
     computed here from the design;
   * a second page with two trials side by side renders without errors.
-With --screenshots DIR it also saves the screenshots used in docs/viewer.md.
+With --screenshots DIR it also saves the screenshots used in docs/viewer.md; with
+--shoot PAGE.html --out PNG [--at T] [--js EXPR] it only takes a screenshot of a page.
 
   browser_test.py --fizzy build/apps/fizzy [--chromium /usr/bin/chromium] [--screenshots DIR]
 (FIZZY_TRACE=1 prints every DevTools call with its time.)
@@ -69,7 +70,7 @@ class Chromium:
         args = [exe, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
                 "--no-first-run", "--disable-background-networking", "--disable-component-update",
                 "--disable-sync", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
-                "--user-data-dir=" + profile, "--remote-debugging-pipe", "--window-size=1000,700",
+                "--user-data-dir=" + profile, "--remote-debugging-pipe", "--window-size=1280,900",
                 "about:blank"]
         self.proc = subprocess.Popen(args, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                                      stderr=subprocess.DEVNULL, preexec_fn=child_fds, close_fds=False)
@@ -251,12 +252,45 @@ def run(cmd):
     return r
 
 
+def shoot(args):
+    width, height = (int(v) for v in args.size.split("x"))
+    work = tempfile.mkdtemp(prefix="fizzy_shot_")
+    driver = Chromium(args.chromium, os.path.join(work, "profile"))
+    try:
+        driver.open_page(width, height)
+        load(driver, args.shoot)
+        for js in args.js:
+            driver.evaluate(js)
+        if args.at is not None:
+            driver.evaluate(f"fizzyViewer.setTime({args.at!r})")
+        settle(driver)
+        driver.screenshot().save(args.out)
+        errors = driver.console_errors() + driver.evaluate("fizzyViewer.state()")["errors"]
+        if errors:
+            print("console errors: " + "; ".join(errors), file=sys.stderr)
+            return 1
+        print(f"wrote {args.out}")
+        return 0
+    finally:
+        driver.close()
+        shutil.rmtree(work, ignore_errors=True)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--fizzy", required=True)
+    ap.add_argument("--fizzy")
+    ap.add_argument("--shoot", help="only take a screenshot of this page (docs)")
+    ap.add_argument("--out", help="--shoot: PNG to write")
+    ap.add_argument("--at", type=float, help="--shoot: time to show, s")
+    ap.add_argument("--js", action="append", default=[], help="--shoot: page script to run first (repeat)")
+    ap.add_argument("--size", default="1000x700", help="--shoot: viewport WxH")
     ap.add_argument("--chromium", default="/usr/bin/chromium")
     ap.add_argument("--screenshots", help="also save the docs' screenshots here")
     args = ap.parse_args()
+    if args.shoot:
+        return shoot(args)
+    if not args.fizzy:
+        ap.error("--fizzy is required")
     failures = []
 
     def check(ok, what):

@@ -313,8 +313,12 @@
     return out;
   }
 
+  // The stage can change size without a window resize (the tool bar wrapping, fonts
+  // arriving): the frame loop calls this whenever the canvas's CSS size changed.
+  let sized = [0, 0];
   function resize() {
     const w = canvas.clientWidth, h = canvas.clientHeight;
+    sized = [w, h];
     renderer.setSize(w, h, false);
     layoutLabels();
     drawStatic();
@@ -664,6 +668,8 @@
       if (ui.time >= T1) setPlaying(false);
       ui.dirty = true;
     }
+    if (canvas.clientWidth !== sized[0] || canvas.clientHeight !== sized[1] ||
+        timeline.clientWidth * (window.devicePixelRatio || 1) !== timeline.width) resize();
     update();
     render();
     drawCursors();
