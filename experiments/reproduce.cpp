@@ -281,6 +281,24 @@ ReproduceSummary run_reproduce(const ReproduceOptions& o, std::ostream& log) {
   }
   draw_figure_or_warn("Figure 2", "plot_trajectories.py", fig2);
   draw_figure_or_warn("Figure 5", "plot_trajectories.py", fig5);
+  // Animation (docs/viewer.md): VMC and PPO on both bodies, four of the Figure 2 trials
+  // from above, each body drawn with its own geometry.
+  std::vector<std::string> anim;
+  const std::map<std::string, Design> bodies = {{"original", preset_design("original")},
+                                                {"found", design_from_json(found_design)}};
+  for (const auto& body : {"original", "found"}) {
+    for (const auto& ctrl : {"vmc", "ppo"}) {
+      anim.push_back((p.dir(std::string("fig2_") + ctrl + "_" + body) / "trajectories.csv").string());
+      const Design& d = bodies.at(body);
+      std::ostringstream g;
+      g.precision(9);
+      g << d.R << "," << d.a << "," << d.b << "," << d.r;
+      anim.insert(anim.end(), {"--label", std::string(ctrl) + ", " + body, "--geometry", g.str()});
+    }
+  }
+  anim.insert(anim.end(), {"--columns", "2", "--trials", "4", "--fps", "8", "--max-seconds", "12",
+                           "--out", (out / "figures/animation.gif").string()});
+  const bool animated = draw_figure_or_warn("Animation", "animate_trajectories.py", anim);
   if (fs::exists(p.dir("optimize") / "figure3.png")) {
     fs::copy_file(p.dir("optimize") / "figure3.png", out / "figures/fig3.png", fs::copy_options::overwrite_existing);
   }
@@ -298,6 +316,10 @@ ReproduceSummary run_reproduce(const ReproduceOptions& o, std::ostream& log) {
      << "Fig. 3 (CMA-ES, mean +- std of the population's VMC time to target): ![fig3](figures/fig3.png)\n\n"
      << "Fig. 4 (training curves): ![fig4](figures/fig4.png)\n\n"
      << "Fig. 5 (8 goals x " << b.fig5_per_goal << " starts, final positions): ![fig5](figures/fig5.png)\n\n";
+  if (animated) {
+    md << "Animation (VMC and PPO on both bodies, 4 of the Fig. 2 trials from above, the first 12 s at 2x):"
+          " ![animation](figures/animation.gif)\n\n";
+  }
 
   if (b.validation_trials > 0) {
     const json v = p.result("validation");

@@ -3,8 +3,9 @@
 
   animate_trajectories.py TRAJ.csv [TRAJ2.csv ...] --out anim.gif [--trials 4]
       [--geometry R,a,b,r ...] [--label TEXT ...] [--title TEXT] [--fps 12] [--speed 2]
+      [--columns C] [--max-seconds T]
 
-Several CSVs (e.g. VMC and PPO, or two bodies) become panels side by side, each with its
+Several CSVs (e.g. VMC and PPO, or two bodies) become panels (C per row), each with its
 own --geometry and --label (given once for all, or once per CSV). From above: the floor in
 metres, each goal's success disc, the path so far, the shell's outline, the axle chord and
 the block projected on the floor (SPEC §2: axle along e1 at b e2, block at
@@ -124,12 +125,13 @@ def main():
     ap.add_argument("--fps", type=int, default=12)
     ap.add_argument("--speed", type=float, default=2.0, help="simulated seconds per wall second")
     ap.add_argument("--max-seconds", type=float, default=20.0, help="simulated time shown at most")
+    ap.add_argument("--columns", type=int, default=0, help="panels per row (default: all in one row)")
     args = ap.parse_args()
     ext = os.path.splitext(args.out)[1].lower()
     if ext not in (".gif", ".mp4"):
         fail(f"--out '{args.out}': expected a .gif or .mp4 file")
-    if not 1 <= args.trials <= 16 or not 1 <= args.fps <= 60 or not args.speed > 0:
-        fail("--trials must be in [1, 16], --fps in [1, 60], --speed > 0")
+    if not 1 <= args.trials <= 16 or not 1 <= args.fps <= 60 or not args.speed > 0 or args.columns < 0:
+        fail("--trials must be in [1, 16], --fps in [1, 60], --speed > 0, --columns >= 0")
     folder = os.path.dirname(os.path.abspath(args.out))
     if not os.path.isdir(folder):
         fail(f"cannot write '{args.out}': folder does not exist")
@@ -151,7 +153,11 @@ def main():
 
     t_end = min(args.max_seconds, max(t["rows"][-1][0] for p in panels for t in p["trials"]))
     n_frames = max(2, int(math.ceil(t_end * args.fps / args.speed)) + 1)
-    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 4.4), dpi=80, squeeze=False)
+    cols = args.columns if args.columns > 0 else n
+    rows = math.ceil(n / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 4.4 * rows), dpi=80, squeeze=False)
+    for ax in axes.flat[n:]:
+        ax.axis("off")
     cmap = plt.get_cmap("tab10")
     artists = []
     # One scale for every panel, wide enough for what is shown (rows up to t_end, goals).
@@ -164,7 +170,7 @@ def main():
             ys = [row[2] for row in shown] + [t["target"][1]]
             lim = max(lim, max(map(abs, xs)) + 2 * R, max(map(abs, ys)) + 2 * R)
     lim = min(lim, 6.0)
-    for ax, p in zip(axes[0], panels):
+    for ax, p in zip(axes.flat, panels):
         R, a, b, r = p["geom"]
         L = 2 * math.sqrt(R * R - b * b)
         ax.set_xlim(-lim, lim)
