@@ -126,7 +126,8 @@ def main():
     ap.add_argument("--speed", type=float, default=2.0, help="simulated seconds per wall second")
     ap.add_argument("--max-seconds", type=float, default=20.0, help="simulated time shown at most")
     ap.add_argument("--columns", type=int, default=0, help="panels per row (default: all in one row)")
-    args = ap.parse_args()
+    # Intermixed: `A.csv --label a --geometry .. B.csv --label b ...` (as reproduce passes them).
+    args = ap.parse_intermixed_args()
     ext = os.path.splitext(args.out)[1].lower()
     if ext not in (".gif", ".mp4"):
         fail(f"--out '{args.out}': expected a .gif or .mp4 file")
