@@ -4,6 +4,7 @@ add_library(fizzy_dynamics
   rolling_ball.cpp
   integrator.cpp
   simulation_case.cpp
+  hybrid_ball.cpp
 )
 target_link_libraries(fizzy_dynamics
   PUBLIC fizzy_common Eigen3::Eigen nlohmann_json::nlohmann_json

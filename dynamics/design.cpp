@@ -44,7 +44,8 @@ void validate(const Design& d) {
   const std::pair<const char*, double> all[] = {
       {"R", d.R},   {"m_s", d.m_s}, {"m_a", d.m_a},         {"m_b", d.m_b},
       {"a", d.a},   {"r", d.r},     {"b", d.b},             {"tau_max", d.tau_max},
-      {"mu", d.mu}, {"g", d.g},     {"motor_damping", d.motor_damping}};
+      {"mu", d.mu}, {"g", d.g},     {"motor_damping", d.motor_damping},
+      {"restitution", d.restitution}};
   for (const auto& [name, v] : all) require(std::isfinite(v), std::string(name) + " must be finite");
   require(d.R > 0, "R must be > 0");
   require(d.m_s > 0, "m_s must be > 0");
@@ -59,6 +60,7 @@ void validate(const Design& d) {
   require(d.tau_max > 0, "tau_max must be > 0");
   require(d.motor_damping >= 0, "motor_damping must be >= 0");
   require(d.mu >= 0, "mu must be >= 0");
+  require(d.restitution >= 0 && d.restitution <= 1, "restitution must be in [0, 1]");
   require(d.g > 0, "g must be > 0");
   if (d.no_load_speed) {
     require(std::isfinite(*d.no_load_speed), "no_load_speed must be finite");
@@ -70,7 +72,7 @@ Design design_from_json(const nlohmann::json& j, const std::string& where) {
   namespace jf = json_fields;
   jf::check_keys(j, where,
                  {"preset", "R", "m_s", "m_a", "m_b", "a", "r", "b", "tau_max", "shell_inertia",
-                  "no_load_speed", "motor_damping", "mu", "g", "motor_locked"});
+                  "no_load_speed", "motor_damping", "mu", "restitution", "g", "motor_locked"});
   Design d;
   const bool has_preset = j.contains("preset");
   if (has_preset) {
@@ -91,6 +93,7 @@ Design design_from_json(const nlohmann::json& j, const std::string& where) {
   if (auto v = jf::optional_number(j, where, "no_load_speed")) d.no_load_speed = *v;
   if (auto v = jf::optional_number(j, where, "motor_damping")) d.motor_damping = *v;
   if (auto v = jf::optional_number(j, where, "mu")) d.mu = *v;
+  if (auto v = jf::optional_number(j, where, "restitution")) d.restitution = *v;
   if (auto v = jf::optional_number(j, where, "g")) d.g = *v;
   if (j.contains("shell_inertia")) {
     const std::string s = jf::string(j, where, "shell_inertia");
@@ -119,6 +122,7 @@ nlohmann::json design_to_json(const Design& d) {
                       {"shell_inertia", d.shell_inertia == ShellInertia::kThin ? "thin" : "solid"}};
   if (d.no_load_speed) j["no_load_speed"] = *d.no_load_speed;
   if (d.motor_damping != 0.0) j["motor_damping"] = d.motor_damping;
+  if (d.restitution != 0.0) j["restitution"] = d.restitution;
   if (d.motor_locked) j["motor_locked"] = true;
   return j;
 }

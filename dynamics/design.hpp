@@ -35,7 +35,10 @@ struct Design {
   bool motor_locked = false;
 
   // Environment.
-  double mu = 1.0;   // floor friction coefficient for the friction-demand monitor
+  double mu = 1.0;   // floor friction coefficient (monitor; the hybrid model's Coulomb law)
+  // Impact restitution of the hybrid contact model (dynamics/hybrid_ball.hpp), in [0, 1]:
+  // 0 is a plastic touchdown.
+  double restitution = 0.0;
   double g = 9.81;   // gravity, m/s^2
 };
 
@@ -59,14 +62,14 @@ Design preset_design(const std::string& name);
 // Throws InputError naming the field and the rule when the design is non-physical:
 // non-finite numbers, non-positive masses, R or r, negative a or b, b >= R, the block
 // able to leave the shell (sqrt(a^2 + (b + r)^2) >= R), non-positive tau_max or
-// no_load_speed, negative damping or mu, non-positive g.
+// no_load_speed, negative damping or mu, restitution outside [0, 1], non-positive g.
 void validate(const Design& d);
 
 // Block reach from the centre: max over phi of |P| = sqrt(a^2 + (b + r)^2).
 double block_reach(const Design& d);
 
 // JSON in the SPEC §7 form: either all of R, m_s, m_a, m_b, a, r, b, tau_max (plus
-// optional shell_inertia, no_load_speed, motor_damping, mu, g, motor_locked), or
+// optional shell_inertia, no_load_speed, motor_damping, mu, restitution, g, motor_locked), or
 // "preset" with any of those as overrides. Unknown keys and wrong types are errors.
 // `where` names the object in error messages ("design").
 Design design_from_json(const nlohmann::json& j, const std::string& where = "design");

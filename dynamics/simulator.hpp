@@ -20,6 +20,15 @@ struct ContactEvents {
   double friction_time = kNever;
   double min_normal = std::numeric_limits<double>::infinity();  // over checked states, N
   double max_friction_ratio = 0.0;
+  // The hybrid contact model (dynamics/hybrid_ball.hpp) switches mode where the rolling
+  // model would flag: lift_off / friction_exceeded then mean "entered flight / sliding".
+  // It also reports the time spent in each mode, the impacts, and the Painleve-type
+  // configurations it met (no or two consistent sliding contact forces). Zero otherwise.
+  double time_rolling = 0.0, time_sliding = 0.0, time_flight = 0.0;  // s
+  long impacts = 0;      // touchdowns resolved by the impact law
+  long transitions = 0;  // mode changes
+  bool painleve = false;
+  double painleve_time = kNever;
   bool any() const { return lift_off || friction_exceeded; }
 };
 

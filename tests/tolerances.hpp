@@ -12,6 +12,11 @@ inline constexpr double kFormulationRel = 1e-10;
 inline constexpr double kEnergyDriftRel = 1e-9;
 // Work-energy balance E(t) - E(0) = int tau phidot dt at the same tolerances.
 inline constexpr double kWorkEnergyRel = 1e-8;
+// Hybrid contact (tests/dynamics/hybrid_ball_test.cpp): momenta, the COM parabola and the
+// energy balance over 1 s at rtol 1e-12 through mode switches and impacts. The invariants
+// are nonlinear combinations of the integrated speeds, each restart costs a first-order
+// step, and event states are interpolated: observed ~1e-9, relative to the scale.
+inline constexpr double kHybridInvariantRel = 1e-8;
 // Unit-quaternion drift after long integration.
 inline constexpr double kQuatNorm = 1e-12;
 

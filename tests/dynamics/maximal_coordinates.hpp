@@ -182,6 +182,43 @@ inline Vec3 max_momentum_about_contact(const Design& d, const StateVector& x) {
          d.m_a * (Rez + g.p_OA).cross(v.v_A) + g.I_rod * w + d.m_b * (Rez + g.p_OP).cross(v.v_P);
 }
 
+// The unilateral, frictional contact (hybrid model, dynamics/hybrid_ball.hpp) in the same
+// maximal coordinates: a_O is free, and rows 10-12 (rolling) are replaced by
+//   sliding: a_O,z = 0 and Coulomb F_t = -mu F_z d  (F_x + mu d_x F_z = 0, same for y);
+//   flight:  F_C = 0.
+// The velocity-dependent terms do not involve v_O (O is the shell's reference point), so
+// the right-hand side is the rolling one. mode: 0 rolling, 1 sliding, 2 flight.
+inline MaxSolution max_accelerations_mode(const Design& d, const StateVector& x, double tau,
+                                          int mode, const Vec2& slip_dir) {
+  const MaxGeometry g = max_geometry(d, x);
+  const Vec3 w = x.segment<3>(kWx);
+  const double phidot = x[kPhidot];
+  const Vec3 gvec(0, 0, -d.g);
+  Vec16 rhs = Vec16::Zero();
+  rhs.segment<3>(0) = g.m_S * gvec - g.m_S * w.cross(w.cross(g.p_OG));
+  rhs.segment<3>(3) = g.p_OG.cross(g.m_S * gvec) - w.cross(g.I_O * w);
+  rhs.segment<3>(6) = d.m_b * gvec;
+  rhs[9] = d.motor_locked ? 0.0 : tau;
+  rhs.segment<3>(13) = w.cross(w.cross(g.p_OP)) + 2.0 * phidot * w.cross(g.t) -
+                       phidot * phidot * g.rho;
+  Mat16 A = max_matrix(d, g, d.motor_locked);
+  if (mode != 0) {
+    A.block<3, 16>(10, 0).setZero();
+    if (mode == 1) {
+      A(10, 5) = 1.0;                 // a_O,z = 0
+      A(11, 9) = 1.0;                 // F_x + mu d_x F_z = 0
+      A(11, 11) = d.mu * slip_dir.x();
+      A(12, 10) = 1.0;                // F_y + mu d_y F_z = 0
+      A(12, 11) = d.mu * slip_dir.y();
+    } else {
+      A.block<3, 3>(10, 9).setIdentity();  // F_C = 0
+    }
+  }
+  const Vec16 z = A.fullPivLu().solve(rhs);
+  return {z.segment<3>(0), z.segment<3>(3), z.segment<3>(6), z.segment<3>(9), z.segment<3>(12),
+          z[15]};
+}
+
 // Motor torque law of SPEC §2, restated for the comparison.
 inline double spec_motor_torque(const Design& d, double u, double phidot) {
   const double uc = std::clamp(u, -1.0, 1.0);

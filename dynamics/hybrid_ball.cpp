@@ -1,0 +1,913 @@
+#include "dynamics/hybrid_ball.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+#include <cvode/cvode.h>
+#include <nvector/nvector_serial.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+#include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
+
+#include "common/error.hpp"
+
+namespace fizzy {
+
+std::string to_string(ContactMode m) {
+  switch (m) {
+    case ContactMode::kRolling: return "rolling";
+    case ContactMode::kSliding: return "sliding";
+    case ContactMode::kFlight: return "flight";
+  }
+  return "?";
+}
+
+ContactModel parse_contact_model(const std::string& name) {
+  if (name == "rolling") return ContactModel::kRolling;
+  if (name == "hybrid") return ContactModel::kHybrid;
+  throw InputError("unknown contact model '" + name + "' (allowed: rolling, hybrid)");
+}
+
+std::string to_string(ContactModel m) {
+  return m == ContactModel::kHybrid ? "hybrid" : "rolling";
+}
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+inline Mat3 skew(const Vec3& v) {
+  Mat3 S;
+  S << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return S;
+}
+
+inline StateVector head11(const HybridVector& x) { return x.head<11>(); }
+
+// J nu = v_O + R e_z x w  (H3); e_z x w = (-w_y, w_x, 0).
+inline Vec3 apply_J(double R, const Vec7& nu) {
+  return Vec3(nu[0] - R * nu[4], nu[1] + R * nu[3], nu[2]);
+}
+
+// M_f^-1 J^T, and G = J M_f^-1 J^T, from a factorization of M_f.
+template <class Factor>
+inline void delassus(const Factor& llt, double R, Mat73& W, Mat3& G) {
+  Mat73 JT = Mat73::Zero();
+  JT.topRows<3>().setIdentity();
+  // (R [e_z]x)^T = -R [e_z]x : rows 3-5 map F to the moment (-R e_z) x F about O.
+  JT.middleRows<3>(3) = -R * skew(Vec3::UnitZ());
+  W = llt.solve(JT);
+  for (int j = 0; j < 3; ++j) G.col(j) = apply_J(R, W.col(j));
+  G = 0.5 * (G + G.transpose());  // symmetric by construction; remove rounding asymmetry
+}
+
+// (H1), (H2) without the motor torque and without the brake modification.
+void assemble_free(const Model& m, const Kinematics& k, Mat7& M, Vec7& f) {
+  const Design& d = m.design();
+  const double ma = d.m_a, mb = d.m_b, Iax = m.axle_inertia();
+  const Vec3& pA = k.p_OA;
+  const Vec3& pP = k.p_OP;
+  const Vec3& t = k.t;
+  const Vec3 s = ma * pA + mb * pP;  // first moment of the off-centre masses about O
+  M.setZero();
+  M.topLeftCorner<3, 3>() = m.m_total() * Mat3::Identity();
+  M.block<3, 3>(0, 3) = -skew(s);  // sum m_i (-[p_i]x)
+  M.block<3, 3>(3, 0) = skew(s);
+  M.block<3, 1>(0, 6) = mb * t;
+  M.block<1, 3>(6, 0) = mb * t.transpose();
+  const Mat3 I = Mat3::Identity();
+  M.block<3, 3>(3, 3) = m.shell_inertia() * I + Iax * (I - k.e1 * k.e1.transpose()) +
+                        ma * (pA.squaredNorm() * I - pA * pA.transpose()) +
+                        mb * (pP.squaredNorm() * I - pP * pP.transpose());
+  const Vec3 Mwp = mb * pP.cross(t);
+  M.block<3, 1>(3, 6) = Mwp;
+  M.block<1, 3>(6, 3) = Mwp.transpose();
+  M(6, 6) = mb * d.r * d.r;
+  // Velocity products (D4) plus gravity: g e_z + beta_i.
+  const Vec3& w = k.w;
+  const double ww = w.squaredNorm();
+  Vec3 gA = w * w.dot(pA) - ww * pA;
+  Vec3 gP = w * w.dot(pP) - ww * pP + (2.0 * k.phidot) * w.cross(t) - (k.phidot * k.phidot) * k.rho;
+  gA.z() += d.g;
+  gP.z() += d.g;
+  f.head<3>() = -ma * gA - mb * gP;
+  f.z() -= d.m_s * d.g;
+  f.segment<3>(3) = -ma * pA.cross(gA) - mb * pP.cross(gP) + (Iax * k.e1.dot(w)) * w.cross(k.e1);
+  f[6] = -mb * t.dot(gP);
+}
+
+// Motor torque (or, braked, the brake row), applied to (M, f).
+double apply_motor(const Model& m, double u, double phidot, Mat7& M, Vec7& f) {
+  if (m.design().motor_locked) {
+    // phi_ddot = 0: row and column 7 become the unit vector, so the first six rows are the
+    // rigid ball's equations and the brake supplies whatever torque they need.
+    M.row(6).setZero();
+    M.col(6).setZero();
+    M(6, 6) = 1.0;
+    f[6] = 0.0;
+    return 0.0;
+  }
+  const double tau = motor_torque(m, u, phidot);
+  f[6] += tau;
+  return tau;
+}
+
+inline Vec7 speeds_of(const HybridVector& x) {
+  Vec7 nu;
+  nu << x[kVx], x[kVy], x[kVz], x[kWx], x[kWy], x[kWz], x[kPhidot];
+  return nu;
+}
+
+inline void kinematic_rates(const HybridVector& x, HybridVector& xd) {
+  const double qw = x[kQw], qx = x[kQx], qy = x[kQy], qz = x[kQz];
+  const double wx = x[kWx], wy = x[kWy], wz = x[kWz];
+  xd[kQw] = 0.5 * (-wx * qx - wy * qy - wz * qz);
+  xd[kQx] = 0.5 * (wx * qw + wy * qz - wz * qy);
+  xd[kQy] = 0.5 * (-wx * qz + wy * qw + wz * qx);
+  xd[kQz] = 0.5 * (wx * qy - wy * qx + wz * qw);
+  xd[kPhi] = x[kPhidot];
+}
+
+}  // namespace
+
+HybridVector hybrid_from_rolling(const Model& m, const StateVector& x) {
+  HybridVector h = HybridVector::Zero();
+  h.head<11>() = x;
+  const double R = m.design().R;
+  h[kZ] = R;
+  h[kVx] = R * x[kWy];  // v_O = w x R e_z
+  h[kVy] = -R * x[kWx];
+  h[kVz] = 0.0;
+  return h;
+}
+
+Vec7 free_speeds(const HybridVector& x) { return speeds_of(x); }
+
+void free_mass_matrix_and_force(const Model& m, const HybridVector& x, double u, Mat7& M,
+                                Vec7& f, double* tau) {
+  const Kinematics k = kinematics(m, head11(x));
+  assemble_free(m, k, M, f);
+  const double t = apply_motor(m, u, x[kPhidot], M, f);
+  if (tau) *tau = t;
+}
+
+Eigen::Matrix<double, 3, 7> contact_jacobian(const Model& m) {
+  Eigen::Matrix<double, 3, 7> J = Eigen::Matrix<double, 3, 7>::Zero();
+  J.leftCols<3>().setIdentity();
+  J.block<3, 3>(0, 3) = m.design().R * skew(Vec3::UnitZ());
+  return J;
+}
+
+Vec3 slip_velocity(const Model& m, const HybridVector& x) {
+  return apply_J(m.design().R, speeds_of(x));
+}
+
+double hybrid_kinetic_energy(const Model& m, const HybridVector& x) {
+  const Kinematics k = kinematics(m, head11(x));
+  Mat7 M;
+  Vec7 f;
+  assemble_free(m, k, M, f);
+  const Vec7 nu = speeds_of(x);
+  return 0.5 * nu.dot(M * nu);
+}
+
+double hybrid_energy(const Model& m, const HybridVector& x) {
+  const Design& d = m.design();
+  const Kinematics k = kinematics(m, head11(x));
+  const double V = d.g * (m.m_total() * x[kZ] + d.m_a * k.p_OA.z() + d.m_b * k.p_OP.z());
+  return hybrid_kinetic_energy(m, x) + V;
+}
+
+Vec3 hybrid_com(const Model& m, const HybridVector& x) {
+  const Design& d = m.design();
+  const Kinematics k = kinematics(m, head11(x));
+  return Vec3(x[kX], x[kY], x[kZ]) + (d.m_a * k.p_OA + d.m_b * k.p_OP) / m.m_total();
+}
+
+Vec3 hybrid_com_velocity(const Model& m, const HybridVector& x) {
+  const Design& d = m.design();
+  const Kinematics k = kinematics(m, head11(x));
+  const Vec3 v_O(x[kVx], x[kVy], x[kVz]);
+  return v_O + (d.m_a * k.w.cross(k.p_OA) + d.m_b * (k.w.cross(k.p_OP) + k.phidot * k.t)) /
+                   m.m_total();
+}
+
+Vec3 hybrid_angular_momentum_about_com(const Model& m, const HybridVector& x) {
+  const Design& d = m.design();
+  const Kinematics k = kinematics(m, head11(x));
+  const Vec3 v_O(x[kVx], x[kVy], x[kVz]);
+  const Vec3 p_OG = (d.m_a * k.p_OA + d.m_b * k.p_OP) / m.m_total();
+  const Vec3 v_A = v_O + k.w.cross(k.p_OA);
+  const Vec3 v_P = v_O + k.w.cross(k.p_OP) + k.phidot * k.t;
+  const Vec3 I_w = m.shell_inertia() * k.w + m.axle_inertia() * (k.w - k.e1 * k.e1.dot(k.w));
+  return d.m_s * (-p_OG).cross(v_O) + d.m_a * (k.p_OA - p_OG).cross(v_A) +
+         d.m_b * (k.p_OP - p_OG).cross(v_P) + I_w;
+}
+
+bool friction_circle_direction(const Mat3& G, const Vec3& b, double mu, const Vec2& guess,
+                               FrictionDirection& out) {
+  const double Gzz = G(2, 2);
+  Vec2 g0 = guess.norm() > 0 ? Vec2(guess.normalized()) : Vec2::UnitX();
+  if (mu == 0.0) {  // frictionless: n = e_z, every direction is consistent
+    out.d = g0;
+    out.denominator = 1.0;
+    out.N = -b.z() / Gzz;
+    return out.N >= 0.0;
+  }
+  struct Eval {
+    double h, lam, D, N;
+  };
+  // xi_t(theta) x d(theta) = 0 with xi_t . d >= 0, N >= 0 and (G n)_z > 0.
+  auto eval = [&](double th) {
+    const Vec2 d(std::cos(th), std::sin(th));
+    const Vec3 n(-mu * d.x(), -mu * d.y(), 1.0);
+    const Vec3 Gn = G * n;
+    Eval e;
+    e.D = Gn.z() / Gzz;
+    e.N = -b.z() / Gn.z();
+    const Vec2 xi = b.head<2>() + e.N * Gn.head<2>();
+    e.h = xi.x() * d.y() - xi.y() * d.x();
+    e.lam = xi.dot(d);
+    return e;
+  };
+  constexpr int kScan = 144;
+  const double two_pi = 2.0 * std::numbers::pi;
+  bool found = false;
+  double best_score = kInf;
+  Eval prev = eval(0.0);
+  for (int i = 1; i <= kScan; ++i) {
+    const double th0 = two_pi * (i - 1) / kScan, th1 = two_pi * i / kScan;
+    const Eval cur = eval(th1);
+    if (prev.D > 0 && cur.D > 0 && (prev.h <= 0) != (cur.h <= 0)) {
+      double lo = th0, hi = th1;
+      const bool lo_neg = prev.h <= 0;
+      for (int it = 0; it < 60; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        ((eval(mid).h <= 0) == lo_neg ? lo : hi) = mid;
+      }
+      const double th = 0.5 * (lo + hi);
+      const Eval e = eval(th);
+      const Vec2 d(std::cos(th), std::sin(th));
+      if (e.D > 0 && e.N >= 0 && e.lam >= -1e-12 * (b.norm() + 1e-300)) {
+        const double score = (d - g0).squaredNorm();
+        if (score < best_score) {
+          best_score = score;
+          out.d = d;
+          out.N = e.N;
+          out.denominator = e.D;
+          found = true;
+        }
+      }
+    }
+    prev = cur;
+  }
+  return found;
+}
+
+void hybrid_derivative(const Model& m, const HybridVector& x, double u, ContactMode mode,
+                       const Vec2& slip_hint, HybridVector& xd, HybridContact* c,
+                       double dir_speed) {
+  const Design& d = m.design();
+  const double R = d.R;
+  xd.setZero();
+  if (mode == ContactMode::kRolling) {
+    // The reduced model itself: hybrid rolling is the rolling model, bit for bit.
+    StateVector x11 = x.head<11>(), xd11;
+    ContactForce cf;
+    state_derivative(m, x11, u, xd11, &cf);
+    xd.head<11>() = xd11;
+    xd[kVx] = R * xd11[kWy];  // a_O = w_dot x R e_z
+    xd[kVy] = -R * xd11[kWx];
+    const double tau = d.motor_locked ? 0.0 : motor_torque(m, u, x[kPhidot]);
+    xd[kWorkMotor] = tau * x[kPhidot];
+    if (c) {
+      c->F_C = cf.F_C;
+      c->normal = cf.normal;
+      c->tangential = cf.tangential;
+      c->friction_ratio = cf.friction_ratio;
+      c->slip.setZero();
+      c->slip_dir = slip_hint;
+      c->painleve_denominator = 1.0;
+      c->tau = tau;
+    }
+    return;
+  }
+  const Kinematics k = kinematics(m, head11(x));
+  Mat7 M;
+  Vec7 f;
+  assemble_free(m, k, M, f);
+  const double tau = apply_motor(m, u, x[kPhidot], M, f);
+  const Eigen::LLT<Mat7> llt(M);
+  Vec7 nudot = llt.solve(f);
+  HybridContact info;
+  info.tau = tau;
+  info.friction_ratio = kInf;
+  if (mode == ContactMode::kSliding) {
+    Mat73 W;
+    Mat3 G;
+    delassus(llt, R, W, G);
+    const Vec3 b = apply_J(R, nudot);  // free slip acceleration
+    Vec3 s = apply_J(R, speeds_of(x));
+    s.z() = 0.0;
+    const double speed = s.head<2>().norm();
+    const Vec2 dir = speed > dir_speed ? Vec2(s.head<2>() / speed) : slip_hint;
+    const Vec3 n(-d.mu * dir.x(), -d.mu * dir.y(), 1.0);
+    const Vec3 Gn = G * n;
+    // (H4): v_z' = b_z + N (G n)_z = 0.
+    const double N = -b.z() / Gn.z();
+    nudot += W * (N * n);
+    info.F_C = N * n;
+    info.normal = N;
+    info.tangential = d.mu * std::abs(N);
+    info.friction_ratio = N > 0 ? 1.0 : kInf;
+    info.slip = s;
+    info.slip_dir = dir;
+    info.painleve_denominator = Gn.z() / G(2, 2);
+    xd[kWorkLost] = d.mu * N * speed;  // -F . v_C = mu N |v_C|
+    nudot[2] = 0.0;                    // the height constraint, exactly
+  } else {
+    info.slip = apply_J(R, speeds_of(x));
+    info.slip_dir = slip_hint;
+  }
+  xd[kX] = x[kVx];
+  xd[kY] = x[kVy];
+  kinematic_rates(x, xd);
+  xd.segment<3>(kWx) = nudot.segment<3>(3);
+  xd[kPhidot] = d.motor_locked ? 0.0 : nudot[6];
+  xd[kZ] = mode == ContactMode::kFlight ? x[kVz] : 0.0;
+  xd.segment<3>(kVx) = nudot.head<3>();
+  xd[kWorkMotor] = tau * x[kPhidot];
+  if (c) *c = info;
+}
+
+ImpactResult apply_impact(const Model& m, HybridVector& x, double e) {
+  const Design& d = m.design();
+  const double R = d.R;
+  const Kinematics k = kinematics(m, head11(x));
+  Mat7 M;
+  Vec7 f;
+  assemble_free(m, k, M, f);
+  apply_motor(m, 0.0, x[kPhidot], M, f);
+  const Eigen::LLT<Mat7> llt(M);
+  Mat73 W;
+  Mat3 G;
+  delassus(llt, R, W, G);
+  const Vec7 nu = speeds_of(x);
+  const Vec3 v_minus = apply_J(R, nu);
+  const Vec3 b = (1.0 + e) * v_minus;
+  ImpactResult res;
+  const double T0 = hybrid_kinetic_energy(m, x);
+  // Stick: xi = b + G P = 0.
+  const Vec3 P_stick = -G.ldlt().solve(b);
+  if (P_stick.z() >= 0.0 && P_stick.head<2>().norm() <= d.mu * P_stick.z() * (1.0 + 1e-12)) {
+    res.impulse = P_stick;
+    res.stick = true;
+  } else {
+    FrictionDirection fd;
+    Vec2 guess = v_minus.head<2>();
+    if (guess.norm() == 0) guess = -P_stick.head<2>();
+    if (friction_circle_direction(G, b, d.mu, guess, fd)) {
+      res.impulse = Vec3(-d.mu * fd.d.x(), -d.mu * fd.d.y(), 1.0) * fd.N;
+    } else {
+      // Painleve at impact: no sliding impulse with (G n)_z > 0. Resolved as the sticking
+      // impulse (flagged by the caller).
+      res.painleve = true;
+      res.impulse = P_stick;
+      res.stick = true;
+    }
+  }
+  const Vec7 nu_plus = nu + W * res.impulse;
+  x[kVx] = nu_plus[0];
+  x[kVy] = nu_plus[1];
+  x[kVz] = nu_plus[2];
+  x.segment<3>(kWx) = nu_plus.segment<3>(3);
+  if (!d.motor_locked) x[kPhidot] = nu_plus[6];
+  res.energy_loss = T0 - hybrid_kinetic_energy(m, x);
+  return res;
+}
+
+bool HybridOptions::IsValid(std::string* why) const {
+  if (!integrator.IsValid(why)) return false;
+  auto fail = [&](const char* msg) {
+    if (why) *why = msg;
+    return false;
+  };
+  if (!(stick_speed > 0 && stick_speed < 1e-2)) return fail("stick_speed must be in (0, 0.01) m/s");
+  if (!(min_bounce_speed >= 0 && std::isfinite(min_bounce_speed))) {
+    return fail("min_bounce_speed must be >= 0");
+  }
+  if (!(painleve_margin >= 0 && painleve_margin < 1)) return fail("painleve_margin must be in [0, 1)");
+  return true;
+}
+
+// ---------------------------------------------------------------------------------------
+// The simulator.
+
+struct HybridIntegrator::Cvode {
+  SUNContext ctx = nullptr;
+  N_Vector y = nullptr;
+  void* mem = nullptr;
+  SUNNonlinearSolver nls = nullptr;
+  SUNMatrix A = nullptr;
+  SUNLinearSolver ls = nullptr;
+  bool initialized = false;
+  const StopFunction* stop = nullptr;
+  ~Cvode() {
+    if (mem) CVodeFree(&mem);
+    if (nls) SUNNonlinSolFree(nls);
+    if (ls) SUNLinSolFree(ls);
+    if (A) SUNMatDestroy(A);
+    if (y) N_VDestroy(y);
+    if (ctx) SUNContext_Free(&ctx);
+  }
+};
+
+namespace {
+constexpr int kNumEvents = 4;
+void cv_check(int flag, const char* what) {
+  if (flag < 0) {
+    throw std::runtime_error(std::string("CVODE failed in ") + what + " (flag " +
+                             std::to_string(flag) + ")");
+  }
+}
+}  // namespace
+
+struct HybridCallbacks {
+  static int rhs(realtype, N_Vector y, N_Vector ydot, void* user) {
+    auto* self = static_cast<HybridIntegrator*>(user);
+    const Eigen::Map<const HybridVector> x(NV_DATA_S(y));
+    HybridVector out;
+    hybrid_derivative(self->model_, x, self->u_, self->mode_, self->slip_hint_, out);
+    Eigen::Map<HybridVector>(NV_DATA_S(ydot)) = out;
+    ++self->n_rhs_;
+    return 0;
+  }
+  // As the rolling integrator: angles against one radian, the rest against |y_i|.
+  static int error_weights(N_Vector y, N_Vector w, void* user) {
+    const auto* self = static_cast<const HybridIntegrator*>(user);
+    const double rtol = self->options_.integrator.rtol, atol = self->options_.integrator.atol;
+    const double* Y = NV_DATA_S(y);
+    double* Wt = NV_DATA_S(w);
+    constexpr double kUlps = 100.0 * std::numeric_limits<double>::epsilon();
+    for (int i = 0; i < 17; ++i) {
+      double scale = std::abs(Y[i]);
+      if (i >= kQw && i <= kPhi) scale = std::max(1.0, kUlps * scale / rtol);
+      Wt[i] = 1.0 / (rtol * scale + atol);
+    }
+    return 0;
+  }
+  static int roots(realtype, N_Vector y, realtype* g, void* user) {
+    auto* self = static_cast<HybridIntegrator*>(user);
+    const Eigen::Map<const HybridVector> x(NV_DATA_S(y));
+    HybridVector xd;
+    HybridContact c;
+    const HybridVector xx = x;
+    hybrid_derivative(self->model_, xx, self->u_, self->mode_, self->slip_hint_, xd, &c);
+    ++self->n_rhs_;
+    self->event_values(xx, c, self->cv_->stop, g);
+    return 0;
+  }
+};
+
+HybridIntegrator::HybridIntegrator(const Model& model, const HybridOptions& options)
+    : model_(model), options_(options) {
+  std::string why;
+  if (!options_.IsValid(&why)) throw InputError("hybrid options: " + why);
+  if (options_.integrator.method == IntegrationMethod::kRk4) return;
+  cv_ = std::make_unique<Cvode>();
+  cv_check(SUNContext_Create(nullptr, &cv_->ctx), "SUNContext_Create");
+  cv_->y = N_VNew_Serial(17, cv_->ctx);
+  const bool adams = options_.integrator.method == IntegrationMethod::kCvodeAdams;
+  cv_->mem = CVodeCreate(adams ? CV_ADAMS : CV_BDF, cv_->ctx);
+  if (!cv_->y || !cv_->mem) throw std::runtime_error("CVODE allocation failed");
+}
+
+HybridIntegrator::~HybridIntegrator() = default;
+
+void HybridIntegrator::event_values(const HybridVector& x, const HybridContact& c,
+                                    const StopFunction* stop, double g[4]) const {
+  const Design& d = model_.design();
+  g[0] = g[1] = g[2] = 1.0;
+  switch (mode_) {
+    case ContactMode::kRolling:
+      g[0] = c.normal;                             // lift-off
+      g[1] = d.mu * c.normal - c.tangential;       // friction limit
+      break;
+    case ContactMode::kSliding:
+      g[0] = c.normal;                             // lift-off
+      // Slip along the reference direction (fixed between restarts): crosses zero when the
+      // slip stops, also if a step overshoots (|v_C| would not).
+      // Without friction the slip passes through zero smoothly and never sticks.
+      if (d.mu > 0.0) g[1] = c.slip.head<2>().dot(slip_hint_) - options_.stick_speed;
+      g[2] = c.painleve_denominator - options_.painleve_margin;
+      break;
+    case ContactMode::kFlight:
+      g[0] = x[kZ] - d.R;                          // touchdown
+      break;
+  }
+  g[3] = stop ? (*stop)(x.head<11>()) : 1.0;
+}
+
+void HybridIntegrator::sync() {
+  x_.segment<4>(kQw).normalize();
+  x11_ = x_.head<11>();
+}
+
+void HybridIntegrator::enter(ContactMode mode, double t) {
+  if (mode == mode_) return;
+  ++events_.transitions;
+  if (mode == ContactMode::kFlight && !events_.lift_off) {
+    events_.lift_off = true;
+    events_.lift_off_time = t;
+  }
+  if (mode == ContactMode::kSliding && !events_.friction_exceeded) {
+    events_.friction_exceeded = true;
+    events_.friction_time = t;
+  }
+  mode_ = mode;
+  need_restart_ = true;
+}
+
+void HybridIntegrator::painleve_at(double t) {
+  if (!events_.painleve) {
+    events_.painleve = true;
+    events_.painleve_time = t;
+  }
+}
+
+void HybridIntegrator::resolve_mode(double t) {
+  const Design& d = model_.design();
+  const double R = d.R;
+  // Impulsive stick onto rolling (touchdown projection: the momentum about C and the
+  // block's axle momentum are unchanged); its energy loss is dissipated work.
+  auto stick = [&]() {
+    const double E0 = hybrid_energy(model_, x_);
+    const BallState s = from_vector(x_.head<11>());
+    const StateVector xr = touchdown(model_, s.p_WO, s.q_WB, s.phi,
+                                     Vec3(x_[kVx], x_[kVy], x_[kVz]), s.w_WB_W, s.phidot);
+    const double w_motor = x_[kWorkMotor], w_lost = x_[kWorkLost];
+    x_ = hybrid_from_rolling(model_, xr);
+    x_[kWorkMotor] = w_motor;
+    x_[kWorkLost] = w_lost + (E0 - hybrid_energy(model_, x_));
+    enter(ContactMode::kRolling, t);
+  };
+  // A slip that starts in this call (from rolling at the friction limit) starts at zero
+  // speed: it must not be mistaken for one that has just stopped.
+  bool slip_starting = false;
+  for (int pass = 0; pass < 8; ++pass) {
+    switch (mode_) {
+      case ContactMode::kRolling: {
+        x_[kZ] = R;
+        x_[kVx] = R * x_[kWy];
+        x_[kVy] = -R * x_[kWx];
+        x_[kVz] = 0.0;
+        const ContactForce cf = contact_force(model_, x_.head<11>(), u_);
+        events_.min_normal = std::min(events_.min_normal, cf.normal);
+        if (std::isfinite(cf.friction_ratio)) {
+          events_.max_friction_ratio = std::max(events_.max_friction_ratio, cf.friction_ratio);
+        }
+        if (cf.normal <= 0.0) {
+          enter(ContactMode::kFlight, t);
+          continue;
+        }
+        if (cf.friction_ratio < 1.0) return;
+        // Friction limit: start sliding in the consistent direction (slip accelerating
+        // along d while friction -mu N d opposes it).
+        Mat7 M;
+        Vec7 f;
+        free_mass_matrix_and_force(model_, x_, u_, M, f);
+        const Eigen::LLT<Mat7> llt(M);
+        Mat73 W;
+        Mat3 G;
+        delassus(llt, R, W, G);
+        const Vec3 b = apply_J(R, llt.solve(f));
+        FrictionDirection fd;
+        const Vec2 guess = -cf.F_C.head<2>();
+        if (friction_circle_direction(G, b, d.mu, guess, fd) &&
+            fd.denominator > options_.painleve_margin) {
+          slip_hint_ = fd.d;
+          enter(ContactMode::kSliding, t);
+          slip_starting = true;
+          continue;
+        }
+        // Painleve at the friction limit: no consistent sliding start. The model keeps
+        // rolling (the floor supplies the friction the constraint needs) and flags it.
+        painleve_at(t);
+        return;
+      }
+      case ContactMode::kSliding: {
+        x_[kZ] = R;
+        x_[kVz] = 0.0;
+        HybridVector xd;
+        HybridContact c;
+        hybrid_derivative(model_, x_, u_, mode_, slip_hint_, xd, &c);
+        const double speed = c.slip.head<2>().norm();
+        if (c.painleve_denominator <= options_.painleve_margin) {
+          painleve_at(t);
+          // (G n)_z <= 0: with the free normal acceleration of C upward the contact-free
+          // solution is consistent (take it); otherwise there is none and the floor stops
+          // the slip impulsively (impact without collision).
+          Mat7 M;
+          Vec7 f;
+          free_mass_matrix_and_force(model_, x_, u_, M, f);
+          const Vec3 b = apply_J(R, M.llt().solve(f));
+          if (b.z() >= 0.0) {
+            enter(ContactMode::kFlight, t);
+          } else {
+            stick();
+          }
+          continue;
+        }
+        if (c.normal <= 0.0) {
+          enter(ContactMode::kFlight, t);
+          continue;
+        }
+        if (speed <= 10.0 * options_.stick_speed && d.mu > 0.0) {
+          if (slip_starting) return;
+          stick();
+          continue;
+        }
+        if (speed > 0.0) slip_hint_ = c.slip.head<2>() / speed;  // the stick event's reference
+        return;
+      }
+      case ContactMode::kFlight: {
+        const double gap = x_[kZ] - R;
+        if (gap > 1e-9 * R || x_[kVz] >= 0.0) return;
+        const HybridVector before = x_;
+        ImpactResult imp = apply_impact(model_, x_, d.restitution);
+        if (d.restitution > 0.0 && x_[kVz] <= options_.min_bounce_speed) {
+          // A bounce too slow to matter ends in contact: the impact is taken as plastic.
+          x_ = before;
+          imp = apply_impact(model_, x_, 0.0);
+        }
+        ++events_.impacts;
+        if (imp.painleve) painleve_at(t);
+        x_[kWorkLost] += imp.energy_loss;
+        x_[kZ] = R;
+        if (x_[kVz] > options_.min_bounce_speed) return;  // bounces: stays in flight
+        x_[kVz] = 0.0;  // zero to rounding after a plastic impact
+        const Vec3 s = slip_velocity(model_, x_);
+        const double speed = s.head<2>().norm();
+        if (speed <= 10.0 * options_.stick_speed && d.mu > 0.0) {
+          stick();
+        } else {
+          if (speed > 0.0) slip_hint_ = s.head<2>() / speed;
+          enter(ContactMode::kSliding, t);
+        }
+        continue;
+      }
+    }
+  }
+}
+
+void HybridIntegrator::reset(const StateVector& x, double t) {
+  reset_hybrid(hybrid_from_rolling(model_, x), ContactMode::kRolling, t);
+}
+
+void HybridIntegrator::reset_hybrid(const HybridVector& x, ContactMode mode, double t) {
+  x_ = x;
+  x_.segment<4>(kQw).normalize();
+  mode_ = mode;
+  if (mode != ContactMode::kFlight) {
+    x_[kZ] = model_.design().R;
+    x_[kVz] = 0.0;
+  }
+  const Vec3 s = slip_velocity(model_, x_);
+  if (s.head<2>().norm() > 0) slip_hint_ = s.head<2>().normalized();
+  t_ = t;
+  t_hold_ = t;
+  events_ = ContactEvents{};
+  resolve_mode(t);
+  sync();
+  need_restart_ = true;
+}
+
+void HybridIntegrator::set_control(double u, double t_hold) {
+  if (!(t_hold >= t_)) throw std::invalid_argument("set_control: t_hold before current time");
+  u_ = u;
+  t_hold_ = t_hold;
+  need_restart_ = true;
+}
+
+HybridContact HybridIntegrator::contact() const {
+  HybridVector xd;
+  HybridContact c;
+  hybrid_derivative(model_, x_, u_, mode_, slip_hint_, xd, &c);
+  return c;
+}
+
+bool HybridIntegrator::advance(double t_target, const StopFunction* stop) {
+  if (t_target > t_hold_ + 1e-12) {
+    throw std::invalid_argument("advance: target beyond the held command's interval");
+  }
+  if (need_restart_) {
+    x_.segment<4>(kQw).normalize();
+    resolve_mode(t_);  // a command change can make the current mode infeasible
+    sync();
+  }
+  return options_.integrator.method == IntegrationMethod::kRk4 ? advance_rk4(t_target, stop)
+                                                                : advance_cvode(t_target, stop);
+}
+
+namespace {
+void add_mode_time(ContactEvents& ev, ContactMode mode, double dt) {
+  switch (mode) {
+    case ContactMode::kRolling: ev.time_rolling += dt; break;
+    case ContactMode::kSliding: ev.time_sliding += dt; break;
+    case ContactMode::kFlight: ev.time_flight += dt; break;
+  }
+}
+// Events at (nearly) one instant beyond this many mean a grazing / Zeno configuration
+// the event logic cannot resolve.
+constexpr int kMaxEventsAtOneTime = 64;
+}  // namespace
+
+bool HybridIntegrator::advance_cvode(double t_target, const StopFunction* stop) {
+  Cvode& c = *cv_;
+  int stuck = 0;
+  double t_last_event = -kInf;
+  for (;;) {
+    if (need_restart_) {
+      Eigen::Map<HybridVector>(NV_DATA_S(c.y)) = x_;
+      if (!c.initialized) {
+        cv_check(CVodeInit(c.mem, &HybridCallbacks::rhs, t_, c.y), "CVodeInit");
+        cv_check(CVodeSetUserData(c.mem, this), "CVodeSetUserData");
+        cv_check(CVodeWFtolerances(c.mem, &HybridCallbacks::error_weights), "CVodeWFtolerances");
+        cv_check(CVodeSetMaxNumSteps(c.mem, options_.integrator.max_steps), "CVodeSetMaxNumSteps");
+        if (options_.integrator.method == IntegrationMethod::kCvodeAdams) {
+          c.nls = SUNNonlinSol_FixedPoint(c.y, 0, c.ctx);
+          cv_check(CVodeSetNonlinearSolver(c.mem, c.nls), "CVodeSetNonlinearSolver");
+        } else {
+          c.A = SUNDenseMatrix(17, 17, c.ctx);
+          c.ls = SUNLinSol_Dense(c.y, c.A, c.ctx);
+          cv_check(CVodeSetLinearSolver(c.mem, c.ls, c.A), "CVodeSetLinearSolver");
+        }
+        cv_check(CVodeRootInit(c.mem, kNumEvents, &HybridCallbacks::roots), "CVodeRootInit");
+        int dirs[kNumEvents] = {-1, -1, -1, -1};
+        cv_check(CVodeSetRootDirection(c.mem, dirs), "CVodeSetRootDirection");
+        // After a transition some event functions start at zero (the gap after lift-off).
+        cv_check(CVodeSetNoInactiveRootWarn(c.mem), "CVodeSetNoInactiveRootWarn");
+        c.initialized = true;
+      } else {
+        cv_check(CVodeReInit(c.mem, t_, c.y), "CVodeReInit");
+      }
+      cv_check(CVodeSetStopTime(c.mem, t_hold_), "CVodeSetStopTime");
+      need_restart_ = false;
+    }
+    c.stop = stop;
+    if (t_target <= t_) {
+      c.stop = nullptr;
+      return false;
+    }
+    realtype t_ret = t_;
+    const int flag = CVode(c.mem, t_target, c.y, &t_ret, CV_NORMAL);
+    cv_check(flag, "CVode");
+    x_ = Eigen::Map<const HybridVector>(NV_DATA_S(c.y));
+    const double t_new = flag == CV_ROOT_RETURN ? t_ret : t_target;
+    add_mode_time(events_, mode_, t_new - t_);
+    t_ = t_new;
+    if (flag == CV_ROOT_RETURN) {
+      int found[kNumEvents] = {0, 0, 0, 0};
+      cv_check(CVodeGetRootInfo(c.mem, found), "CVodeGetRootInfo");
+      need_restart_ = true;
+      if (found[3] != 0 && stop) {
+        sync();
+        c.stop = nullptr;
+        return true;
+      }
+      stuck = (t_ - t_last_event <= 1e-12) ? stuck + 1 : 0;
+      t_last_event = t_;
+      if (stuck > kMaxEventsAtOneTime) {
+        throw std::runtime_error("hybrid contact: events do not resolve at t = " +
+                                 std::to_string(t_) + " s (grazing contact)");
+      }
+      x_.segment<4>(kQw).normalize();
+      resolve_mode(t_);
+      sync();
+      continue;
+    }
+    if (flag == CV_TSTOP_RETURN) need_restart_ = true;
+    sync();
+    c.stop = nullptr;
+    return false;
+  }
+}
+
+bool HybridIntegrator::advance_rk4(double t_target, const StopFunction* stop) {
+  need_restart_ = false;
+  const IntegratorOptions& io = options_.integrator;
+  int stuck = 0;
+  while (t_target - t_ > 1e-14) {
+    // Step as the rolling integrator does (equal split of the span, stiffness-limited
+    // at the start), so that a rolling run is the rolling model's run.
+    double h_max = io.rk4_step;
+    double lambda = 0.0;
+    const Design& d = model_.design();
+    if (mode_ == ContactMode::kRolling) {
+      lambda = motor_rate_stiffness(model_, x_.head<11>());
+    } else {
+      const double cdamp = d.tau_max * model_.inv_no_load_speed() + d.motor_damping;
+      if (cdamp > 0.0 && !d.motor_locked) {
+        Mat7 M;
+        Vec7 f;
+        free_mass_matrix_and_force(model_, x_, u_, M, f);
+        lambda = cdamp * M.llt().solve(Vec7::Unit(6))[6];
+      }
+    }
+    if (lambda * h_max > io.rk4_stiffness_limit) h_max = io.rk4_stiffness_limit / lambda;
+    const double span = t_target - t_;
+    const int n = std::max(1, static_cast<int>(std::ceil(span / h_max - 1e-9)));
+    const double h = span / n;
+    HybridVector k1, k2, k3, k4, x1, f1;
+    HybridContact c0, c1;
+    hybrid_derivative(model_, x_, u_, mode_, slip_hint_, k1, &c0);
+    ++n_rhs_;
+    bool event = false;
+    for (int i = 0; i < n && !event; ++i) {
+      const double t0 = t_;
+      if (mode_ == ContactMode::kSliding && c0.slip.head<2>().norm() > 1e-9) {
+        slip_hint_ = c0.slip.head<2>().normalized();  // reference for this step's stick test
+      }
+      double g0[kNumEvents], g1[kNumEvents];
+      event_values(x_, c0, stop, g0);
+      hybrid_derivative(model_, x_ + 0.5 * h * k1, u_, mode_, slip_hint_, k2);
+      hybrid_derivative(model_, x_ + 0.5 * h * k2, u_, mode_, slip_hint_, k3);
+      hybrid_derivative(model_, x_ + h * k3, u_, mode_, slip_hint_, k4);
+      x1 = x_ + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+      x1.segment<4>(kQw).normalize();
+      const double t1 = (i == n - 1) ? t_target : t0 + h;
+      hybrid_derivative(model_, x1, u_, mode_, slip_hint_, f1, &c1);
+      n_rhs_ += 4;
+      event_values(x1, c1, stop, g1);
+      bool crossed = false;
+      for (int e = 0; e < kNumEvents; ++e) crossed |= (g0[e] > 0.0 && g1[e] <= 0.0);
+      if (!crossed) {
+        add_mode_time(events_, mode_, t1 - t0);
+        x_ = x1;
+        t_ = t1;
+        k1 = f1;
+        c0 = c1;
+        continue;
+      }
+      // Earliest crossing on the cubic Hermite interpolant of the step, by bisection.
+      const double hh = t1 - t0;
+      const HybridVector xa = x_;
+      auto interp = [&](double s) {
+        const double s2 = s * s, s3 = s2 * s;
+        HybridVector xi = (2 * s3 - 3 * s2 + 1) * xa + (s3 - 2 * s2 + s) * hh * k1 +
+                          (-2 * s3 + 3 * s2) * x1 + (s3 - s2) * hh * f1;
+        xi.segment<4>(kQw).normalize();
+        return xi;
+      };
+      auto values_at = [&](double s, double g[kNumEvents]) {
+        const HybridVector xi = interp(s);
+        HybridVector xd;
+        HybridContact ci;
+        hybrid_derivative(model_, xi, u_, mode_, slip_hint_, xd, &ci);
+        ++n_rhs_;
+        event_values(xi, ci, stop, g);
+      };
+      double s_hit = 1.0;
+      int which = -1;
+      for (int e = 0; e < kNumEvents; ++e) {
+        if (!(g0[e] > 0.0 && g1[e] <= 0.0)) continue;
+        double lo = 0.0, hi = 1.0;
+        while ((hi - lo) * hh > io.event_time_tol) {
+          const double mid = 0.5 * (lo + hi);
+          double g[kNumEvents];
+          values_at(mid, g);
+          (g[e] > 0.0 ? lo : hi) = mid;
+        }
+        if (hi < s_hit || which < 0) {
+          s_hit = hi;
+          which = e;
+        }
+      }
+      x_ = interp(s_hit);
+      add_mode_time(events_, mode_, s_hit * hh);
+      t_ = t0 + s_hit * hh;
+      if (which == 3) {
+        sync();
+        return true;
+      }
+      stuck = (s_hit * hh <= 1e-12) ? stuck + 1 : 0;
+      if (stuck > kMaxEventsAtOneTime) {
+        throw std::runtime_error("hybrid contact: events do not resolve at t = " +
+                                 std::to_string(t_) + " s (grazing contact)");
+      }
+      resolve_mode(t_);
+      event = true;  // re-plan the steps for the rest of the span in the new mode
+    }
+    sync();
+  }
+  t_ = t_target;
+  sync();
+  return false;
+}
+
+}  // namespace fizzy

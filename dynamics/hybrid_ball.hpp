@@ -1,0 +1,191 @@
+#pragma once
+// The hybrid contact model of the Fizzy ball (derivation: docs/dynamics.md §12): the ball
+// rolls, slides or flies, and switches between these modes at located events.
+//
+// Free-body speeds nu = (v_O, w, phidot) in R^7 (v_O the shell centre's velocity, world).
+// With p_i the mass points from O (O, A, P as in rolling_ball.hpp) and s = m_a p_OA + m_b p_OP:
+//   M_f = [ m 1      -[s]x                       m_b t         ]
+//         [ [s]x     I_s 1 + I_ax' + sum m_i(|p_i|^2 1 - p_i p_i^T)   m_b p_OP x t ]
+//         [ m_b t^T  (m_b p_OP x t)^T             m_b r^2       ]                   (H1)
+//   f_f = [ -m g e_z - m_a beta_A - m_b beta_P ;
+//           -m_a p_OA x (g e_z + beta_A) - m_b p_OP x (g e_z + beta_P) + I_ax (e1.w)(w x e1) ;
+//           -m_b t . (g e_z + beta_P) + tau ]                                         (H2)
+// (beta_i of (D4)). The floor's force F acts at the shell's material point at C; the
+// velocity of that point (the slip velocity) is
+//   v_C = v_O + R e_z x w = J nu,   J = [ 1 | R [e_z]x | 0 ]   (constant),          (H3)
+// so M_f nu' = f_f + J^T F, and the slip acceleration is J nu' (J is constant).
+// With the Delassus matrix G = J M_f^-1 J^T and b = J M_f^-1 f_f:
+//   flight:  F = 0;
+//   sliding: F = N n, n = e_z - mu d (d the unit slip direction), N = -b_z / (G n)_z
+//            from the height constraint v_z' = 0;  dissipation mu N |v_C| >= 0;       (H4)
+//   rolling: v_C = 0 - the reduced model of rolling_ball.hpp, F from (D5).
+// Painleve: (G n)_z <= 0 leaves no (b_z < 0) or two (b_z > 0) consistent sliding forces.
+// Impact at C (touchdown, or a stick/jam resolution): Newton-type law with equal normal
+// and tangential restitution e (Glocker), xi = v_C+ + e v_C-, v_C+ = v_C- + G P,
+//   P in the Coulomb cone, xi_n >= 0 _|_ P_n, xi_t = 0 (stick) or P_t = -mu P_n xi_t/|xi_t|;
+// it dissipates T- - T+ = -P.xi/(1+e) + (1-e)/(2(1+e)) P^T G P >= 0 for any e in [0, 1].
+#include <string>
+
+#include <Eigen/Core>
+
+#include "dynamics/integrator.hpp"
+#include "dynamics/model.hpp"
+#include "dynamics/rolling_ball.hpp"
+#include "dynamics/simulator.hpp"
+
+namespace fizzy {
+
+enum class ContactMode { kRolling = 0, kSliding = 1, kFlight = 2 };
+std::string to_string(ContactMode m);  // "rolling", "sliding", "flight"
+
+// Which simulator --contact selects: the reduced rolling model (flags only) or this one.
+enum class ContactModel { kRolling, kHybrid };
+ContactModel parse_contact_model(const std::string& name);  // "rolling" | "hybrid"
+std::string to_string(ContactModel m);
+
+using Vec7 = Eigen::Matrix<double, 7, 1>;
+using Mat7 = Eigen::Matrix<double, 7, 7>;
+using Mat73 = Eigen::Matrix<double, 7, 3>;
+
+// Hybrid state: the 11 reduced entries in the StateVector layout, then the height z of O,
+// its velocity v_O (world), and two work integrals (motor work int tau phidot dt and the
+// work dissipated by slip and impacts), carried for the energy balance.
+using HybridVector = Eigen::Matrix<double, 17, 1>;
+enum HybridIndex : int { kZ = 11, kVx = 12, kVy = 13, kVz = 14, kWorkMotor = 15, kWorkLost = 16 };
+
+// The rolling hybrid state for a reduced state x (z = R, v_O = w x R e_z, works 0).
+HybridVector hybrid_from_rolling(const Model& m, const StateVector& x);
+// Free-body speeds (v_O, w, phidot) of a hybrid state.
+Vec7 free_speeds(const HybridVector& x);
+
+// (H1), (H2) (with the motor torque for command u) at a hybrid state. With the motor
+// braked, row/column 7 are the unit vector and f_7 = 0, so phi_ddot = 0 and the rest is the
+// 6 x 6 system of the rigid ball.
+void free_mass_matrix_and_force(const Model& m, const HybridVector& x, double u, Mat7& M,
+                                Vec7& f, double* tau = nullptr);
+// J of (H3) as a 3 x 7 matrix.
+Eigen::Matrix<double, 3, 7> contact_jacobian(const Model& m);
+// Slip velocity v_C = J nu (world; its z entry is the normal approach velocity).
+Vec3 slip_velocity(const Model& m, const HybridVector& x);
+
+// Kinetic 1/2 nu^T M_f nu plus potential g (m z + m_a p_OA,z + m_b p_OP,z).
+double hybrid_energy(const Model& m, const HybridVector& x);
+double hybrid_kinetic_energy(const Model& m, const HybridVector& x);
+// Angular momentum of the whole ball about its centre of mass (world), and the COM.
+Vec3 hybrid_com(const Model& m, const HybridVector& x);
+Vec3 hybrid_com_velocity(const Model& m, const HybridVector& x);
+Vec3 hybrid_angular_momentum_about_com(const Model& m, const HybridVector& x);
+
+// The contact quantities a mode's right-hand side produces.
+struct HybridContact {
+  Vec3 F_C = Vec3::Zero();      // floor force at C, world
+  double normal = 0.0;          // N
+  double tangential = 0.0;      // |F_t|
+  double friction_ratio = 0.0;  // |F_t|/(mu N), +inf when N <= 0 (rolling only)
+  Vec3 slip = Vec3::Zero();     // v_C
+  Vec2 slip_dir = Vec2::Zero(); // d used by the sliding law
+  double painleve_denominator = 1.0;  // (G n)_z / G_zz in sliding (<= 0: Painleve)
+  double tau = 0.0;             // motor torque (brake torque when locked)
+};
+
+// x' in `mode` (slip_hint: the slip direction used while |v_C| is below `dir_speed`).
+void hybrid_derivative(const Model& m, const HybridVector& x, double u, ContactMode mode,
+                       const Vec2& slip_hint, HybridVector& x_dot, HybridContact* c = nullptr,
+                       double dir_speed = 1e-9);
+
+// The direction d on the friction circle for which a contact velocity (or acceleration)
+// xi = b + N G (e_z - mu d), with xi_z = 0, is a non-negative multiple of d and N >= 0:
+// the consistent initial slip direction (b = free slip acceleration) and the sliding
+// impact (b = (1 + e) v_C-). Returns false when none with (G n)_z > 0 exists (Painleve).
+struct FrictionDirection {
+  Vec2 d = Vec2::UnitX();
+  double N = 0.0;            // normal force / impulse
+  double denominator = 0.0;  // (G n)_z / G_zz
+};
+bool friction_circle_direction(const Mat3& G, const Vec3& b, double mu, const Vec2& guess,
+                               FrictionDirection& out);
+
+// Impact at C (law in the header comment) from a state with approach velocity v_C,z < 0
+// (or a stick/jam resolution at v_C,z = 0). Applies the impulse to the speeds of x.
+struct ImpactResult {
+  Vec3 impulse = Vec3::Zero();  // P at C, world
+  bool stick = false;           // xi = 0 (inside the cone)
+  bool painleve = false;        // the sliding solution needed (G n)_z <= 0
+  double energy_loss = 0.0;     // T- - T+ >= 0
+};
+ImpactResult apply_impact(const Model& m, HybridVector& x, double e);
+
+// Options of the hybrid simulator: the integrator's, plus the event thresholds.
+struct HybridOptions {
+  IntegratorOptions integrator;
+  // Sliding ends (sticking is tested) when the slip speed falls to this, m/s. The residual
+  // slip is removed by an impulsive stick (energy loss ~ m stick_speed^2, counted).
+  double stick_speed = 1e-6;
+  // A bounce slower than this ends in contact (plastic), m/s: no Zeno chatter of ever
+  // smaller hops (a 1 mm/s hop rises 5e-8 m).
+  double min_bounce_speed = 1e-3;
+  // Sliding is a Painleve configuration where (G n)_z / G_zz <= this (the normal force
+  // would be unbounded or negative there).
+  double painleve_margin = 1e-3;
+  bool IsValid(std::string* why = nullptr) const;
+};
+
+// The hybrid simulator: CVODE (root finding for the mode events and the stop event) or
+// RK4 (events located inside the step on the Hermite interpolant, then re-stepped).
+class HybridIntegrator final : public BallSimulator {
+ public:
+  HybridIntegrator(const Model& model, const HybridOptions& options);
+  ~HybridIntegrator();
+  HybridIntegrator(const HybridIntegrator&) = delete;
+  HybridIntegrator& operator=(const HybridIntegrator&) = delete;
+
+  // A rolling start (the BallSimulator contract); the mode is then resolved (a state whose
+  // rolling contact force is not feasible starts sliding or flying).
+  void reset(const StateVector& x, double t = 0.0) override;
+  // Any hybrid state in a given mode (z = R and v_z = 0 are imposed in contact modes).
+  void reset_hybrid(const HybridVector& x, ContactMode mode, double t = 0.0);
+  void set_control(double u, double t_hold) override;
+  bool advance(double t_target, const StopFunction* stop = nullptr) override;
+
+  const StateVector& state() const override { return x11_; }
+  double time() const override { return t_; }
+  double control() const override { return u_; }
+  const ContactEvents& contact_events() const override { return events_; }
+  const Model& model() const override { return model_; }
+
+  const HybridVector& hybrid_state() const { return x_; }
+  ContactMode mode() const { return mode_; }
+  // The contact quantities of the current mode at the current state.
+  HybridContact contact() const;
+  long rhs_evaluations() const { return n_rhs_; }
+  const HybridOptions& options() const { return options_; }
+
+ private:
+  struct Cvode;
+  bool advance_rk4(double t_target, const StopFunction* stop);
+  bool advance_cvode(double t_target, const StopFunction* stop);
+  // Event values (all crossings are from > 0 to <= 0): 0 lift-off / touchdown, 1 friction
+  // limit / stick, 2 Painleve (sliding), 3 the stop function.
+  void event_values(const HybridVector& x, const HybridContact& c, const StopFunction* stop,
+                    double g[4]) const;
+  // Applies the transitions the state calls for (bounded number of passes).
+  void resolve_mode(double t);
+  void enter(ContactMode mode, double t);
+  void sync();  // x11_ from x_, quaternion normalized, contact constraint imposed
+  void painleve_at(double t);
+
+  const Model& model_;
+  HybridOptions options_;
+  HybridVector x_ = HybridVector::Zero();
+  StateVector x11_ = StateVector::Zero();
+  ContactMode mode_ = ContactMode::kRolling;
+  Vec2 slip_hint_ = Vec2::UnitX();  // slip direction while |v_C| ~ 0 and the stick test's reference
+  double t_ = 0.0, u_ = 0.0, t_hold_ = 0.0;
+  bool need_restart_ = true;
+  ContactEvents events_;
+  long n_rhs_ = 0;
+  std::unique_ptr<Cvode> cv_;
+  friend struct HybridCallbacks;
+};
+
+}  // namespace fizzy

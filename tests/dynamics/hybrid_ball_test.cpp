@@ -1,0 +1,460 @@
+// The hybrid contact model (dynamics/hybrid_ball.hpp): the free-body equations against the
+// reduced model and against the maximal-coordinate formulation in every mode; rolling runs
+// equal the rolling model; flight, frictionless sliding, energy balance with slip and
+// impacts; the impact law; consistent slip start; RK4 events against CVODE; Painleve.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "dynamics/hybrid_ball.hpp"
+#include "dynamics/integrator.hpp"
+#include "dynamics/model.hpp"
+#include "tests/dynamics/dynamics_fixtures.hpp"
+#include "tests/dynamics/maximal_coordinates.hpp"
+#include "tests/tolerances.hpp"
+
+using namespace fizzy;
+using namespace fizzy::test;
+
+namespace {
+
+HybridOptions tight_hybrid() {
+  HybridOptions o;
+  o.integrator.rtol = 1e-12;
+  o.integrator.atol = 1e-14;
+  return o;
+}
+
+HybridOptions rk4_hybrid(double h) {
+  HybridOptions o;
+  o.integrator.method = IntegrationMethod::kRk4;
+  o.integrator.rk4_step = h;
+  return o;
+}
+
+// A random hybrid state: pose and speeds from random_state, plus a centre velocity.
+HybridVector random_hybrid(Rng& rng, const Model& m, double v_scale, double z = -1.0) {
+  HybridVector x = hybrid_from_rolling(m, random_state(rng));
+  x[kVx] = v_scale * rng.normal();
+  x[kVy] = v_scale * rng.normal();
+  x[kVz] = 0.0;
+  if (z > 0) {
+    x[kZ] = z;
+    x[kVz] = v_scale * rng.normal();
+  }
+  return x;
+}
+
+// Angular momentum of the whole ball about the contact point C = O - R e_z.
+Vec3 momentum_about_contact(const Model& m, const HybridVector& x) {
+  const Vec3 p_G_rel = hybrid_com(m, x) - Vec3(x[kX], x[kY], x[kZ] - m.design().R);
+  return hybrid_angular_momentum_about_com(m, x) +
+         m.m_total() * p_G_rel.cross(hybrid_com_velocity(m, x));
+}
+
+double rel(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+  return (a - b).norm() / std::max(b.norm(), 1e-300);
+}
+
+}  // namespace
+
+TEST_CASE("the free-body equations restricted to rolling are the reduced model",
+          "[hybrid][formulation]") {
+  Rng rng(15);
+  double worst_M = 0, worst_acc = 0, worst_F = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const Design d = random_design(rng, trial % 2 == 0);
+    const Model m(d);
+    const StateVector x = random_state(rng);
+    const double u = rng.uniform(-1, 1);
+    const HybridVector h = hybrid_from_rolling(m, x);
+    Mat7 Mf;
+    Vec7 ff;
+    free_mass_matrix_and_force(m, h, u, Mf, ff);
+    // nu_f = S nu_r with v_O = w x R e_z = -R [e_z]x w.
+    Eigen::Matrix<double, 7, 4> S = Eigen::Matrix<double, 7, 4>::Zero();
+    S.block<3, 3>(0, 0) = -d.R * skew(Vec3::UnitZ());
+    S.block<3, 3>(3, 0).setIdentity();
+    S(6, 3) = 1.0;
+    const Kinematics k = kinematics(m, x);
+    Mat4 Mr;
+    Vec4 fr;
+    mass_matrix_and_force(m, k, Mr, fr);
+    worst_M = std::max(worst_M, (S.transpose() * Mf * S - Mr).norm() / Mr.norm());
+    // The rolling constraint J nu' = 0 with multiplier F: [M -J^T; J 0] [nu'; F] = [f; 0].
+    const auto J = contact_jacobian(m);
+    Eigen::Matrix<double, 10, 10> K = Eigen::Matrix<double, 10, 10>::Zero();
+    K.topLeftCorner<7, 7>() = Mf;
+    K.block<7, 3>(0, 7) = -J.transpose();
+    K.block<3, 7>(7, 0) = J;
+    Eigen::Matrix<double, 10, 1> rhs = Eigen::Matrix<double, 10, 1>::Zero();
+    rhs.head<7>() = ff;
+    const Eigen::Matrix<double, 10, 1> sol = K.fullPivLu().solve(rhs);
+    const Accelerations acc = accelerations(m, x, u);
+    Vec4 nur;
+    nur << acc.w_dot, acc.phi_ddot;
+    worst_acc = std::max(worst_acc, rel(Vec4(sol[3], sol[4], sol[5], sol[6]), nur));
+    const ContactForce cf = contact_force(m, x, u);
+    worst_F = std::max(worst_F, rel(sol.tail<3>(), cf.F_C));
+  }
+  INFO("M " << worst_M << "  accelerations " << worst_acc << "  contact force " << worst_F);
+  CHECK(worst_M < kFormulationRel);
+  CHECK(worst_acc < kFormulationRel);
+  CHECK(worst_F < kFormulationRel);
+}
+
+TEST_CASE("sliding and flight agree with the maximal-coordinate formulation",
+          "[hybrid][formulation]") {
+  Rng rng(1515);
+  double worst = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    Design d = random_design(rng, trial % 2 == 0);
+    d.mu = rng.uniform(0.0, 1.2);
+    d.motor_locked = trial % 7 == 3;
+    const Model m(d);
+    for (ContactMode mode : {ContactMode::kSliding, ContactMode::kFlight}) {
+      const HybridVector x = random_hybrid(rng, m, 1.0, mode == ContactMode::kFlight ? 0.5 : -1);
+      const double u = rng.uniform(-1, 1);
+      const Vec2 hint = Vec2(rng.normal(), rng.normal()).normalized();
+      HybridVector xd;
+      HybridContact c;
+      hybrid_derivative(m, x, u, mode, hint, xd, &c);
+      const Vec2 dir = c.slip_dir;
+      const MaxSolution ref = max_accelerations_mode(d, x.head<11>(), c.tau,
+                                                     mode == ContactMode::kSliding ? 1 : 2, dir);
+      Eigen::Matrix<double, 10, 1> a, b;
+      a << xd.segment<3>(kWx), xd[kPhidot], xd.segment<3>(kVx), c.F_C;
+      b << ref.w_dot, ref.phi_ddot, ref.a_O, ref.F_C;
+      // Scale: the largest of accelerations (1/s^2 m) and forces over the total weight.
+      const double scale = std::max({b.head<7>().norm(), ref.F_C.norm() / m.m_total(), d.g});
+      Eigen::Matrix<double, 10, 1> diff = a - b;
+      diff.tail<3>() /= m.m_total();
+      worst = std::max(worst, diff.norm() / scale);
+    }
+  }
+  INFO("worst relative difference " << worst);
+  CHECK(worst < kFormulationRel);
+}
+
+TEST_CASE("while no transition fires, hybrid equals the rolling model", "[hybrid][rolling]") {
+  const Model m(preset_design("original"));
+  Rng rng(7);
+  for (int trial = 0; trial < 5; ++trial) {
+    const StateVector x0 = random_state(rng, 0.5, 1.0);
+    std::vector<double> us;
+    for (int i = 0; i < 10; ++i) us.push_back(rng.uniform(-0.3, 0.3));
+    for (const bool use_rk4 : {true, false}) {
+      IntegratorOptions io;
+      if (use_rk4) {
+        io.method = IntegrationMethod::kRk4;
+        io.rk4_step = 0.01;
+      } else {
+        io.rtol = 1e-10;
+        io.atol = 1e-12;
+      }
+      HybridOptions ho;
+      ho.integrator = io;
+      Integrator rolling(m, io);
+      HybridIntegrator hybrid(m, ho);
+      rolling.reset(x0);
+      hybrid.reset(x0);
+      for (int i = 0; i < 10; ++i) {
+        const double t1 = 0.1 * (i + 1);
+        rolling.set_control(us[i], t1);
+        hybrid.set_control(us[i], t1);
+        rolling.advance(t1);
+        hybrid.advance(t1);
+      }
+      REQUIRE(hybrid.contact_events().transitions == 0);
+      REQUIRE(!rolling.contact_events().any());
+      CHECK(hybrid.mode() == ContactMode::kRolling);
+      CHECK(hybrid.contact_events().time_rolling == Approx(1.0).margin(1e-12));
+      const double diff = rel(hybrid.state(), rolling.state());
+      INFO((use_rk4 ? "rk4 " : "cvode ") << diff);
+      // RK4: the same arithmetic on the same numbers. CVODE: the extra components change
+      // the step sequence, so the runs agree to the tolerance.
+      CHECK(diff <= (use_rk4 ? kRoundoffRel : 1e-8));
+    }
+  }
+}
+
+TEST_CASE("flight: the centre of mass falls on a parabola and H_G is conserved",
+          "[hybrid][flight]") {
+  Rng rng(99);
+  for (int trial = 0; trial < 10; ++trial) {
+    Design d = random_design(rng, trial % 2 == 1);
+    const Model m(d);
+    HybridVector x0 = random_hybrid(rng, m, 0.5, 2.0);
+    x0[kVz] = std::abs(x0[kVz]);
+    HybridIntegrator sim(m, tight_hybrid());
+    sim.reset_hybrid(x0, ContactMode::kFlight);
+    const Vec3 G0 = hybrid_com(m, x0), V0 = hybrid_com_velocity(m, x0);
+    const Vec3 H0 = hybrid_angular_momentum_about_com(m, x0);
+    const double u = rng.uniform(-1, 1);  // the motor torque is internal
+    sim.set_control(u, 0.4);
+    sim.advance(0.4);
+    REQUIRE(sim.mode() == ContactMode::kFlight);
+    const HybridVector& x = sim.hybrid_state();
+    const double t = 0.4;
+    const Vec3 G_exact = G0 + V0 * t + Vec3(0, 0, -0.5 * d.g * t * t);
+    CHECK((hybrid_com(m, x) - G_exact).norm() < kHybridInvariantRel * 1.0);  // scale 1 m
+    CHECK((hybrid_angular_momentum_about_com(m, x) - H0).norm() <=
+          kHybridInvariantRel * std::max(1e-3, H0.norm()));
+    // Energy: the motor's work only.
+    CHECK(hybrid_energy(m, x) - hybrid_energy(m, x0) ==
+          Approx(x[kWorkMotor]).margin(kHybridInvariantRel * std::max(1.0, std::abs(x[kWorkMotor]))));
+  }
+}
+
+TEST_CASE("on a frictionless floor the horizontal momentum is conserved in every mode",
+          "[hybrid][sliding]") {
+  Rng rng(4242);
+  long transitions = 0;
+  for (int trial = 0; trial < 8; ++trial) {
+    Design d = random_design(rng, false);
+    d.mu = 0.0;
+    const Model m(d);
+    const HybridVector x0 = random_hybrid(rng, m, 0.5);
+    HybridIntegrator sim(m, tight_hybrid());
+    sim.reset_hybrid(x0, ContactMode::kSliding);
+    const Vec2 p0 = m.m_total() * hybrid_com_velocity(m, sim.hybrid_state()).head<2>();
+    const double E0 = hybrid_energy(m, sim.hybrid_state());
+    for (int i = 0; i < 10; ++i) {
+      sim.set_control(rng.uniform(-1, 1), 0.1 * (i + 1));
+      sim.advance(0.1 * (i + 1));
+    }
+    const HybridVector& x = sim.hybrid_state();
+    transitions += sim.contact_events().transitions;
+    const Vec2 p = m.m_total() * hybrid_com_velocity(m, x).head<2>();
+    CHECK((p - p0).norm() < kHybridInvariantRel * std::max(p0.norm(), m.m_total() * 1.0));
+    CHECK(x[kWorkLost] >= -1e-15);
+    CHECK(hybrid_energy(m, x) - E0 ==
+          Approx(x[kWorkMotor] - x[kWorkLost]).margin(kHybridInvariantRel * std::max(1.0, std::abs(x[kWorkMotor]))));
+  }
+  INFO("transitions " << transitions);
+}
+
+TEST_CASE("with friction, E(t) - E(0) = motor work - dissipated work, dissipation >= 0",
+          "[hybrid][energy]") {
+  Rng rng(31337);
+  long slipping_runs = 0, flying_runs = 0, impacts = 0;
+  double worst = 0;
+  for (int trial = 0; trial < 16; ++trial) {
+    Design d = random_design(rng, trial % 2 == 0);
+    d.mu = rng.uniform(0.05, 1.0);
+    d.restitution = trial % 3 == 0 ? rng.uniform(0.0, 1.0) : 0.0;
+    const Model m(d);
+    const StateVector x0 = random_state(rng, 4.0, 10.0);
+    HybridIntegrator sim(m, tight_hybrid());
+    sim.reset(x0);
+    const double E0 = hybrid_energy(m, sim.hybrid_state());
+    double lost_prev = sim.hybrid_state()[kWorkLost];
+    for (int i = 0; i < 10; ++i) {
+      sim.set_control(rng.uniform(-1, 1), 0.1 * (i + 1));
+      sim.advance(0.1 * (i + 1));
+      const HybridVector& x = sim.hybrid_state();
+      CHECK(x[kWorkLost] >= lost_prev - 1e-12);  // dissipation never negative
+      lost_prev = x[kWorkLost];
+      const double balance = hybrid_energy(m, x) - E0 - (x[kWorkMotor] - x[kWorkLost]);
+      worst = std::max(worst, std::abs(balance) / std::max(1.0, E0));
+    }
+    const ContactEvents& ev = sim.contact_events();
+    slipping_runs += ev.time_sliding > 0;
+    flying_runs += ev.time_flight > 0;
+    impacts += ev.impacts;
+    CHECK(ev.time_rolling + ev.time_sliding + ev.time_flight == Approx(1.0).margin(1e-9));
+  }
+  INFO("worst balance " << worst << "; runs with slip " << slipping_runs << ", flight "
+                        << flying_runs << ", impacts " << impacts);
+  CHECK(worst < kWorkEnergyRel);
+  CHECK(slipping_runs >= 4);  // the test exercises slip phases ...
+  CHECK(impacts >= 1);        // ... and impacts
+}
+
+TEST_CASE("impact: impulse at C only, cone, no approach after, no energy gain",
+          "[hybrid][impact]") {
+  Rng rng(777);
+  int sticks = 0, slides = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    Design d = random_design(rng, trial % 2 == 0);
+    d.mu = rng.uniform(0.0, 1.5);
+    const double e = trial % 4 == 0 ? 0.0 : rng.uniform(0.0, 1.0);
+    const Model m(d);
+    HybridVector x = random_hybrid(rng, m, 1.0, d.R);
+    x[kVz] = -std::abs(x[kVz]) - 0.01;  // approaching at the contact (v_C,z = v_O,z)
+    const HybridVector before = x;
+    const Vec3 L_C0 = momentum_about_contact(m, before);
+    Mat7 M0;
+    Vec7 f0;
+    free_mass_matrix_and_force(m, before, 0.0, M0, f0);
+    const double p_phi0 = (M0 * free_speeds(before))[6];
+    const Vec3 v_minus = slip_velocity(m, before);
+    const ImpactResult r = apply_impact(m, x, e);
+    const Vec3 v_plus = slip_velocity(m, x);
+    const double scale = std::max(1.0, L_C0.norm());
+    CHECK((momentum_about_contact(m, x) - L_C0).norm() <= 1e-12 * scale);  // impulse at C
+    Mat7 M1;
+    Vec7 f1;
+    free_mass_matrix_and_force(m, x, 0.0, M1, f1);
+    CHECK((M1 * free_speeds(x))[6] == Approx(p_phi0).margin(1e-12));  // no hinge impulse along t
+    CHECK(v_plus.z() >= -1e-12);
+    CHECK(v_plus.z() == Approx(-e * v_minus.z()).margin(1e-12));
+    CHECK(r.impulse.z() >= 0.0);
+    CHECK(r.impulse.head<2>().norm() <= d.mu * r.impulse.z() * (1 + 1e-9) + 1e-15);
+    CHECK(r.energy_loss >= -1e-12 * std::max(1.0, hybrid_kinetic_energy(m, before)));
+    if (r.stick) {
+      ++sticks;
+      CHECK((v_plus.head<2>() + e * v_minus.head<2>()).norm() < 1e-12);
+      if (e == 0.0) {  // the plastic stick is the touchdown projection
+        const BallState s = from_vector(before.head<11>());
+        const StateVector xr = touchdown(m, s.p_WO, s.q_WB, s.phi,
+                                         Vec3(before[kVx], before[kVy], before[kVz]), s.w_WB_W,
+                                         s.phidot);
+        CHECK(rel(x.segment<4>(kWx), xr.segment<4>(kWx)) < 1e-10);
+      }
+    } else {
+      ++slides;  // the tangential xi is opposite to the friction impulse
+      const Vec2 xi = v_plus.head<2>() + e * v_minus.head<2>();
+      const Vec2 Pt = r.impulse.head<2>();
+      CHECK(xi.x() * Pt.y() - xi.y() * Pt.x() == Approx(0).margin(1e-9 * xi.norm() * Pt.norm()));
+      CHECK(xi.dot(Pt) <= 1e-12);
+    }
+  }
+  INFO("sticks " << sticks << ", slides " << slides);
+  CHECK(sticks > 100);
+  CHECK(slides > 100);
+}
+
+TEST_CASE("rolling turns to sliding in the consistent slip direction", "[hybrid][sliding]") {
+  Rng rng(2718);
+  int checked = 0;
+  for (int trial = 0; trial < 400 && checked < 10; ++trial) {
+    Design d = random_design(rng, false);
+    d.mu = 0.05;
+    const Model m(d);
+    const StateVector x0 = random_state(rng, 2.0, 5.0);
+    const double u = rng.uniform(-1, 1);
+    const ContactForce cf = contact_force(m, x0, u);
+    if (!(cf.normal > 0.0 && cf.friction_ratio > 1.0)) continue;
+    HybridIntegrator sim(m, tight_hybrid());
+    sim.set_control(u, 1e9);
+    sim.reset(x0);
+    sim.set_control(u, 1e-4);
+    if (sim.mode() != ContactMode::kSliding) continue;  // e.g. Painleve: stays rolling
+    ++checked;
+    // Starting from zero slip, the slip speed grows along a direction d with friction
+    // -mu N d: after a short time, v_C / |v_C| = d to first order.
+    const HybridContact c0 = sim.contact();
+    sim.advance(1e-4);
+    const HybridContact c1 = sim.contact();
+    if (sim.mode() != ContactMode::kSliding) continue;
+    const Vec2 dir = c1.slip.head<2>().normalized();
+    CHECK((dir - c0.slip_dir).norm() < 2e-3);
+    CHECK(c1.slip.head<2>().norm() > 0);
+  }
+  CHECK(checked >= 5);
+}
+
+TEST_CASE("RK4 locates the lift-off and touchdown events CVODE finds", "[hybrid][events]") {
+  // The heavy block whirled by an ideal source lifts the ball off the floor.
+  Design d = preset_design("original");
+  d.no_load_speed.reset();
+  d.m_b = 0.3;
+  const Model m(d);
+  BallState s;
+  s.phidot = 40.0;
+  const StateVector x0 = to_vector(s);
+  HybridIntegrator cv(m, tight_hybrid());
+  HybridIntegrator rk(m, rk4_hybrid(0.001));
+  for (HybridIntegrator* sim : {&cv, &rk}) {
+    sim->reset(x0);
+    sim->set_control(1.0, 1.0);
+    sim->advance(1.0);
+  }
+  const ContactEvents& a = cv.contact_events();
+  const ContactEvents& b = rk.contact_events();
+  INFO("lift-off cvode " << a.lift_off_time << " rk4 " << b.lift_off_time << "; impacts "
+                         << a.impacts << " / " << b.impacts);
+  REQUIRE(a.lift_off);
+  REQUIRE(b.lift_off);
+  CHECK(std::abs(a.lift_off_time - b.lift_off_time) < 1e-5);
+  CHECK(a.impacts >= 1);
+  CHECK(a.time_flight == Approx(b.time_flight).margin(2e-3));
+}
+
+TEST_CASE("Painleve configurations at the friction limit are detected and flagged",
+          "[hybrid][painleve]") {
+  // A heavy block far out on a light shell at mu = 1: about a fifth of random poses have a
+  // direction d with (G n)_z <= 0.
+  Design d = preset_design("original");
+  d.m_s = 0.05;
+  d.m_a = 0.01;
+  d.m_b = 0.3;
+  d.a = 0.0;
+  d.b = 0.045;
+  d.r = 0.05;
+  d.mu = 1.0;
+  d.no_load_speed.reset();
+  const Model m(d);
+  const HybridOptions opts = tight_hybrid();
+  Rng rng(1899);
+  int flagged = 0, sliding = 0;
+  for (int trial = 0; trial < 3000 && (flagged < 5 || sliding < 5); ++trial) {
+    const StateVector x0 = random_state(rng, 3.0, 20.0);
+    const double u = rng.uniform(-1, 1);
+    const ContactForce cf = contact_force(m, x0, u);
+    if (!(cf.normal > 0.0 && cf.friction_ratio > 1.0)) continue;
+    // Brute force over the friction circle: consistent sliding starts
+    // (slip acceleration xi_t parallel to d, xi_t . d >= 0, N >= 0, (G n)_z > margin).
+    const HybridVector h = hybrid_from_rolling(m, x0);
+    Mat7 M;
+    Vec7 f;
+    free_mass_matrix_and_force(m, h, u, M, f);
+    const auto J = contact_jacobian(m);
+    const Mat3 G = J * M.fullPivLu().solve(J.transpose());
+    const Vec3 b = J * M.fullPivLu().solve(f);
+    std::vector<Vec2> consistent;
+    constexpr int kGrid = 7200;
+    auto cross_at = [&](double th, double* D, double* N, double* lam) {
+      const Vec2 dd(std::cos(th), std::sin(th));
+      const Vec3 n(-dd.x(), -dd.y(), 1.0);
+      const Vec3 Gn = G * n;
+      *D = Gn.z() / G(2, 2);
+      *N = -b.z() / Gn.z();
+      const Vec2 xi = b.head<2>() + *N * Gn.head<2>();
+      *lam = xi.dot(dd);
+      return xi.x() * dd.y() - xi.y() * dd.x();
+    };
+    double D0, N0, l0;
+    double h0 = cross_at(0.0, &D0, &N0, &l0);
+    for (int i = 1; i <= kGrid; ++i) {
+      const double th = 2 * std::numbers::pi * i / kGrid;
+      double D1, N1, l1;
+      const double h1 = cross_at(th, &D1, &N1, &l1);
+      if ((h0 <= 0) != (h1 <= 0) && D0 > opts.painleve_margin && D1 > opts.painleve_margin &&
+          N1 >= 0 && l1 >= 0) {
+        consistent.emplace_back(std::cos(th), std::sin(th));
+      }
+      h0 = h1;
+      D0 = D1;
+    }
+    HybridIntegrator sim(m, opts);
+    sim.set_control(u, 1e9);
+    sim.reset(x0);
+    if (consistent.empty()) {
+      ++flagged;
+      CHECK(sim.contact_events().painleve);
+      CHECK(sim.mode() == ContactMode::kRolling);  // the documented resolution
+    } else if (sim.mode() == ContactMode::kSliding) {
+      ++sliding;
+      double best = 1e9;
+      for (const Vec2& c : consistent) best = std::min(best, (c - sim.contact().slip_dir).norm());
+      CHECK(best < 2e-3);  // the solver's direction is one the brute force finds
+    }
+  }
+  INFO("flagged " << flagged << ", sliding " << sliding);
+  CHECK(flagged >= 5);
+  CHECK(sliding >= 5);
+}
