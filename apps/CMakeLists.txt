@@ -10,6 +10,7 @@ add_executable(fizzy
   cmd_train.cpp
   cmd_bench.cpp
   cmd_view.cpp
+  cmd_study.cpp
 )
 target_link_libraries(fizzy PRIVATE fizzy_dynamics fizzy_controllers CLI11::CLI11 fizzy_warnings)
 target_link_libraries(fizzy PRIVATE fizzy_optimize)

@@ -1,11 +1,16 @@
 // fizzy optimize --benchmark sphere|ellipsoid|rosenbrock --dim N --target F [--json]
 // fizzy optimize --algorithm cmaes|<NLopt name> --population P --generations G --trials T
 //                --seed S --threads T --out DIR [--resume DIR] [--json]
+//                [--objective vmc|ppo --ppo-steps N --ppo-trials N --ppo-envs N]
+// Under `mpirun -n K` a generation's candidates are spread over the ranks; rank 0 runs
+// ask/tell and writes (experiments/job_pool.hpp).
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
 #include <string>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -17,6 +22,10 @@
 #include "optimize/design_search.hpp"
 #include "optimize/nlopt_adapter.hpp"
 #include "optimize/vmc_objective.hpp"
+#include "experiments/design_objectives.hpp"
+#include "experiments/job_pool.hpp"
+#include "experiments/jobs.hpp"
+#include "learning/design_training.hpp"
 
 namespace fizzy::apps {
 
@@ -43,6 +52,9 @@ struct OptimizeArgs {
   double clearance = 0.013;
   int stop_after = 0;
   bool no_plot = false;
+  // Objective: the VMC proxy (paper) or PPO trained per design (issue 12).
+  std::string objective = "vmc";
+  learning::DesignTrainingOptions ppo;
 };
 
 void run_benchmark_mode(const OptimizeArgs& a, const CLI::App& cmd) {
@@ -103,7 +115,7 @@ void print_table_ii(std::ostream& out, const nlohmann::json& t) {
   }
 }
 
-void run_search_mode(const OptimizeArgs& a, const CLI::App& cmd) {
+void run_search_mode(const OptimizeArgs& a, const CLI::App& cmd, experiments::JobPool& pool) {
   namespace fs = std::filesystem;
   auto given = [&](const char* flag) { return cmd.count(flag) > 0; };
   for (const char* f : {"--dim", "--target", "--max-evaluations", "--x0", "--lower", "--upper"}) {
@@ -115,20 +127,35 @@ void run_search_mode(const OptimizeArgs& a, const CLI::App& cmd) {
   }
   if (given("--trials") && a.trials < 1) throw InputError("--trials must be >= 1");
   if (a.threads < 0) throw InputError("--threads must be >= 0 (0: all cores)");
+  if (a.objective != "vmc" && a.objective != "ppo") {
+    throw InputError("--objective must be vmc or ppo (got '" + a.objective + "')");
+  }
   const bool resume = !a.resume.empty();
   const fs::path dir = resume ? fs::path(a.resume) : fs::path(a.out);
 
   optimize::DesignSearchOptions o;
   ProxyOptions proxy;
+  std::string objective = a.objective;
+  learning::DesignTrainingOptions ppo = a.ppo;
   if (resume) {
     const nlohmann::json ckpt = optimize::read_checkpoint(dir);
     o = optimize::options_from_checkpoint(ckpt);
     const nlohmann::json& info = o.objective_info;
-    if (!info.is_object() || !info.contains("trials") || !info.at("trials").is_number_integer()) {
-      throw InputError("--resume: checkpoint does not describe a VMC-proxy objective");
+    objective = info.is_object() && info.value("name", std::string()) == "ppo" ? "ppo" : "vmc";
+    if (given("--objective") && a.objective != objective) {
+      throw InputError("--resume: --objective " + a.objective + " conflicts with the checkpoint's " + objective);
     }
-    proxy.n_trials = info.at("trials").get<int>();
-    if (given("--trials") && a.trials != proxy.n_trials) {
+    if (objective == "ppo") {
+      ppo = learning::DesignTrainingOptions::FromJson(info.at("training"));
+      if (given("--ppo-steps")) ppo.steps = a.ppo.steps;
+      if (given("--ppo-trials")) ppo.eval_trials = a.ppo.eval_trials;
+      if (given("--ppo-envs")) ppo.envs = a.ppo.envs;
+    } else if (!info.is_object() || !info.contains("trials") || !info.at("trials").is_number_integer()) {
+      throw InputError("--resume: checkpoint does not describe a VMC-proxy objective");
+    } else {
+      proxy.n_trials = info.at("trials").get<int>();
+    }
+    if (objective == "vmc" && given("--trials") && a.trials != proxy.n_trials) {
       throw InputError("--resume: --trials " + std::to_string(a.trials) +
                        " conflicts with the checkpoint's " + std::to_string(proxy.n_trials));
     }
@@ -158,7 +185,21 @@ void run_search_mode(const OptimizeArgs& a, const CLI::App& cmd) {
   o.stop_after = a.stop_after;
   std::string why;
   if (!proxy.IsValid(&why)) throw InputError("--trials: " + why);
-  o.objective_info = optimize::vmc_objective_info(proxy);
+  if (objective == "vmc") {
+    for (const char* f : {"--ppo-steps", "--ppo-trials", "--ppo-envs"}) {
+      if (given(f)) throw InputError(std::string(f) + " applies to --objective ppo only");
+    }
+    o.objective_info = optimize::vmc_objective_info(proxy);
+  } else {
+    if (given("--trials")) throw InputError("--trials applies to --objective vmc (use --ppo-trials)");
+    if (!ppo.IsValid(&why)) throw InputError(why);
+    o.objective_info = experiments::ppo_objective_info(ppo);
+  }
+  if (resume) {
+    const std::string diff =
+        experiments::first_difference(o.objective_info, optimize::read_checkpoint(dir).at("settings").at("objective"));
+    if (!diff.empty()) throw InputError("--resume: objective settings differ from the checkpoint's: " + diff);
+  }
   if (!o.IsValid(&why)) throw InputError(why);
   if (!resume) {
     if (fs::exists(dir / "checkpoint.json")) {
@@ -197,8 +238,22 @@ void run_search_mode(const OptimizeArgs& a, const CLI::App& cmd) {
   }
 
   if (!resume) fs::create_directories(dir);
-  const optimize::DesignSearchResult r =
-      optimize::run_design_search(o, optimize::vmc_proxy_objective(o.base, proxy, a.threads), dir, resume);
+  optimize::BatchObjective batch;
+  if (objective == "vmc") {
+    batch = pool.size() == 1 ? optimize::vmc_proxy_objective(o.base, proxy, a.threads)
+                             : experiments::pooled_vmc_objective(o.base, proxy, a.threads, pool);
+  } else {
+    experiments::PpoObjectiveOptions po;
+    po.training = ppo;
+    po.seed = o.seed;
+    po.threads = a.threads > 0 ? a.threads : static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
+    po.cache_dir = dir / "designs";
+    po.progress = [](std::size_t done, std::size_t total) {
+      std::cerr << "  ppo designs " << done << "/" << total << "\n";
+    };
+    batch = experiments::ppo_objective(o.base, po, pool);
+  }
+  const optimize::DesignSearchResult r = optimize::run_design_search(o, batch, dir, resume);
   if (!r.finished) {
     std::cerr << "stopped after generation " << r.generations_done << " of " << o.generations
               << "; continue with: fizzy optimize --resume " << dir.string() << "\n";
@@ -220,7 +275,9 @@ void run_search_mode(const OptimizeArgs& a, const CLI::App& cmd) {
                         {"seed", o.seed},
                         {"population", o.population},
                         {"generations", o.generations},
-                        {"trials", proxy.n_trials},
+                        {"objective", o.objective_info},
+                        {"ranks", pool.size()},
+                        {"bytes_per_generation", r.generations_done > 0 ? static_cast<double>(pool.stats().bytes_sent + pool.stats().bytes_received) / r.generations_done : 0.0},
                         {"evaluations", r.evaluations},
                         {"best_score", r.best_score},
                         {"best_generation", r.best_generation},
@@ -274,16 +331,24 @@ void add_optimize_command(CLI::App& app) {
   cmd->add_option("--stop-after", a->stop_after,
                   "Design search: stop after this many generations, as if killed (testing resume)");
   cmd->add_flag("--no-plot", a->no_plot, "Design search: skip Figure 3 (figure3.png)");
+  cmd->add_option("--objective", a->objective, "Design search: vmc (the paper's proxy) or ppo (PPO trained per design)")
+      ->capture_default_str();
+  cmd->add_option("--ppo-steps", a->ppo.steps, "--objective ppo: training budget per design, steps")->capture_default_str();
+  cmd->add_option("--ppo-trials", a->ppo.eval_trials, "--objective ppo: trials of the fixed evaluation set")
+      ->capture_default_str();
+  cmd->add_option("--ppo-envs", a->ppo.envs, "--objective ppo: vector-environment lanes")->capture_default_str();
   cmd->callback([a, cmd] {
     if (!a->benchmark.empty()) {
       for (const char* f : {"--out", "--resume", "--generations", "--trials", "--threads", "--design",
-                            "--fixed-trials", "--clearance", "--stop-after", "--no-plot"}) {
+                            "--fixed-trials", "--clearance", "--stop-after", "--no-plot", "--objective",
+                            "--ppo-steps", "--ppo-trials", "--ppo-envs"}) {
         if (cmd->count(f) > 0) throw InputError(std::string(f) + " does not apply to --benchmark");
       }
       run_benchmark_mode(*a, *cmd);
       return;
     }
-    run_search_mode(*a, *cmd);
+    experiments::run_with_ranks(experiments::run_job,
+                                [&](experiments::JobPool& pool) { run_search_mode(*a, *cmd, pool); });
   });
 }
 

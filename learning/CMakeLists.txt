@@ -12,6 +12,7 @@ add_library(fizzy_learning
   train.cpp
   pendulum_eval.cpp
   policy_controller.cpp
+  design_training.cpp
 )
 target_link_libraries(fizzy_learning
   PUBLIC fizzy_common fizzy_controllers Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads

@@ -38,6 +38,7 @@ fizzy_test(controllers_tests
 fizzy_test(learning_tests
   SOURCES learning/network_test.cpp learning/normalizer_test.cpp learning/ppo_sac_test.cpp
           learning/env_test.cpp learning/policy_train_test.cpp
+          learning/design_training_test.cpp
   LIBS fizzy_learning)
 
 fizzy_test(optimize_tests
@@ -61,7 +62,14 @@ fizzy_test(common_tests
 fizzy_test(experiments_tests
   SOURCES experiments/stage_engine_test.cpp experiments/process_test.cpp experiments/report_test.cpp
           experiments/figures_test.cpp
+          experiments/rank_stats_test.cpp experiments/job_pool_test.cpp experiments/cli_test.cpp
   LIBS fizzy_experiments)
+target_compile_definitions(experiments_tests PRIVATE FIZZY_EXE="$<TARGET_FILE:fizzy>")
+if(FIZZY_HAVE_MPI)
+  # mpirun runs the real binary on 2 and 3 ranks (openmpi-bin).
+  target_compile_definitions(experiments_tests PRIVATE FIZZY_TEST_MPI=1)
+endif()
+add_dependencies(experiments_tests fizzy)
 
 # The trajectory viewer: reader, page writer, the `fizzy view` contract, and the page
 # itself in headless Chromium (browser_test.py: console, pixels, slider read-back).

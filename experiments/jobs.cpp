@@ -1,0 +1,116 @@
+#include "experiments/jobs.hpp"
+
+#include <cstdio>
+#include <memory>
+#include <stdexcept>
+
+#include "common/error.hpp"
+#include "controllers/vmc.hpp"
+#include "dynamics/model.hpp"
+#include "optimize/vmc_objective.hpp"
+
+namespace fizzy::experiments {
+
+namespace {
+
+int threads_of(const nlohmann::json& job) { return job.value("threads", 1); }
+
+nlohmann::json run_vmc_proxy(const nlohmann::json& job) {
+  const Design base = design_from_json(job.at("base"), "job.base");
+  std::vector<Design> designs;
+  for (const auto& t : job.at("thetas")) designs.push_back(with_design_params(base, t.get<DesignParams>()));
+  const ProxyOptions proxy = proxy_options_from_info(job.at("proxy"));
+  return {{"scores", vmc_proxy_scores(designs, job.at("seed").get<std::uint64_t>(), proxy, threads_of(job))}};
+}
+
+nlohmann::json run_ppo_design(const nlohmann::json& job) {
+  const Design design = design_from_json(job.at("design"), "job.design");
+  const auto training = learning::DesignTrainingOptions::FromJson(job.at("training"));
+  const auto trials = random_trials(job.at("trial_seed").get<std::uint64_t>(), training.eval_trials);
+  const learning::DesignTrainingResult r =
+      learning::train_and_score(design, training, job.at("seed").get<std::uint64_t>(), trials, threads_of(job));
+  return {{"score", r.score},
+          {"summary", to_json(r.summary)},
+          {"steps", r.steps},
+          {"train_seconds", r.train_seconds},
+          {"eval_seconds", r.eval_seconds}};
+}
+
+nlohmann::json run_vmc_row(const nlohmann::json& job) {
+  const Design design = design_from_json(job.at("design"), "job.design");
+  const ProxyOptions proxy = proxy_options_from_info(job.at("proxy"));
+  const double proxy_score =
+      vmc_proxy_scores({design}, job.at("proxy_seed").get<std::uint64_t>(), proxy, threads_of(job)).at(0);
+  const Model model(design);
+  EvaluationOptions eo;
+  eo.task = proxy.task;
+  eo.threads = threads_of(job);
+  const VmcOptions vmc = proxy.vmc;
+  const auto results = run_trials(model, [vmc] { return std::make_unique<VmcController>(vmc); }, analytic_simulator(rollout_integrator()),
+                                  random_trials(job.at("trial_seed").get<std::uint64_t>(), job.at("trials").get<int>()), eo);
+  return {{"proxy_score", proxy_score}, {"summary", to_json(summarize(results))}};
+}
+
+}  // namespace
+
+std::uint64_t json_key(const nlohmann::json& j) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (unsigned char c : j.dump()) {
+    h ^= c;
+    h *= 0x100000001b3ULL;
+  }
+  return h;
+}
+
+std::string hex_key(std::uint64_t key) {
+  char buf[20];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(key));
+  return buf;
+}
+
+ProxyOptions proxy_options_from_info(const nlohmann::json& info) {
+  ProxyOptions p;
+  try {
+    p.n_trials = info.at("trials").get<int>();
+    p.task.time_limit = info.at("time_limit_s").get<double>();
+    const auto& v = info.at("vmc");
+    p.vmc.K = v.at("K").get<double>();
+    p.vmc.epsilon = v.at("epsilon").get<double>();
+    p.vmc.carrot = v.at("carrot").get<double>();
+    p.vmc.stiffen = v.at("stiffen").get<bool>();
+    p.integrator.rk4_step = info.at("rk4_step_s").get<double>();
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(std::string("VMC proxy settings: ") + e.what());
+  }
+  std::string why;
+  if (!p.IsValid(&why)) throw InputError("VMC proxy settings: " + why);
+  return p;
+}
+
+nlohmann::json vmc_proxy_job(const Design& base, const std::vector<DesignParams>& thetas, std::uint64_t seed,
+                             const ProxyOptions& proxy, int threads) {
+  return {{"kind", "vmc_proxy"}, {"base", design_to_json(base)}, {"thetas", thetas},
+          {"seed", seed},        {"proxy", optimize::vmc_objective_info(proxy)}, {"threads", threads}};
+}
+
+nlohmann::json ppo_design_job(const Design& design, std::uint64_t seed, std::uint64_t trial_seed,
+                              const learning::DesignTrainingOptions& training, int threads) {
+  return {{"kind", "ppo_design"}, {"design", design_to_json(design)}, {"seed", seed},
+          {"trial_seed", trial_seed}, {"training", training.ToJson()}, {"threads", threads}};
+}
+
+nlohmann::json vmc_row_job(const Design& design, const ProxyOptions& proxy, std::uint64_t proxy_seed,
+                           std::uint64_t trial_seed, int trials, int threads) {
+  return {{"kind", "vmc_row"},   {"design", design_to_json(design)}, {"proxy", optimize::vmc_objective_info(proxy)},
+          {"proxy_seed", proxy_seed}, {"trial_seed", trial_seed}, {"trials", trials}, {"threads", threads}};
+}
+
+nlohmann::json run_job(const nlohmann::json& job) {
+  const std::string kind = job.at("kind").get<std::string>();
+  if (kind == "vmc_proxy") return run_vmc_proxy(job);
+  if (kind == "ppo_design") return run_ppo_design(job);
+  if (kind == "vmc_row") return run_vmc_row(job);
+  throw std::invalid_argument("unknown job kind '" + kind + "'");
+}
+
+}  // namespace fizzy::experiments

@@ -1,0 +1,46 @@
+#pragma once
+// The units of work a JobPool scatters (experiments/job_pool.hpp), as JSON so that a job
+// travels between MPI ranks as text and carries everything its result depends on (a rank
+// needs no flags, checkpoint or shared state). Results depend only on the job: the same
+// job gives the same bytes on any rank and with any "threads" (the one field that does not
+// change a result).
+//
+//   {"kind": "vmc_proxy", "base": Design, "thetas": [[6]...], "seed": u64, "proxy": info, "threads": T}
+//       → {"scores": [...]}   VMC proxy scores of the candidates on the trial set of `seed`
+//   {"kind": "ppo_design", "design": Design, "seed": u64, "trial_seed": u64,
+//    "training": DesignTrainingOptions, "threads": T}
+//       → {"score", "summary", "steps", "train_seconds", "eval_seconds"}
+//   {"kind": "vmc_row", "design": Design, "proxy": info, "proxy_seed": u64, "trial_seed": u64,
+//    "trials": n, "threads": T}
+//       → {"proxy_score", "summary"}   the proxy as the search sees it and a Table I VMC row
+#include <cstdint>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "controllers/evaluation.hpp"
+#include "dynamics/design.hpp"
+#include "learning/design_training.hpp"
+
+namespace fizzy::experiments {
+
+// Runs any job above; std::invalid_argument for an unknown kind.
+nlohmann::json run_job(const nlohmann::json& job);
+
+// Proxy options from a checkpoint's objective description (optimize::vmc_objective_info).
+ProxyOptions proxy_options_from_info(const nlohmann::json& info);
+
+nlohmann::json vmc_proxy_job(const Design& base, const std::vector<DesignParams>& thetas,
+                             std::uint64_t seed, const ProxyOptions& proxy, int threads);
+nlohmann::json ppo_design_job(const Design& design, std::uint64_t seed, std::uint64_t trial_seed,
+                              const learning::DesignTrainingOptions& training, int threads);
+nlohmann::json vmc_row_job(const Design& design, const ProxyOptions& proxy, std::uint64_t proxy_seed,
+                           std::uint64_t trial_seed, int trials, int threads);
+
+// A stable 64-bit key of a JSON value (FNV-1a over its compact dump): names cache files and
+// derives per-design seeds. JSON prints doubles round-trip exact, so equal designs give
+// equal keys and designs one ulp apart give different ones.
+std::uint64_t json_key(const nlohmann::json& j);
+std::string hex_key(std::uint64_t key);
+
+}  // namespace fizzy::experiments

@@ -1,0 +1,166 @@
+// `fizzy optimize --objective vmc|ppo` and `fizzy study proxy-fidelity` as users run them,
+// alone and under `mpirun -n K` (K = 2, 3 on this machine with --oversubscribe): results
+// byte-identical for any K, a run stopped under one K resumed under another to the
+// uninterrupted result, bad input refused (exit 2, one line, nothing written).
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <sstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "cli_runner.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using fizzy::test::CliRun;
+using fizzy::test::CliScratch;
+using fizzy::test::count_lines;
+using fizzy::test::slurp;
+
+// `fizzy ARGS` under mpirun with K ranks (K = 0: no mpirun at all).
+CliRun ranks(const CliScratch& s, int k, const std::string& args) {
+  if (k == 0) return s.fizzy(args);
+  // OpenMPI refuses root without these (containers run tests as root); --oversubscribe lets
+  // three ranks share two cores.
+  const std::string cmd = "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 "
+                          "mpirun --oversubscribe -n " + std::to_string(k) + " '" + FIZZY_EXE + "' " + args +
+                          " >'" + s.path("stdout").string() + "' 2>'" + s.path("stderr").string() + "'";
+  const int raw = std::system(cmd.c_str());
+  CliRun r;
+  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  r.out = slurp(s.path("stdout"));
+  r.err = slurp(s.path("stderr"));
+  return r;
+}
+
+// history.csv without its wall_s column (wall time is not a result).
+std::string history_without_wall(const fs::path& dir) {
+  std::istringstream in(slurp(dir / "history.csv"));
+  std::string line, out;
+  while (std::getline(in, line)) out += line.substr(0, line.rfind(',')) + "\n";
+  return out;
+}
+
+const std::string kVmcSearch = "optimize --population 7 --generations 4 --trials 3 --seed 3 --threads 1 --no-plot";
+const std::string kPpoSearch =
+    "optimize --objective ppo --ppo-steps 128 --ppo-envs 2 --ppo-trials 3 --population 4 --generations 2 "
+    "--seed 8 --threads 1 --no-plot";
+const std::string kStudy =
+    "study proxy-fidelity --designs 2 --path-designs 1 --path-population 4 --path-generations 1 "
+    "--ppo-steps 128 --ppo-envs 2 --trials 4 --proxy-trials 2 --bootstrap 50 --seed 2 --threads 1 --no-plot";
+
+}  // namespace
+
+TEST_CASE("fizzy optimize and study reject bad new flags: exit 2, one line, nothing written", "[cli][experiments]") {
+  CliScratch s("codesign_bad");
+  const std::string out = s.path("run").string();
+  for (const std::string& flags : {std::string("--objective foo"), std::string("--objective ppo --ppo-steps 0"),
+                                   std::string("--objective ppo --ppo-trials 0"), std::string("--ppo-steps 100"),
+                                   std::string("--objective ppo --trials 5"), std::string("--objective ppo --ppo-envs 0")}) {
+    const CliRun r = s.fizzy("optimize --generations 1 " + flags + " --out " + out);
+    INFO(flags << ": " << r.err);
+    CHECK(r.status == 2);
+    CHECK(count_lines(r.err) == 1);
+    CHECK_FALSE(fs::exists(out));
+  }
+  for (const std::string& flags : {std::string("--designs -1"), std::string("--ppo-steps 0"), std::string("--trials 0"),
+                                   std::string("--path-designs 20"), std::string("--designs 0 --path-designs 0")}) {
+    const CliRun r = s.fizzy("study proxy-fidelity " + flags + " --out " + out);
+    INFO(flags << ": " << r.err);
+    CHECK(r.status == 2);
+    CHECK(count_lines(r.err) == 1);
+    CHECK_FALSE(fs::exists(out));
+  }
+  const CliRun none = s.fizzy("study proxy-fidelity --designs 3");
+  CHECK(none.status == 2);
+  CHECK(count_lines(none.err) == 1);
+}
+
+#ifdef FIZZY_TEST_MPI
+TEST_CASE("VMC design search: identical results for K = 1, 2, 3 ranks, and resumed under another K",
+          "[cli][experiments][mpi]") {
+  CliScratch s("codesign_vmc_mpi");
+  const fs::path ref = s.path("k0");
+  REQUIRE(ranks(s, 0, kVmcSearch + " --out " + ref.string()).status == 0);
+  for (int k : {1, 2, 3}) {
+    const fs::path d = s.path("k" + std::to_string(k));
+    const CliRun r = ranks(s, k, kVmcSearch + " --json --out " + d.string());
+    INFO("K = " << k << ": " << r.err);
+    REQUIRE(r.status == 0);
+    CHECK(nlohmann::json::parse(r.out).at("ranks") == k);
+    CHECK(history_without_wall(d) == history_without_wall(ref));
+    CHECK(slurp(d / "best_design.json") == slurp(ref / "best_design.json"));
+  }
+  // Stopped after 2 generations under K = 2, resumed under K = 3.
+  const fs::path part = s.path("part");
+  REQUIRE(ranks(s, 2, kVmcSearch + " --stop-after 2 --out " + part.string()).status == 0);
+  REQUIRE(ranks(s, 3, "optimize --resume " + part.string() + " --no-plot --threads 1").status == 0);
+  CHECK(history_without_wall(part) == history_without_wall(ref));
+  CHECK(slurp(part / "best_design.json") == slurp(ref / "best_design.json"));
+}
+
+TEST_CASE("PPO design search: identical for K = 1 and 2, resumed with the cache, conflicting resumes named",
+          "[cli][experiments][mpi]") {
+  CliScratch s("codesign_ppo_mpi");
+  const fs::path ref = s.path("k0"), two = s.path("k2");
+  REQUIRE(ranks(s, 0, kPpoSearch + " --out " + ref.string()).status == 0);
+  const CliRun r2 = ranks(s, 2, kPpoSearch + " --out " + two.string());
+  INFO(r2.err);
+  REQUIRE(r2.status == 0);
+  CHECK(history_without_wall(two) == history_without_wall(ref));
+  CHECK(slurp(two / "best_design.json") == slurp(ref / "best_design.json"));
+  // Each design's record (its training and evaluation) is the same whichever rank ran it
+  // (records also hold wall times, which are not compared).
+  int records = 0;
+  for (const auto& f : fs::directory_iterator(ref / "designs")) {
+    const auto a = nlohmann::json::parse(slurp(f.path()));
+    const auto b = nlohmann::json::parse(slurp(two / "designs" / f.path().filename()));
+    CHECK(a.at("job") == b.at("job"));
+    CHECK(a.at("result").at("score") == b.at("result").at("score"));
+    CHECK(a.at("result").at("summary") == b.at("result").at("summary"));
+    ++records;
+  }
+  CHECK(records >= 2);
+  CHECK(records <= 8);  // one per distinct design (4 x 2 candidates)
+
+  // Conflicting resumes name the setting.
+  CliRun bad = ranks(s, 0, "optimize --resume " + ref.string() + " --generations 3 --ppo-steps 256 --no-plot");
+  CHECK(bad.status == 2);
+  CHECK(count_lines(bad.err) == 1);
+  CHECK(bad.err.find("training.steps") != std::string::npos);
+  bad = ranks(s, 0, "optimize --resume " + ref.string() + " --generations 3 --objective vmc --no-plot");
+  CHECK(bad.status == 2);
+  CHECK(bad.err.find("--objective") != std::string::npos);
+}
+
+TEST_CASE("Proxy-fidelity study: identical for K = 1 and 3, reruns reuse records, resumes checked",
+          "[cli][experiments][mpi]") {
+  CliScratch s("codesign_study_mpi");
+  const fs::path ref = s.path("k0"), three = s.path("k3");
+  const CliRun r0 = ranks(s, 0, kStudy + " --json --out " + ref.string());
+  INFO(r0.err);
+  REQUIRE(r0.status == 0);
+  const auto summary = nlohmann::json::parse(r0.out);
+  CHECK(summary.at("designs") == 5);  // original, optimized, 1 path design, 2 LHS
+  const CliRun r3 = ranks(s, 3, kStudy + " --out " + three.string());
+  INFO(r3.err);
+  REQUIRE(r3.status == 0);
+  CHECK(slurp(three / "result.json") == slurp(ref / "result.json"));
+  CHECK(slurp(three / "designs.csv") == slurp(ref / "designs.csv"));
+  // A resume trains nothing again and writes the same result.
+  fs::remove(ref / "result.json");
+  const CliRun again = ranks(s, 0, kStudy + " --resume " + ref.string());
+  REQUIRE(again.status == 0);
+  CHECK(slurp(ref / "result.json") == slurp(three / "result.json"));
+  // Other settings: refused, named.
+  const CliRun bad = ranks(s, 0, "study proxy-fidelity --designs 3 --resume " + ref.string());
+  CHECK(bad.status == 2);
+  CHECK(count_lines(bad.err) == 1);
+  CHECK(bad.err.find("designs = 3") != std::string::npos);
+  const CliRun exists = ranks(s, 0, kStudy + " --out " + ref.string());
+  CHECK(exists.status == 2);
+}
+#endif

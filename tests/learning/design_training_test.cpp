@@ -1,0 +1,95 @@
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <sstream>
+
+#include "common/error.hpp"
+#include "common/io.hpp"
+#include "controllers/evaluation.hpp"
+#include "dynamics/design.hpp"
+#include "learning/design_training.hpp"
+#include "learning/train.hpp"
+
+using namespace fizzy;
+using namespace fizzy::learning;
+
+namespace {
+
+// A budget of two rollouts on two lanes with a small network: seconds, not minutes.
+DesignTrainingOptions tiny() {
+  DesignTrainingOptions o;
+  o.envs = 2;
+  o.ppo.n_steps = 64;
+  o.ppo.batch_size = 64;
+  o.ppo.n_epochs = 1;
+  o.steps = 2 * 2 * 64;
+  o.eval_trials = 6;
+  return o;
+}
+
+}  // namespace
+
+TEST_CASE("train_and_score trains the policy `fizzy train` trains with the same seed",
+          "[learning][design_training]") {
+  const DesignTrainingOptions o = tiny();
+  const auto trials = random_trials(11, o.eval_trials);
+  std::unique_ptr<Policy> policy;
+  const DesignTrainingResult r = train_and_score(preset_design("original"), o, 42, trials, 1, &policy);
+  CHECK(r.steps == o.steps);
+
+  // The independent path: the training driver behind `fizzy train`, same seed, envs, options.
+  const auto dir = std::filesystem::temp_directory_path() / "fizzy_design_training_test";
+  std::filesystem::remove_all(dir);
+  TrainConfig c;
+  c.algorithm = "ppo";
+  c.env = "fizzy";
+  c.design = "original";
+  c.steps = o.steps;
+  c.envs = o.envs;
+  c.seed = 42;
+  c.out = dir;
+  c.options = o.ppo.ToJson();
+  std::ostringstream log;
+  train(c, log);
+  const auto by_driver = load_policy(dir / "policy.json");
+  std::filesystem::remove_all(dir);
+  REQUIRE(policy);
+  // Same policy: identical actions on a spread of observations (the policy file prints
+  // doubles round-trip exact, so equality is exact).
+  for (int k = 0; k < 20; ++k) {
+    Vector obs = Vector::LinSpaced(policy->obs_dim(), -1.0 + 0.1 * k, 1.0 - 0.07 * k);
+    CHECK(policy->act(obs) == by_driver->act(obs));
+  }
+
+  // The score is the mean time to target over the trials, failures counting the limit,
+  // which is the Table I mean of the same trials.
+  CHECK(r.score == Approx(r.summary.mean_time).epsilon(1e-12));
+  CHECK(r.score > 0.0);
+  CHECK(r.score <= o.task.time_limit);
+}
+
+TEST_CASE("train_and_score does not depend on the thread count", "[learning][design_training]") {
+  const DesignTrainingOptions o = tiny();
+  const auto trials = random_trials(3, o.eval_trials);
+  const Design d = preset_design("optimized");
+  const double s1 = train_and_score(d, o, 7, trials, 1).score;
+  const double s2 = train_and_score(d, o, 7, trials, 2).score;
+  CHECK(s1 == s2);
+}
+
+TEST_CASE("Design-training options are checked", "[learning][design_training]") {
+  DesignTrainingOptions o = tiny();
+  std::string why;
+  CHECK(o.IsValid(&why));
+  o.steps = 0;
+  CHECK_FALSE(o.IsValid(&why));
+  CHECK(why.find("--ppo-steps") != std::string::npos);
+  o = tiny();
+  o.eval_trials = 0;
+  CHECK_FALSE(o.IsValid(&why));
+  o = tiny();
+  CHECK_THROWS_AS(train_and_score(preset_design("original"), o, 0, {}, 1), InputError);
+  CHECK(measured_ppo_recipe().n_steps == 512);
+  CHECK(measured_ppo_recipe().batch_size == 512);
+  CHECK(measured_ppo_recipe().lr_schedule == "linear");
+}
