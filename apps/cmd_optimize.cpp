@@ -197,7 +197,7 @@ void run_search_mode(const OptimizeArgs& a, const CLI::App& cmd, experiments::Jo
   }
   if (resume) {
     const std::string diff =
-        experiments::first_difference(o.objective_info, optimize::read_checkpoint(dir).at("settings").at("objective"));
+        experiments::settings_differences(o.objective_info, optimize::read_checkpoint(dir).at("settings").at("objective"));
     if (!diff.empty()) throw InputError("--resume: objective settings differ from the checkpoint's: " + diff);
   }
   if (!o.IsValid(&why)) throw InputError(why);

@@ -114,22 +114,25 @@ optimize::BatchObjective ppo_objective(const Design& base, const PpoObjectiveOpt
   };
 }
 
-std::string first_difference(const nlohmann::json& now, const nlohmann::json& then, const std::string& path) {
-  const std::string here = path.empty() ? "" : path;
+std::string settings_differences(const nlohmann::json& now, const nlohmann::json& then, const std::string& path) {
+  std::vector<std::string> out;
+  auto add = [&](const std::string& d) {
+    if (!d.empty()) out.push_back(d);
+  };
   if (now.is_object() && then.is_object()) {
     for (const auto& [k, v] : now.items()) {
-      const std::string p = here.empty() ? k : here + "." + k;
-      if (!then.contains(k)) return p + " = " + v.dump() + " (checkpoint: missing)";
-      const std::string d = first_difference(v, then.at(k), p);
-      if (!d.empty()) return d;
+      const std::string p = path.empty() ? k : path + "." + k;
+      add(then.contains(k) ? settings_differences(v, then.at(k), p) : p + " = " + v.dump() + " (checkpoint: missing)");
     }
     for (const auto& [k, v] : then.items()) {
-      if (!now.contains(k)) return (here.empty() ? k : here + "." + k) + " missing (checkpoint: " + v.dump() + ")";
+      if (!now.contains(k)) add((path.empty() ? k : path + "." + k) + " missing (checkpoint: " + v.dump() + ")");
     }
-    return "";
+  } else if (now != then) {
+    add((path.empty() ? "value" : path) + " = " + now.dump() + " (checkpoint: " + then.dump() + ")");
   }
-  if (now == then) return "";
-  return (here.empty() ? "value" : here) + " = " + now.dump() + " (checkpoint: " + then.dump() + ")";
+  std::string joined;
+  for (const auto& d : out) joined += (joined.empty() ? "" : "; ") + d;
+  return joined;
 }
 
 }  // namespace fizzy::experiments

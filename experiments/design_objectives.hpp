@@ -68,8 +68,8 @@ nlohmann::json ppo_objective_info(const learning::DesignTrainingOptions& trainin
 
 optimize::BatchObjective ppo_objective(const Design& base, const PpoObjectiveOptions& options, JobPool& pool);
 
-// The first field where two objective descriptions differ, as "training.steps = 2000
-// (checkpoint: 1000)"; empty when equal. For resume errors that name the setting.
-std::string first_difference(const nlohmann::json& now, const nlohmann::json& then, const std::string& path = "");
+// Every field where two settings objects differ, as "training.steps = 2000 (checkpoint:
+// 1000); ..." (one line); empty when equal. For resume errors that name the settings.
+std::string settings_differences(const nlohmann::json& now, const nlohmann::json& then, const std::string& path = "");
 
 }  // namespace fizzy::experiments

@@ -231,7 +231,7 @@ nlohmann::json run_proxy_fidelity(const ProxyFidelityOptions& o, const std::file
     if (then.value("format", std::string()) != kFormat || then.value("version", -1) != kVersion) {
       throw InputError("--resume: '" + study_file.string() + "' is not a proxy-fidelity study (version 1)");
     }
-    const std::string d = first_difference(settings, then.at("settings"));
+    const std::string d = settings_differences(settings, then.at("settings"));
     if (!d.empty()) throw InputError("--resume: settings differ from the study's: " + d);
   } else {
     if (fs::exists(study_file)) {
@@ -263,11 +263,43 @@ nlohmann::json run_proxy_fidelity(const ProxyFidelityOptions& o, const std::file
   const JobCache cache(dir / "designs");
   const auto vmc = cache.run(pool, vmc_jobs);
   log << "VMC rows done (" << std::fixed << std::setprecision(1) << wall() << " s)\n" << std::defaultfloat;
-  const auto ppo = cache.run(pool, ppo_jobs, [&](std::size_t done, std::size_t total) {
+  // After each finished design: partial.json, the summary over the designs finished so far
+  // (in study order), so a long study can be read before it ends. Not a result file.
+  auto write_partial = [&] {
+    std::vector<double> p, v, s;
+    std::vector<std::string> labels;
+    for (std::size_t i = 0; i < designs.size(); ++i) {
+      const auto r = cache.find(ppo_jobs[i]);
+      if (!r) continue;
+      p.push_back(vmc[i].at("proxy_score").get<double>());
+      v.push_back(num(vmc[i].at("summary"), "mean_time_s"));
+      s.push_back(r->at("score").get<double>());
+      labels.push_back(designs[i].label);
+    }
+    if (s.size() < 3) return;
+    write_json_atomic(dir / "partial.json", {{"finished_designs", labels},
+                                             {"summary", proxy_fidelity_summary(p, v, s, labels, o)}});
+  };
+  // Trained in the order presets, Latin hypercube, path: the unbiased LHS sample first, so
+  // that partial.json of a long run is read over the spread of the box (results are in
+  // study order whatever the order of training).
+  std::vector<std::size_t> order;
+  for (const char* g : {"preset", "lhs", "path"}) {
+    for (std::size_t i = 0; i < designs.size(); ++i) {
+      if (designs[i].group == g) order.push_back(i);
+    }
+  }
+  std::vector<nlohmann::json> ppo_ordered;
+  for (std::size_t i : order) ppo_ordered.push_back(ppo_jobs[i]);
+  const auto ppo_run = cache.run(pool, ppo_ordered, [&](std::size_t done, std::size_t total) {
     log << "PPO designs " << done << "/" << total << " (" << std::fixed << std::setprecision(1) << wall()
         << " s)\n" << std::defaultfloat;
     log.flush();
+    write_partial();
   });
+  std::filesystem::remove(dir / "partial.json");
+  std::vector<nlohmann::json> ppo(designs.size());
+  for (std::size_t k = 0; k < order.size(); ++k) ppo[order[k]] = ppo_run[k];
 
   std::vector<double> p, v, s;
   std::vector<std::string> labels;
@@ -309,10 +341,11 @@ nlohmann::json run_proxy_fidelity(const ProxyFidelityOptions& o, const std::file
   write_text_atomic(dir / "timing.csv", timing.str());
   write_json_atomic(dir / "result.json", result);
   if (plot) {
-    std::string why;
+    std::string plot_why;
     if (!draw_figure("plot_proxy_fidelity.py",
-                     {"--csv", (dir / "designs.csv").string(), "--out", (dir / "proxy_fidelity.png").string()}, &why)) {
-      log << "warning: proxy-fidelity figure not drawn: " << why << "\n";
+                     {"--csv", (dir / "designs.csv").string(), "--out", (dir / "proxy_fidelity.png").string()},
+                     &plot_why)) {
+      log << "warning: proxy-fidelity figure not drawn: " << plot_why << "\n";
     }
   }
   log << "proxy-fidelity done in " << std::fixed << std::setprecision(1) << wall() << " s\n" << std::defaultfloat;

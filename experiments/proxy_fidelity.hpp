@@ -26,6 +26,7 @@
 //   designs/<key>.json  one record per finished job (VMC row, PPO training); reused on resume
 //   designs.csv         one row per design: label, group, the six parameters, every score
 //   result.json         every design's record and the summary
+//   partial.json        while PPO runs: the summary over the designs finished so far (removed at the end)
 //   timing.csv          wall seconds of each PPO training and evaluation (not a result)
 //   proxy_fidelity.png  PPO score against VMC proxy, presets and path marked
 #include <cstdint>

@@ -10,7 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "cli_runner.hpp"
+#include "tests/cli_runner.hpp"
 
 namespace {
 
@@ -48,9 +48,10 @@ const std::string kVmcSearch = "optimize --population 7 --generations 4 --trials
 const std::string kPpoSearch =
     "optimize --objective ppo --ppo-steps 128 --ppo-envs 2 --ppo-trials 3 --population 4 --generations 2 "
     "--seed 8 --threads 1 --no-plot";
-const std::string kStudy =
-    "study proxy-fidelity --designs 2 --path-designs 1 --path-population 4 --path-generations 1 "
+const std::string kStudyTail =
+    " --path-designs 1 --path-population 4 --path-generations 1 "
     "--ppo-steps 128 --ppo-envs 2 --trials 4 --proxy-trials 2 --bootstrap 50 --seed 2 --threads 1 --no-plot";
+const std::string kStudy = "study proxy-fidelity --designs 2" + kStudyTail;
 
 }  // namespace
 
@@ -156,10 +157,10 @@ TEST_CASE("Proxy-fidelity study: identical for K = 1 and 3, reruns reuse records
   REQUIRE(again.status == 0);
   CHECK(slurp(ref / "result.json") == slurp(three / "result.json"));
   // Other settings: refused, named.
-  const CliRun bad = ranks(s, 0, "study proxy-fidelity --designs 3 --resume " + ref.string());
+  const CliRun bad = ranks(s, 0, "study proxy-fidelity --designs 3" + kStudyTail + " --resume " + ref.string());
   CHECK(bad.status == 2);
   CHECK(count_lines(bad.err) == 1);
-  CHECK(bad.err.find("designs = 3") != std::string::npos);
+  CHECK(bad.err.find("designs = 3 (checkpoint: 2)") != std::string::npos);
   const CliRun exists = ranks(s, 0, kStudy + " --out " + ref.string());
   CHECK(exists.status == 2);
 }

@@ -101,13 +101,15 @@ TEST_CASE("The PPO objective caches each design and never trusts a bad record", 
   std::filesystem::remove_all(dir);
 }
 
-TEST_CASE("first_difference names the differing setting", "[experiments][objective]") {
+TEST_CASE("settings_differences names the differing setting", "[experiments][objective]") {
   const nlohmann::json a = {{"name", "ppo"}, {"training", {{"steps", 1000}, {"envs", 16}}}};
   nlohmann::json b = a;
-  CHECK(first_difference(a, b).empty());
+  CHECK(settings_differences(a, b).empty());
   b["training"]["steps"] = 2000;
-  CHECK(first_difference(a, b) == "training.steps = 1000 (checkpoint: 2000)");
-  CHECK(first_difference({{"name", "vmc_proxy"}}, a).rfind("name = \"vmc_proxy\"", 0) == 0);
+  CHECK(settings_differences(a, b) == "training.steps = 1000 (checkpoint: 2000)");
+  b["training"]["envs"] = 8;
+  CHECK(settings_differences(a, b) == "training.envs = 16 (checkpoint: 8); training.steps = 1000 (checkpoint: 2000)");
+  CHECK(settings_differences({{"name", "vmc_proxy"}}, a).rfind("name = \"vmc_proxy\"", 0) == 0);
 }
 
 TEST_CASE("Job keys: equal jobs equal keys, one ulp apart different", "[experiments][objective]") {
