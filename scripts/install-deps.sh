@@ -10,6 +10,7 @@ PACKAGES=(
   python3-matplotlib python3-numpy
   libjs-three chromium  # fizzy view (three.js inlined) and its headless-browser test
   python3-pil ffmpeg    # report animations: matplotlib's Pillow (GIF) and ffmpeg (MP4) writers
+  libopenmpi-dev openmpi-bin  # mpirun -n K fizzy optimize/study (optional in CMake; tested with K = 1, 2, 3)
 )
 
 missing=()
