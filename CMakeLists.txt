@@ -44,19 +44,39 @@ target_link_libraries(fizzy_openblas INTERFACE ${FIZZY_OPENBLAS_LIBRARY})
 add_library(fizzy_warnings INTERFACE)
 target_compile_options(fizzy_warnings INTERFACE -Wall -Wextra -Wshadow -Wnon-virtual-dtor -Wpedantic)
 
+# Tests and the Python module are on by default only when this is the top-level project,
+# so another project can add_subdirectory(fizzy) and get just the libraries and `fizzy`.
+if(CMAKE_CURRENT_SOURCE_DIR STREQUAL CMAKE_SOURCE_DIR)
+  set(_fizzy_top_level ON)
+else()
+  set(_fizzy_top_level OFF)
+endif()
+option(FIZZY_BUILD_TESTS "Build the Catch2 and pytest suites" ${_fizzy_top_level})
+option(FIZZY_BUILD_PYTHON "Build the fizzy Python module (pybind11, /usr/bin/python3)" ${_fizzy_top_level})
+# Static libraries that also go into the Python module (a shared object) must be PIC.
+if(FIZZY_BUILD_PYTHON)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
+
 add_subdirectory(common)
 add_subdirectory(dynamics)
 add_subdirectory(controllers)
 add_subdirectory(learning)
 add_subdirectory(optimize)
 add_subdirectory(validation)
+add_subdirectory(bench)
 add_subdirectory(experiments)
 add_subdirectory(viewer)
 add_subdirectory(apps)
+if(FIZZY_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 
-if(CMAKE_CURRENT_SOURCE_DIR STREQUAL CMAKE_SOURCE_DIR)
+# Install rules, the fizzy:: CMake package and the run-time copy of scripts/.
+include(cmake/FizzyPackage.cmake)
+
+if(FIZZY_BUILD_TESTS)
   find_package(Catch2 2 REQUIRED)
   enable_testing()
   add_subdirectory(tests)
-  add_subdirectory(bench)
 endif()

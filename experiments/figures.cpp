@@ -2,11 +2,8 @@
 
 #include <iostream>
 
+#include "common/resources.hpp"
 #include "experiments/process.hpp"
-
-#ifndef FIZZY_SOURCE_DIR
-#error "FIZZY_SOURCE_DIR must be defined by experiments/CMakeLists.txt"
-#endif
 
 namespace fizzy::experiments {
 
@@ -14,7 +11,8 @@ namespace {
 constexpr const char* kPython = "/usr/bin/python3";
 }
 
-std::filesystem::path figure_script_dir() { return std::filesystem::path(FIZZY_SOURCE_DIR) / "scripts"; }
+// Found at run time beside the binary or from $FIZZY_SCRIPTS_DIR (common/resources.hpp).
+std::filesystem::path figure_script_dir() { return scripts_dir(); }
 
 bool draw_figure(const std::string& script, const std::vector<std::string>& args, std::string* why) {
   const std::filesystem::path path = figure_script_dir() / script;

@@ -11,7 +11,8 @@
 
 namespace fizzy::experiments {
 
-// scripts/ of the source tree this binary was built from.
+// The figure scripts folder found at run time (common/resources.hpp: beside the binary in
+// the build or install tree, or $FIZZY_SCRIPTS_DIR); empty when none is found.
 std::filesystem::path figure_script_dir();
 
 // Runs `/usr/bin/python3 scripts/<script> args...` (no shell), its stdout and stderr

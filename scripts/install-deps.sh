@@ -11,6 +11,7 @@ PACKAGES=(
   libjs-three chromium  # fizzy view (three.js inlined) and its headless-browser test
   python3-pil ffmpeg    # report animations: matplotlib's Pillow (GIF) and ffmpeg (MP4) writers
   libopenmpi-dev openmpi-bin  # mpirun -n K fizzy optimize/study (optional in CMake; tested with K = 1, 2, 3)
+  pybind11-dev python3-dev python3-pytest  # the fizzy Python module and its tests
 )
 
 missing=()

@@ -85,3 +85,25 @@ add_test(NAME viewer_animation
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/viewer/animation_test.py --fizzy $<TARGET_FILE:fizzy>
           --script ${PROJECT_SOURCE_DIR}/scripts/animate_trajectories.py)
 set_tests_properties(viewer_animation PROPERTIES LABELS unit TIMEOUT 120)
+
+# The installed CMake package, used by the tiny consumer in examples/cpp (install, configure,
+# build, run, relocate).
+add_test(NAME cpp_package_consumer
+         COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DSOURCE=${PROJECT_SOURCE_DIR}
+                 -DWORK=${CMAKE_CURRENT_BINARY_DIR}/package_consumer -DGENERATOR=${CMAKE_GENERATOR}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/package/consumer_test.cmake)
+set_tests_properties(cpp_package_consumer PROPERTIES LABELS unit)
+
+# The Python module's pytest suite (tests/python), against this build's module and `fizzy`:
+# everyday cases, and the slow ones (marked slow) under the slow label. pytest's exit status
+# is the test's: 0 passed; 1 failures; 2-4 interrupted or a usage/internal error; 5 no tests
+# collected (a broken selection): all but 0 fail the CTest entry.
+if(FIZZY_BUILD_PYTHON)
+  set(_pytest /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  add_test(NAME python_tests COMMAND ${_pytest} -m "not slow")
+  add_test(NAME python_tests_slow COMMAND ${_pytest} -m slow)
+  set_tests_properties(python_tests python_tests_slow PROPERTIES
+    ENVIRONMENT "PYTHONPATH=${FIZZY_PYTHON_PACKAGE_DIR};FIZZY_EXE=$<TARGET_FILE:fizzy>;PYTHONDONTWRITEBYTECODE=1")
+  set_tests_properties(python_tests PROPERTIES LABELS unit)
+  set_tests_properties(python_tests_slow PROPERTIES LABELS slow)
+endif()

@@ -18,7 +18,8 @@ add_library(fizzy_validation
   crossval.cpp
   studies.cpp
 )
-target_include_directories(fizzy_validation PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(fizzy_validation PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+                                                   $<INSTALL_INTERFACE:include/fizzy>)
 target_link_libraries(fizzy_validation
   PUBLIC fizzy_dynamics fizzy_controllers fizzy_mujoco
   PRIVATE fizzy_warnings)
