@@ -24,10 +24,23 @@ import fizzy
 
 # observation scales: accelerometer ~g, gyro ~rad/s, quaternion ~1, goal vector ~m
 OBS_SCALE = torch.tensor([0.1] * 3 + [0.2] * 3 + [1.0] * 4 + [0.5] * 2)
+N_FEATURES = 12 + 4
+
+
+def features(obs):
+    """The scaled observation plus the goal direction in the IMU frame and the distance:
+    the 12 numbers hold them (goal vector and orientation), but a small network trained
+    for a minute finds them more easily spelled out. g_IMU = q^-1 g q for q = (w, v)."""
+    q, g = obs[:, 6:10], torch.nn.functional.pad(obs[:, 10:12], (0, 1))
+    w, v = q[:, :1], -q[:, 1:]
+    t = 2.0 * torch.linalg.cross(v, g)
+    g_imu = g + w * t + torch.linalg.cross(v, t)
+    d = g.norm(dim=1, keepdim=True)
+    return torch.cat([obs * OBS_SCALE, g_imu / (d + 1e-6), d], dim=1)
 
 
 def mlp(out):
-    return torch.nn.Sequential(torch.nn.Linear(12, 64), torch.nn.Tanh(), torch.nn.Linear(64, 64),
+    return torch.nn.Sequential(torch.nn.Linear(N_FEATURES, 64), torch.nn.Tanh(), torch.nn.Linear(64, 64),
                                torch.nn.Tanh(), torch.nn.Linear(64, out))
 
 
@@ -38,10 +51,10 @@ class ActorCritic(torch.nn.Module):
         self.log_std = torch.nn.Parameter(torch.full((1,), -0.5))
 
     def dist(self, obs):
-        return torch.distributions.Normal(self.pi(obs * OBS_SCALE), self.log_std.exp())
+        return torch.distributions.Normal(self.pi(features(obs)), self.log_std.exp())
 
     def value(self, obs):
-        return self.v(obs * OBS_SCALE).squeeze(-1)
+        return self.v(features(obs)).squeeze(-1)
 
 
 def collect(venv, ac, max_ticks=200):

@@ -30,8 +30,14 @@ foreach(f include/fizzy/dynamics/design.hpp include/fizzy/controllers/evaluation
   endif()
 endforeach()
 
+# ccache, when there, keeps this test short after its first run (the consumer is one file).
+find_program(CCACHE ccache)
+set(launcher)
+if(CCACHE)
+  set(launcher -DCMAKE_CXX_COMPILER_LAUNCHER=${CCACHE})
+endif()
 run(${CMAKE_COMMAND} -S ${SOURCE}/examples/cpp -B ${WORK}/consumer -G ${GENERATOR}
-    -DCMAKE_PREFIX_PATH=${WORK}/prefix -DCMAKE_BUILD_TYPE=Release)
+    -DCMAKE_PREFIX_PATH=${WORK}/prefix -DCMAKE_BUILD_TYPE=Release ${launcher})
 run(${CMAKE_COMMAND} --build ${WORK}/consumer)
 run(${WORK}/consumer/fizzy_consumer ${SOURCE}/examples/driven_roll.json 20)
 if(NOT out MATCHES "simulate: 1001 rows" OR NOT out MATCHES "evaluate: vmc on original, 20 trials: success")
