@@ -237,7 +237,7 @@ void run_search_mode(const OptimizeArgs& a, const CLI::App& cmd, experiments::Jo
     last_evals = ckpt.at("state").at("evaluations").get<long>();
   }
 
-  if (!resume) fs::create_directories(dir);
+  if (!resume) ensure_output_folder(dir, "--out");
   optimize::BatchObjective batch;
   if (objective == "vmc") {
     batch = pool.size() == 1 ? optimize::vmc_proxy_objective(o.base, proxy, a.threads)

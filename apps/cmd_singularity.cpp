@@ -51,7 +51,7 @@ void add_singularity_command(CLI::App& app) {
     if (!o.IsValid(&why)) throw InputError(why);
     std::vector<std::pair<std::string, Design>> designs;
     for (const auto& d : a->designs) designs.emplace_back(d, load_design_arg(d));
-    std::filesystem::create_directories(a->out);
+    ensure_output_folder(a->out, "--out");
     nlohmann::json all = nlohmann::json::object();
     std::printf("| design | stiffening | success | median time / s | entered |s|>%.2f | escape rate | time singular | success if entered / never |\n",
                 o.threshold);

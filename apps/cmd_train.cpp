@@ -27,7 +27,10 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--env", a->config.env, "pendulum or fizzy")->capture_default_str();
   cmd->add_option("--design", a->config.design, "fizzy: preset (original, optimized) or design JSON file")
       ->capture_default_str();
-  cmd->add_option("--steps", a->config.steps, "Total environment steps (all envs together)")->required();
+  // At most 1e12 steps (decades at this machine's ~40k steps/s): a larger count is a typo.
+  cmd->add_option("--steps", a->config.steps, "Total environment steps (all envs together)")
+      ->required()
+      ->check(CLI::Range(std::int64_t{1}, std::int64_t{1000000000000}));
   cmd->add_option("--envs", a->config.envs, "Parallel environments (0: fizzy 16; pendulum PPO 4, SAC 1)")
       ->capture_default_str();
   cmd->add_option("--seed", a->config.seed, "Seed of the run")->capture_default_str();

@@ -1,9 +1,11 @@
 #pragma once
 // Flags shared by several subcommands: VMC parameters and the rollout integrator.
+#include <cstdint>
 #include <string>
 
 #include <CLI/CLI.hpp>
 
+#include "common/checks.hpp"
 #include "common/error.hpp"
 #include "controllers/evaluation.hpp"
 #include "controllers/vmc.hpp"
@@ -46,6 +48,41 @@ inline void add_rollout_options(CLI::App& cmd, RolloutArgs& a) {
   cmd.add_option("--step", a.o.rk4_step, "RK4 step, s")->capture_default_str();
   cmd.add_option("--rtol", a.o.rtol, "CVODE relative tolerance")->capture_default_str();
   cmd.add_option("--atol", a.o.atol, "CVODE absolute tolerance")->capture_default_str();
+}
+
+// Rules every flag of every subcommand obeys, applied once to the whole command tree after
+// the subcommands are registered (so a new flag cannot forget them):
+//   * a FLOAT flag takes a finite number (CLI11 parses "nan" and "inf", and range checks
+//     written as `x < lo || x > hi` let NaN through);
+//   * --seed takes a whole number in [0, 2^64 - 1] (CLI11 clamps "-1" to 2^64 - 1);
+//   * --threads takes 0 (all cores) to 1024.
+inline void harden_flags(CLI::App& app) {
+  const CLI::Validator finite(
+      [](std::string& s) -> std::string {
+        double x = 0;
+        if (!CLI::detail::lexical_cast(s, x)) return "'" + s + "' is not a number";
+        if (!std::isfinite(x)) return "must be a finite number, not '" + s + "'";
+        return "";
+      },
+      "", "finite");
+  const CLI::Validator seed(
+      [](std::string& s) -> std::string {
+        const bool digits = !s.empty() && s.size() <= 20 &&
+                            s.find_first_not_of("0123456789") == std::string::npos;
+        std::uint64_t v = 0;
+        if (!digits || !CLI::detail::lexical_cast(s, v)) {
+          return "must be a whole number in [0, 18446744073709551615], not '" + s + "'";
+        }
+        return "";
+      },
+      "", "seed");
+  for (CLI::Option* opt : app.get_options()) {
+    const std::string type = opt->get_type_name();
+    if (type.rfind("FLOAT", 0) == 0) opt->check(finite);
+    if (opt->check_lname("seed")) opt->check(seed);
+    if (opt->check_lname("threads")) opt->check(CLI::Range(0, 1024));
+  }
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) harden_flags(*sub);
 }
 
 }  // namespace fizzy::apps

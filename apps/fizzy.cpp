@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "apps/commands.hpp"
+#include "apps/common_options.hpp"
 #include "common/error.hpp"
 
 int main(int argc, char** argv) {
@@ -24,6 +25,7 @@ int main(int argc, char** argv) {
   fizzy::apps::add_bench_command(app);
   fizzy::apps::add_view_command(app);
   fizzy::apps::add_study_command(app);
+  fizzy::apps::harden_flags(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

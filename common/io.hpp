@@ -1,12 +1,25 @@
 #pragma once
-// File output that never leaves a half-written result: write to a temporary file in
-// the same folder, then rename over the target (atomic on POSIX file systems).
+// Output that never leaves a half-written result and refuses a bad path in one line.
+//   * write_file_atomic writes to PATH.tmp in the target's folder, then renames it over the
+//     target (atomic on POSIX file systems); on any failure the .tmp is removed.
+//   * An output path that is a symlink is written THROUGH: the link is kept and its target
+//     replaced atomically (the user named the link as the place for the result; replacing
+//     the link by a regular file would silently detach whatever it pointed into).
+//   * ensure_output_folder creates an output folder, naming why it cannot.
+// Exit status (SPEC §7): a path the user chose that cannot hold the output (missing folder,
+// a folder under a file, an existing folder as the file, permission denied, a read-only or
+// virtual file system such as /proc) is bad input: InputError, exit 2. A failure of the
+// disk itself while writing (ENOSPC, EIO, quota) is a runtime failure: std::runtime_error,
+// exit 1. Both name the path and the reason in one line.
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <system_error>
 
 #include <nlohmann/json.hpp>
 
@@ -15,22 +28,112 @@
 
 namespace fizzy {
 
-// Calls `write` on a stream for a temporary file, then renames it to `path`.
+namespace io_detail {
+
+// The first existing ancestor of p that is not a folder (a file in the middle of the path).
+inline std::filesystem::path file_in_path(const std::filesystem::path& p) {
+  namespace fs = std::filesystem;
+  fs::path acc;
+  for (const auto& part : p) {
+    acc /= part;
+    std::error_code ec;
+    const auto st = fs::status(acc, ec);
+    if (ec || !fs::exists(st)) return {};
+    if (!fs::is_directory(st)) return acc;
+  }
+  return {};
+}
+
+// One-line reason for errno-style failure `e` on `p`; throws the error of the right kind.
+[[noreturn]] inline void fail_path(const std::string& action, const std::filesystem::path& p, int e) {
+  const std::string what = "cannot " + action + " '" + p.string() + "': ";
+  if (e == ENOSPC || e == EIO || e == EDQUOT || e == ENOMEM) {
+    throw std::runtime_error(what + std::strerror(e));
+  }
+  const std::filesystem::path file = file_in_path(p);
+  if (!file.empty() && file != p) throw InputError(what + "'" + file.string() + "' is a file, not a folder");
+  if (e == EACCES || e == EPERM) throw InputError(what + "permission denied");
+  if (e == EROFS) throw InputError(what + "read-only file system");
+  if (e == ENOENT) throw InputError(what + "folder does not exist");
+  throw InputError(what + std::strerror(e));
+}
+
+}  // namespace io_detail
+
+// Creates `dir` (and its parents) for output; `flag` names it in messages ("--out").
+inline void ensure_output_folder(const std::filesystem::path& dir, const std::string& flag = "") {
+  namespace fs = std::filesystem;
+  const std::string name = flag.empty() ? "" : flag + ": ";
+  std::error_code ec;
+  if (fs::is_directory(dir, ec)) return;
+  if (fs::exists(dir, ec)) throw InputError(name + "cannot create folder '" + dir.string() + "': it is a file");
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir)) {
+    try {
+      io_detail::fail_path("create folder", dir, ec ? ec.value() : ENOTDIR);
+    } catch (const InputError& e) {
+      throw InputError(name + e.what());
+    }
+  }
+}
+
+// Where writing to `path` really goes: the link's target for a symlink (chains followed),
+// the path itself otherwise.
+inline std::filesystem::path resolve_output_path(const std::filesystem::path& path) {
+  namespace fs = std::filesystem;
+  fs::path p = path;
+  for (int hops = 0; hops < 40; ++hops) {
+    std::error_code ec;
+    if (!fs::is_symlink(fs::symlink_status(p, ec))) return p;
+    const fs::path target = fs::read_symlink(p, ec);
+    if (ec) return p;
+    p = target.is_absolute() ? target : p.parent_path() / target;
+  }
+  throw InputError("cannot write '" + path.string() + "': too many levels of symbolic links");
+}
+
+// Calls `write` on a stream for a temporary file, then renames it over `path` (see above).
+// If `write` throws, nothing is left behind and the exception propagates.
 inline void write_file_atomic(const std::filesystem::path& path,
                               const std::function<void(std::ostream&)>& write) {
   namespace fs = std::filesystem;
-  const fs::path tmp = path.string() + ".tmp";
-  if (path.has_parent_path() && !fs::exists(path.parent_path())) {
-    throw InputError("cannot write '" + path.string() + "': folder does not exist");
+  const fs::path target = resolve_output_path(path);
+  std::error_code ec;
+  if (fs::is_directory(target, ec)) {
+    throw InputError("cannot write '" + path.string() + "': it is a folder");
   }
-  {
+  // Renaming over a device or a FIFO would replace it by a regular file.
+  if (fs::exists(target, ec) && !fs::is_regular_file(target, ec)) {
+    throw InputError("cannot write '" + path.string() + "': not a regular file");
+  }
+  const fs::path parent = target.has_parent_path() ? target.parent_path() : fs::path(".");
+  if (!fs::is_directory(parent, ec)) io_detail::fail_path("write", path, fs::exists(parent, ec) ? ENOTDIR : ENOENT);
+  const fs::path tmp = target.string() + ".tmp";
+  auto remove_tmp = [&] {
+    std::error_code ignore;
+    fs::remove(tmp, ignore);
+  };
+  try {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw InputError("cannot write '" + path.string() + "'");
+    if (!out) io_detail::fail_path("write", path, errno);
     write(out);
     out.flush();
-    if (!out) throw std::runtime_error("write failed for '" + path.string() + "'");
+    if (!out) {
+      const int e = errno;
+      throw std::runtime_error("cannot write '" + path.string() + "': " +
+                               (e ? std::strerror(e) : "write failed (disk full?)"));
+    }
+    out.close();
+    if (!out) throw std::runtime_error("cannot write '" + path.string() + "': close failed");
+  } catch (...) {
+    remove_tmp();
+    throw;
   }
-  fs::rename(tmp, path);
+  fs::rename(tmp, target, ec);
+  if (ec) {
+    remove_tmp();
+    io_detail::fail_path("write", path, ec.value());
+  }
 }
 
 inline void write_text_atomic(const std::filesystem::path& path, const std::string& text) {

@@ -38,7 +38,9 @@ bool IntegratorOptions::IsValid(std::string* why) const {
   };
   if (!(rtol > 0 && rtol < 1)) return fail("rtol must be in (0, 1)");
   if (!(atol > 0 && std::isfinite(atol))) return fail("atol must be > 0");
-  if (!(rk4_step > 0 && rk4_step <= 0.1)) return fail("rk4_step must be in (0, 0.1] s");
+  // Lower bound 1e-6 s: below it a 20 s rollout needs over 2e7 steps per output interval
+  // and the step count overflows for absurd values (1e-300 silently became one step).
+  if (!(rk4_step >= 1e-6 && rk4_step <= 0.1)) return fail("rk4_step must be in [1e-6, 0.1] s");
   if (!(rk4_stiffness_limit > 0 && rk4_stiffness_limit <= 2.5)) {
     return fail("rk4_stiffness_limit must be in (0, 2.5] (RK4 is unstable beyond 2.78)");
   }
@@ -126,6 +128,26 @@ void check(int flag, const char* what) {
   if (flag < 0) throw std::runtime_error(std::string("CVODE failed in ") + what +
                                          " (flag " + std::to_string(flag) + ")");
 }
+
+// CVODE prints its own multi-line messages on stderr; the flag returned by CVode carries
+// the same information, turned into one line by check_step below.
+void silent_error_handler(int, const char*, const char*, char*, void*) {}
+
+// A failed CVode step becomes one line saying what to change (the input was accepted, the
+// integration failed: a runtime failure, exit 1).
+void check_step(int flag, double t) {
+  if (flag >= 0) return;
+  std::string why;
+  switch (flag) {
+    case CV_TOO_MUCH_WORK: why = "too many internal steps (the state is too fast or stiff for these tolerances)"; break;
+    case CV_TOO_MUCH_ACC: why = "the tolerances cannot be met in double precision"; break;
+    case CV_ERR_FAILURE:
+    case CV_CONV_FAILURE: why = "repeated error-test or convergence failures (the motion is too violent)"; break;
+    default: why = "CVODE flag " + std::to_string(flag); break;
+  }
+  throw std::runtime_error("the integrator could not advance past t = " + std::to_string(t) + " s: " + why +
+                           "; use smaller initial speeds, a looser --rtol/--atol, or --method bdf");
+}
 }  // namespace
 
 Integrator::Integrator(const Model& model, const IntegratorOptions& options)
@@ -139,6 +161,7 @@ Integrator::Integrator(const Model& model, const IntegratorOptions& options)
   const bool adams = options_.method == IntegrationMethod::kCvodeAdams;
   cv_->mem = CVodeCreate(adams ? CV_ADAMS : CV_BDF, cv_->ctx);
   if (!cv_->y || !cv_->mem) throw std::runtime_error("CVODE allocation failed");
+  check(CVodeSetErrHandlerFn(cv_->mem, &silent_error_handler, nullptr), "CVodeSetErrHandlerFn");
 }
 
 Integrator::~Integrator() = default;
@@ -221,7 +244,7 @@ bool Integrator::advance_cvode(double t_target, const StopFunction* stop) {
   for (;;) {
     realtype t_ret = t_;
     const int flag = CVode(c.mem, t_target, c.y, &t_ret, CV_NORMAL);
-    check(flag, "CVode");
+    check_step(flag, t_ret);
     // The visible state carries the unit quaternion; CVODE keeps integrating its own
     // copy, whose norm drifts by about rtol (the dynamics read only the rotation).
     x_ = Eigen::Map<const StateVector>(NV_DATA_S(c.y));

@@ -1,6 +1,9 @@
 #include "dynamics/simulation_case.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <iterator>
+#include <stdexcept>
 #include <iomanip>
 #include <ostream>
 
@@ -66,13 +69,12 @@ SimulationCase simulation_case_from_json(const nlohmann::json& j) {
   return c;
 }
 
+// Binary search (times are strictly increasing): a 1e6-entry profile costs O(log n) per
+// command, so a whole run is O(n log n) rather than quadratic.
 double profile_command(const std::vector<std::pair<double, double>>& profile, double t) {
-  double u = 0.0;
-  for (const auto& [ti, ui] : profile) {
-    if (ti <= t) u = ui;
-    else break;
-  }
-  return u;
+  const auto after = std::upper_bound(profile.begin(), profile.end(), t,
+                                      [](double tt, const std::pair<double, double>& e) { return tt < e.first; });
+  return after == profile.begin() ? 0.0 : std::prev(after)->second;
 }
 
 SimulationResult run_simulation(BallSimulator& sim, const SimulationCase& c,
@@ -93,6 +95,11 @@ SimulationResult run_simulation(BallSimulator& sim, const SimulationCase& c,
   auto sample = [&](double t) {
     const StateVector& x = sim.state();
     const ContactForce cf = contact ? contact(sim) : contact_force(model, x, sim.control());
+    // A non-finite state is a failed run, never a result (RK4 blows up silently).
+    if (!x.allFinite()) {
+      throw std::runtime_error("the simulation diverged (non-finite state) before t = " + std::to_string(t) +
+                               " s; use a smaller --step, --method adams, or smaller initial speeds");
+    }
     res.rows.push_back({t, x, energy(model, x), cf.normal, cf.friction_ratio});
   };
   constexpr double kTimeEps = 1e-12;

@@ -4,6 +4,7 @@
 
 #include "common/error.hpp"
 #include "common/io.hpp"
+#include "common/json_fields.hpp"
 
 namespace fizzy::learning {
 
@@ -87,6 +88,10 @@ Policy Policy::FromJson(const nlohmann::json& j) {
     if (!j.is_object() || j.value("format", "") != "fizzy-policy") {
       throw InputError("not a fizzy policy file (missing \"format\": \"fizzy-policy\")");
     }
+    // Unknown keys are refused like everywhere else (a typo must not load silently).
+    json_fields::check_keys(j, "policy", {"format", "version", "algorithm", "env", "obs_dim", "act_dim",
+                                          "action_low", "action_high", "squashed", "obs_normalizer", "actor"});
+    json_fields::check_keys(j.at("actor"), "policy.actor", {"spec", "params"});
     const int version = j.at("version").get<int>();
     if (version != kPolicyFormatVersion) {
       throw InputError("policy file version " + std::to_string(version) +

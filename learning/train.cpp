@@ -200,6 +200,11 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
   TrainConfig config = config_in;
   std::string why;
   if (!config.IsValid(&why)) throw InputError(why);
+  // Never write over another run (as optimize refuses too): its checkpoint would be lost.
+  if (config.resume.empty() && std::filesystem::exists(config.out / "checkpoint.json")) {
+    throw InputError("--out: '" + config.out.string() + "' already holds a run; continue it with --resume " +
+                     config.out.string() + " or choose another folder");
+  }
 
   nlohmann::json checkpoint;
   std::string csv_prefix;
@@ -270,13 +275,11 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
   if (config.env == "pendulum" && (config.algorithm == "ppo" ? ppo.network.kind : sac.network.kind) == "two_branch") {
     throw InputError("network.kind two_branch needs a goal vector; use mlp for pendulum");
   }
-  std::error_code ec;
-  std::filesystem::create_directories(config.out, ec);
-  if (ec) throw InputError("--out: cannot create '" + config.out.string() + "': " + ec.message());
-
   // One const model shared by all envs and the evaluation (const model, mutable data).
+  // Loaded before --out is created, so a bad --design leaves no empty folder behind.
   std::unique_ptr<const Model> model;
   if (config.env == "fizzy") model = std::make_unique<const Model>(load_design_arg(config.design));
+  ensure_output_folder(config.out, "--out");
   const EnvFactory factory = make_env_factory(config.env, model.get());
   std::vector<std::unique_ptr<Env>> envs;
   for (int i = 0; i < config.envs; ++i) envs.push_back(factory());

@@ -50,7 +50,7 @@ target_compile_definitions(optimize_tests PRIVATE FIZZY_EXE="$<TARGET_FILE:fizzy
 add_dependencies(optimize_tests fizzy)
 
 fizzy_test(apps_tests
-  SOURCES apps/evaluate_cli_test.cpp
+  SOURCES apps/evaluate_cli_test.cpp apps/reliability_cli_test.cpp
   LIBS nlohmann_json::nlohmann_json)
 target_compile_definitions(apps_tests PRIVATE FIZZY_EXE="$<TARGET_FILE:fizzy>")
 add_dependencies(apps_tests fizzy)
