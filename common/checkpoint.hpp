@@ -9,14 +9,13 @@
 //   settings        everything that must be the same when the run continues (a resume
 //                   that changes one is refused with a readable diff of all of them);
 //   wall_seconds    wall time of all earlier sessions, so progress and summaries report
-//                   the run's total (RunClock);
+//                   the run's total (RunClock, common/run_clock.hpp);
 //   files           the text of the run's companion files (progress CSV, history) as they
 //                   were at this checkpoint.
 // The checkpoint is the commit point: write_checkpoint writes the companions first and the
 // checkpoint last, each atomically (temporary file + rename). A kill before the last rename
 // leaves the previous checkpoint, and restore_files() rewrites the companions from it, so a
 // companion can never be ahead of, behind, or missing rows of its checkpoint.
-#include <chrono>
 #include <filesystem>
 #include <initializer_list>
 #include <string>
@@ -27,29 +26,9 @@
 
 #include "common/error.hpp"
 #include "common/io.hpp"
+#include "common/run_clock.hpp"
 
 namespace fizzy::checkpoint {
-
-using Clock = std::chrono::steady_clock;
-
-// Seconds elapsed since t0 on the monotonic clock.
-inline double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-// Wall clock of a run over all its sessions: total() = seconds of earlier sessions (from
-// the checkpoint) + seconds of this one.
-class RunClock {
- public:
-  explicit RunClock(double seconds_before = 0.0) : before_(seconds_before) {}
-  double session() const { return seconds_since(start_); }
-  double before() const { return before_; }
-  double total() const { return before_ + session(); }
-
- private:
-  double before_;
-  Clock::time_point start_ = Clock::now();
-};
 
 struct Format {
   std::string name;  // e.g. "fizzy-checkpoint" (training), "fizzy-design-search"

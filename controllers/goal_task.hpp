@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 
+#include "common/paper.hpp"
 #include "dynamics/model.hpp"
 #include "dynamics/rolling_ball.hpp"
 #include "dynamics/simulator.hpp"
@@ -16,7 +17,7 @@ namespace fizzy {
 
 struct TaskOptions {
   double control_dt = 0.1;       // s, zero-order-hold tick (10 Hz)
-  double time_limit = 20.0;      // s
+  double time_limit = paper::kTimeLimitS;  // s (paper §II-D: 20 s)
   double success_radius = 0.2;   // m, horizontal distance O-target
   double target_min = 0.5;       // m, annulus inner radius
   double target_max = 3.0;       // m, annulus outer radius

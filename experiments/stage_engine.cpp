@@ -133,7 +133,7 @@ void StageEngine::run() {
   const FolderLock root_lock(o_.root, "--out");
   double total_weight = 0.0, done_weight = 0.0;
   for (const auto& s : stages_) total_weight += s.weight;
-  const checkpoint::RunClock clock;
+  const RunClock clock;
   for (std::size_t i = 0; i < stages_.size(); ++i) {
     run_stage(stages_[i], i, &done_weight);
     const double elapsed = clock.session();
@@ -199,7 +199,7 @@ void StageEngine::run_stage(const Stage& s, std::size_t index, double* done_weig
   write_json_atomic(marker, {{"format", kRecordFormat}, {"version", kRecordVersion}, {"key", key},
                              {"complete", false}, {"args", s.args}});
   log << (resume ? "resuming" : "running") << "\n" << std::flush;
-  const checkpoint::RunClock clock;
+  const RunClock clock;
   execute(s, d, resume);
   const double seconds = clock.session();
   write_done(seconds);

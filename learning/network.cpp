@@ -15,10 +15,6 @@ namespace fizzy::learning {
 
 namespace {
 
-void ensure_size(Matrix& m, Eigen::Index rows, Eigen::Index cols) {
-  if (m.rows() != rows || m.cols() != cols) m.resize(rows, cols);
-}
-
 std::vector<int> int_array(const nlohmann::json& j, const std::string& name) {
   if (!j.is_array()) throw InputError("'" + name + "' must be an array of integers");
   std::vector<int> out;
@@ -216,11 +212,6 @@ namespace {
 template <class S>
 using MatX = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
 
-template <class M>
-void ensure_shape(M& m, Eigen::Index rows, Eigen::Index cols) {
-  if (m.rows() != rows || m.cols() != cols) m.resize(rows, cols);
-}
-
 // OpenBLAS computes every product on the calling thread: a product then does not depend
 // on a thread count, and the callers' own pools (environments, evaluation trials) are not
 // oversubscribed. Calls from several threads at once are safe in this variant.
@@ -382,7 +373,7 @@ void Network::backward_impl(PassBuffers<S>& ws, const S* w, Eigen::Index B, S* g
   };
   chain_backward(trunk_layers_, ws.concat, &ws.grad_concat);
   if (grad_x) {
-    ensure_size(*grad_x, spec_.input_dim, B);
+    ensure_shape(*grad_x, spec_.input_dim, B);
     grad_x->setZero();
   }
   Eigen::Index row = 0;

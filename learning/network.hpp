@@ -28,6 +28,13 @@ namespace fizzy::learning {
 using Matrix = Eigen::MatrixXd;
 using Vector = Eigen::VectorXd;
 
+// Resizes m to rows x cols only when its shape differs (scratch buffers reused across
+// calls keep their allocation).
+template <class M>
+void ensure_shape(M& m, Eigen::Index rows, Eigen::Index cols) {
+  if (m.rows() != rows || m.cols() != cols) m.resize(rows, cols);
+}
+
 enum class Activation { kTanh, kRelu };
 std::string activation_name(Activation a);
 Activation parse_activation(const std::string& name);  // InputError if unknown

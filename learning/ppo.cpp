@@ -6,6 +6,7 @@
 
 #include "common/error.hpp"
 #include "common/json_fields.hpp"
+#include "common/run_clock.hpp"
 
 namespace fizzy::learning {
 
@@ -13,10 +14,6 @@ namespace {
 
 // Sub-streams of the trainer seed (derive_seed(seed, k)).
 constexpr std::uint64_t kInitStream = 1, kNoiseStream = 2, kShuffleStream = 3;
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 }  // namespace
 
@@ -230,10 +227,10 @@ std::vector<EpisodeRecord> PpoTrainer::take_episodes() {
 }
 
 void PpoTrainer::iterate() {
-  auto t0 = std::chrono::steady_clock::now();
+  auto t0 = Clock::now();
   collect_rollout();
   times_.rollout_seconds += seconds_since(t0);
-  t0 = std::chrono::steady_clock::now();
+  t0 = Clock::now();
   update();
   times_.update_seconds += seconds_since(t0);
 }

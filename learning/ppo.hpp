@@ -25,6 +25,7 @@
 #include "learning/normalizer.hpp"
 #include "learning/optim.hpp"
 #include "learning/policy.hpp"
+#include "learning/trainer_times.hpp"
 #include "learning/vec_env.hpp"
 
 namespace fizzy::learning {
@@ -82,11 +83,6 @@ struct PpoLoss {
 PpoLoss ppo_loss(const Matrix& actions, const Matrix& mean, const Vector& log_std,
                  const Vector& old_log_prob, const Vector& advantages, const Vector& returns,
                  const Vector& values, const PpoOptions& options);
-
-struct TrainerTimes {
-  double rollout_seconds = 0.0;  // env stepping and action inference
-  double update_seconds = 0.0;   // gradient updates
-};
 
 class PpoTrainer {
  public:

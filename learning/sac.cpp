@@ -7,6 +7,7 @@
 
 #include "common/error.hpp"
 #include "common/json_fields.hpp"
+#include "common/run_clock.hpp"
 
 namespace fizzy::learning {
 
@@ -14,15 +15,7 @@ namespace {
 
 constexpr std::uint64_t kInitStream = 1, kNoiseStream = 2, kSampleStream = 3;
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
 double softplus(double x) { return std::max(x, 0.0) + std::log1p(std::exp(-std::abs(x))); }
-
-void ensure_size(Matrix& m, Eigen::Index rows, Eigen::Index cols) {
-  if (m.rows() != rows || m.cols() != cols) m.resize(rows, cols);
-}
 
 }  // namespace
 
@@ -104,9 +97,9 @@ SacOptions SacOptions::FromJson(const nlohmann::json& j, SacOptions o) {
 
 void squashed_sample(const Matrix& actor_out, const Matrix& eps, SquashedSample& out) {
   const Eigen::Index A = actor_out.rows() / 2, B = actor_out.cols();
-  ensure_size(out.log_std, A, B);
-  ensure_size(out.u, A, B);
-  ensure_size(out.y, A, B);
+  ensure_shape(out.log_std, A, B);
+  ensure_shape(out.u, A, B);
+  ensure_shape(out.y, A, B);
   if (out.log_prob.size() != B) out.log_prob.resize(B);
   out.log_std = actor_out.bottomRows(A).cwiseMax(kLogStdMin).cwiseMin(kLogStdMax);
   out.u = actor_out.topRows(A).array() + out.log_std.array().exp() * eps.array();
@@ -126,7 +119,7 @@ void squashed_sample(const Matrix& actor_out, const Matrix& eps, SquashedSample&
 void squashed_backward(const Matrix& actor_out, const Matrix& eps, const SquashedSample& s,
                        const Matrix& grad_y, const Vector& grad_log_prob, Matrix& grad_out) {
   const Eigen::Index A = actor_out.rows() / 2, B = actor_out.cols();
-  ensure_size(grad_out, 2 * A, B);
+  ensure_shape(grad_out, 2 * A, B);
   for (Eigen::Index i = 0; i < B; ++i) {
     for (Eigen::Index j = 0; j < A; ++j) {
       const double y = s.y(j, i);
@@ -219,7 +212,7 @@ std::vector<EpisodeRecord> SacTrainer::take_episodes() {
 }
 
 void SacTrainer::iterate() {
-  auto t0 = std::chrono::steady_clock::now();
+  auto t0 = Clock::now();
   const int N = env_.num_envs();
   if (!started_) {
     env_.reset();
@@ -255,7 +248,7 @@ void SacTrainer::iterate() {
   // After a resume the buffer starts empty: refill learning_starts transitions first.
   const int min_fill = std::min(options_.learning_starts, buffer_.capacity());
   if (steps_ > options_.learning_starts && buffer_.size() >= min_fill) {
-    t0 = std::chrono::steady_clock::now();
+    t0 = Clock::now();
     for (int g = 0; g < options_.gradient_steps; ++g) gradient_update();
     times_.update_seconds += seconds_since(t0);
   }
@@ -264,13 +257,13 @@ void SacTrainer::iterate() {
 void SacTrainer::gradient_update() {
   const int B = options_.batch_size, A = env_.act_dim(), obs_dim = env_.obs_dim();
   const double inv_b = 1.0 / B;
-  ensure_size(b_obs_, obs_dim, B);
-  ensure_size(b_next_, obs_dim, B);
-  ensure_size(b_act_, A, B);
-  ensure_size(eps_, A, B);
-  ensure_size(eps_next_, A, B);
-  ensure_size(q_in_, obs_dim + A, B);
-  ensure_size(q_in_next_, obs_dim + A, B);
+  ensure_shape(b_obs_, obs_dim, B);
+  ensure_shape(b_next_, obs_dim, B);
+  ensure_shape(b_act_, A, B);
+  ensure_shape(eps_, A, B);
+  ensure_shape(eps_next_, A, B);
+  ensure_shape(q_in_, obs_dim + A, B);
+  ensure_shape(q_in_next_, obs_dim + A, B);
   if (b_rew_.size() != B) {
     b_rew_.resize(B);
     b_term_.resize(B);
@@ -338,7 +331,7 @@ void SacTrainer::gradient_update() {
   // Actor step through min(Q1, Q2) at the reparameterized action.
   q_in_.bottomRows(A) = sample_.y;
   pool.both([&] { q1_.forward(q_in_, ws_q1_); }, [&] { q2_.forward(q_in_, ws_q2_); });
-  ensure_size(grad_out_, 1, B);
+  ensure_shape(grad_out_, 1, B);
   Matrix grad_out2(1, B);
   actor_loss_ = 0.0;
   for (int k = 0; k < B; ++k) {

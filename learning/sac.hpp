@@ -27,7 +27,7 @@
 #include "learning/normalizer.hpp"
 #include "learning/optim.hpp"
 #include "learning/policy.hpp"
-#include "learning/ppo.hpp"
+#include "learning/trainer_times.hpp"
 #include "learning/vec_env.hpp"
 
 namespace fizzy::learning {

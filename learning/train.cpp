@@ -322,7 +322,7 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
   }
   Window window;
   window.total = episodes_before;
-  const checkpoint::RunClock clock(wall_before);
+  const RunClock clock(wall_before);
   auto wall = [&] { return clock.session(); };
   const std::int64_t steps0 = learner->steps();
 

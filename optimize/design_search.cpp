@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 
+#include "common/checkpoint.hpp"
 #include "common/error.hpp"
 #include "common/io.hpp"
 #include "common/random.hpp"
@@ -18,8 +19,7 @@ namespace fizzy::optimize {
 
 namespace {
 
-constexpr const char* kFormat = "fizzy-design-search";
-constexpr int kVersion = 1;
+const checkpoint::Format kCheckpointFormat{"fizzy-design-search", 1};
 // Sub-streams of the run seed: the optimizer's own draws and the trial sets.
 constexpr std::uint64_t kOptimizerStream = 1;
 constexpr std::uint64_t kTrialStream = 2;
@@ -27,12 +27,6 @@ constexpr std::uint64_t kTrialStream = 2;
 // Thrown from inside the NLopt objective to stop a run after `stop_after` generations; the
 // adapter passes foreign exceptions through.
 struct StopRun {};
-
-using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 // Shortest decimal that parses back to the same double: history.csv is byte-identical
 // between an uninterrupted and a resumed run.
@@ -123,11 +117,10 @@ struct Run {
   const std::filesystem::path& dir;
   DesignSearchResult result;
   bool have_best = false;
-  double wall_before = 0.0;  // wall time of previous sessions
-  Clock::time_point session_start = Clock::now();
+  RunClock clock;  // wall time over all sessions (the earlier ones from the checkpoint)
   int ran_this_session = 0;
 
-  double wall() const { return wall_before + seconds_since(session_start); }
+  double wall() const { return clock.total(); }
 
   void observe(const std::vector<DesignParams>& thetas, const std::vector<double>& scores,
                int generation) {
@@ -168,8 +161,8 @@ struct Run {
       best = {{"params", result.best}, {"score", result.best_score},
               {"generation", result.best_generation}};
     }
-    const nlohmann::json ckpt = {{"format", kFormat},
-                                 {"version", kVersion},
+    const nlohmann::json ckpt = {{"format", kCheckpointFormat.name},
+                                 {"version", kCheckpointFormat.version},
                                  {"settings", settings_json(o)},
                                  {"generations", o.generations},
                                  {"state",
@@ -198,7 +191,11 @@ void restore_common(Run& run, const nlohmann::json& ckpt) {
   const nlohmann::json& st = ckpt.at("state");
   run.result.generations_done = st.at("generation").get<int>();
   run.result.evaluations = st.at("evaluations").get<long>();
-  run.wall_before = st.at("wall_s").get<double>();
+  const double wall_before = st.at("wall_s").get<double>();
+  if (!std::isfinite(wall_before) || wall_before < 0.0) {
+    throw InputError("--resume: checkpoint field 'state.wall_s' must be >= 0");
+  }
+  run.clock = RunClock(wall_before);
   if (!st.at("best").is_null()) {
     run.have_best = true;
     run.result.best = st.at("best").at("params").get<DesignParams>();
@@ -206,21 +203,20 @@ void restore_common(Run& run, const nlohmann::json& ckpt) {
     run.result.best_generation = st.at("best").at("generation").get<int>();
   }
   for (const auto& r : ckpt.at("history")) run.result.history.push_back(record_from_json(r));
-  if (static_cast<int>(run.result.history.size()) != run.result.generations_done) {
+  if (run.result.generations_done < 0 || run.result.evaluations < 0 ||
+      static_cast<int>(run.result.history.size()) != run.result.generations_done) {
     throw InputError("--resume: checkpoint history and generation count disagree");
   }
+  // history.csv and best_design.json are rebuilt from the checkpoint (the commit point):
+  // whatever a kill between the renames left in the folder is replaced.
+  write_text_atomic(run.dir / "history.csv", history_csv(run.result.history));
+  if (run.have_best) write_json_atomic(run.dir / "best_design.json", best_design_json(run.o, run.result));
 }
 
+// Every setting must equal the checkpoint's (one readable diff of all that differ); only
+// the generation budget may grow.
 void check_resume_settings(const DesignSearchOptions& o, const nlohmann::json& ckpt) {
-  const nlohmann::json now = settings_json(o);
-  const nlohmann::json& then = ckpt.at("settings");
-  for (const auto& [key, value] : now.items()) {
-    if (!then.contains(key) || then.at(key) != value) {
-      throw InputError("--resume: '" + key + "' = " + value.dump() +
-                       " conflicts with the checkpoint's " +
-                       (then.contains(key) ? then.at(key).dump() : std::string("(missing)")));
-    }
-  }
+  checkpoint::require_same_settings(ckpt.at("settings"), settings_json(o));
   const int done = ckpt.at("state").at("generation").get<int>();
   if (o.generations < done) {
     throw InputError("--generations " + std::to_string(o.generations) +
@@ -429,22 +425,11 @@ nlohmann::json best_design_json(const DesignSearchOptions& o, const DesignSearch
 }
 
 nlohmann::json read_checkpoint(const std::filesystem::path& out_dir) {
-  const std::filesystem::path file = out_dir / "checkpoint.json";
   if (!std::filesystem::is_directory(out_dir)) {
     throw InputError("--resume: '" + out_dir.string() + "' is not a folder");
   }
-  if (!std::filesystem::exists(file)) {
-    throw InputError("--resume: '" + out_dir.string() + "' holds no checkpoint.json");
-  }
-  const nlohmann::json j = read_json_file(file);
-  if (!j.is_object() || j.value("format", std::string()) != kFormat || j.value("version", -1) != kVersion) {
-    throw InputError("--resume: '" + file.string() + "' is not a fizzy design-search checkpoint (version " +
-                     std::to_string(kVersion) + ")");
-  }
-  for (const char* key : {"settings", "generations", "state", "history", "optimizer"}) {
-    if (!j.contains(key)) throw InputError("--resume: checkpoint lacks '" + std::string(key) + "'");
-  }
-  return j;
+  return checkpoint::read_checkpoint(out_dir / "checkpoint.json", kCheckpointFormat,
+                                     {"settings", "generations", "state", "history", "optimizer"});
 }
 
 DesignSearchOptions options_from_checkpoint(const nlohmann::json& ckpt) {
@@ -477,7 +462,7 @@ DesignSearchResult run_design_search(const DesignSearchOptions& options,
   if (!std::filesystem::is_directory(out_dir)) {
     throw InputError("output folder '" + out_dir.string() + "' does not exist");
   }
-  Run run{options, out_dir, {}};
+  Run run{options, out_dir, {}, false, {}, 0};
   nlohmann::json ckpt;
   if (resume) {
     ckpt = read_checkpoint(out_dir);

@@ -21,6 +21,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/paper.hpp"
 #include "dynamics/design.hpp"
 
 namespace fizzy::optimize {
@@ -47,7 +48,7 @@ struct DesignSearchOptions {
   bool fixed_trials = false;        // one trial set for the whole run (always so for NLopt)
   bool active = true;               // CMA-ES negative weights
   double clearance = 0.013;         // m: sqrt(a² + (b + r)²) > R − clearance scores `penalty`
-  double penalty = 20.0;            // score of a penalized or non-physical design (the time limit)
+  double penalty = paper::kTimeLimitS;  // score of a penalized or non-physical design (the time limit)
   nlohmann::json objective_info = nlohmann::json::object();  // describes the objective; a resume must match
   // Stop (as if killed) once this many generations have been run by this call; 0: run to the end.
   int stop_after = 0;

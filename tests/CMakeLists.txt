@@ -27,7 +27,7 @@ target_compile_definitions(dynamics_tests PRIVATE FIZZY_EXE="${FIZZY_EXE}")
 add_dependencies(dynamics_tests fizzy)
 
 fizzy_test(validation_tests
-  SOURCES validation/mujoco_ball_test.cpp validation/backend_test.cpp
+  SOURCES validation/mujoco_ball_test.cpp validation/backend_test.cpp validation/studies_test.cpp
   LIBS fizzy_validation)
 
 fizzy_test(controllers_tests
@@ -57,6 +57,7 @@ add_dependencies(apps_tests fizzy)
 
 fizzy_test(common_tests
   SOURCES common/checkpoint_test.cpp common/folder_lock_test.cpp common/json_reader_test.cpp
+          common/run_clock_test.cpp
   LIBS fizzy_common)
 
 fizzy_test(experiments_tests

@@ -1,6 +1,9 @@
 #pragma once
-// Named tolerances for the physics tests (MuJoCo's MjTol, Ceres' kTolerance), with the
-// reason each is what it is. Compare quaternions up to sign with near_quaternion().
+// Named tolerances for every test (MuJoCo's MjTol, Ceres' kTolerance), with the reason
+// each is what it is, grouped by the module whose tests use them. Compare quaternions up to
+// sign with near_quaternion().
+#include <algorithm>
+
 #include <Eigen/Geometry>
 
 namespace fizzy::test {
@@ -36,6 +39,53 @@ inline constexpr double kRk4OrderMax = 4.4;
 // RK4 stop-event time at h = 5 ms against CVODE at rtol 1e-12: the RK4 state error
 // (~1e-9 m) over the speed of the crossing (~0.1 m/s), with a factor 100 margin.
 inline constexpr double kEventTimeRk4 = 1e-6;
+
+// ---- Controllers (VMC) -----------------------------------------------------------------
+
+// Singularity index of an axle aligned with a goal 1 km away: the carrot direction is off
+// horizontal by ~h/1e3 (h ~ 0.03 m), so |s| differs from 1 at second order (~1e-9);
+// 1e-6 leaves margin.
+inline constexpr double kVmcAlignedIndexAbs = 1e-6;
+// The same VMC law on a mirrored state and goal: the same arithmetic on negated inputs,
+// only round-off of O(10) N m sums separates u from -u.
+inline constexpr double kVmcMirrorCommandAbs = 1e-9;
+// Closed-loop mirror over 30 ticks with CVODE at rtol 1e-11: commands (O(1)) and
+// positions (O(1) m) differ by the integration error amplified along the path.
+inline constexpr double kVmcMirrorLoopCommandAbs = 1e-6;
+inline constexpr double kVmcMirrorLoopPositionAbs = 1e-7;
+
+// ---- Validation statistics ---------------------------------------------------------------
+
+// Closed forms (Wilson bounds, binomial tails) against SciPy's: the same formula evaluated
+// in another order, round-off only.
+inline constexpr double kStatsClosedFormAbs = 1e-12;
+inline constexpr double kStatsClosedFormRel = 1e-10;
+// Wilson bounds with z = 1.96 instead of 1.959963985: |dbound/dz| < 0.25 for n >= 3, so the
+// bounds move by < 1e-5.
+inline constexpr double kWilsonRoundedZAbs = 1e-5;
+// Ends of a 2000-resample percentile bootstrap CI of the median of 401 grid points vs
+// SciPy's 20000-resample one: the 2.5 % quantile of 2000 draws has a Monte Carlo standard
+// error of ~0.004 here (and the grid step is 0.0025); three of them.
+inline constexpr double kBootstrapEndAbs = 0.0125;
+
+// ---- Learning ----------------------------------------------------------------------------
+
+// Central differences with h = 1e-6 on O(1) double-precision network functions: truncation
+// error ~h² = 1e-12, round-off ~eps/h = 1e-10; 1e-6 relative leaves ample margin.
+inline constexpr double kNetworkFiniteDiffStep = 1e-6;
+inline constexpr double kNetworkFiniteDiffRel = 1e-6;
+// Closed forms computed in a different order than the implementation (sums of a few
+// terms): round-off only.
+inline constexpr double kAlgebraAbs = 1e-12;
+// Running statistics merged in several batches vs. one batch (Chan's update reorders
+// sums over ~1e3 samples).
+inline constexpr double kMergeRel = 1e-10;
+// The normalizer's prior pseudo-count (1e-4, SB3) shifts the statistics of a 4-sample
+// batch by ~1e-4 relative.
+inline constexpr double kPriorRel = 1e-3;
+// A float32 pass against the float64 one on the paper's network (fan-in ≤ 256, O(1)
+// activations): each layer adds ~sqrt(fan-in) * 6e-8 relative error, six layers.
+inline constexpr double kFloat32PassRel = 1e-5;
 
 inline bool near_quaternion(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b,
                             double tol) {

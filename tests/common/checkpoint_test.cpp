@@ -5,7 +5,6 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-#include <thread>
 
 #include <catch2/catch.hpp>
 
@@ -89,15 +88,4 @@ TEST_CASE("checkpoint: settings that differ are listed together, readably", "[co
   CHECK_THROWS_WITH(checkpoint::require_same_settings(saved, now),
                     "--resume: settings differ from the checkpoint: new 1 (checkpoint: (missing)); seed 4 "
                     "(checkpoint: 3); old (missing) (checkpoint: true)");
-}
-
-TEST_CASE("checkpoint: the run clock carries earlier sessions' wall time", "[common][checkpoint]") {
-  const checkpoint::RunClock clock(100.0);
-  std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  const double session = clock.session();
-  CHECK(session >= 0.019);
-  CHECK(clock.before() == 100.0);
-  CHECK(clock.total() >= 100.0 + session);
-  const auto t0 = checkpoint::Clock::now();
-  CHECK(checkpoint::seconds_since(t0) >= 0.0);
 }

@@ -5,6 +5,7 @@
 #include "controllers/evaluation.hpp"
 #include "controllers/vmc.hpp"
 #include "dynamics/rolling_ball.hpp"
+#include "tests/tolerances.hpp"
 
 using namespace fizzy;
 
@@ -59,8 +60,8 @@ TEST_CASE("singularity index: +-1 with the axle aligned with the goal, 0 across"
   o.carrot = 1e3;  // far carrot: r_{G/P} is nearly horizontal
   StateVector x = to_vector(BallState{});  // identity: axle e1 = world x, horizontal
   // Along the axle, both ways.
-  CHECK(vmc_terms(model, o, x, Vec2(1e3, 0)).s == Approx(1.0).margin(1e-6));
-  CHECK(vmc_terms(model, o, x, Vec2(-1e3, 0)).s == Approx(-1.0).margin(1e-6));
+  CHECK(vmc_terms(model, o, x, Vec2(1e3, 0)).s == Approx(1.0).margin(test::kVmcAlignedIndexAbs));
+  CHECK(vmc_terms(model, o, x, Vec2(-1e3, 0)).s == Approx(-1.0).margin(test::kVmcAlignedIndexAbs));
   // Across the axle.
   CHECK(std::abs(vmc_terms(model, o, x, Vec2(0, 1e3)).s) < 1e-4);
   // Axle vertical (rotate 90 deg about y): every floor goal is across.
@@ -114,7 +115,7 @@ TEST_CASE("a mirrored start gives the mirrored command and the mirrored path", "
     const Vec2 target(rng.uniform(-3, 3), rng.uniform(-3, 3));
     const double u = vmc_terms(model, o, x, target).u;
     const double um = vmc_terms(model, o, mirror(x), Vec2(target.x(), -target.y())).u;
-    CHECK(um == Approx(-u).margin(1e-9));
+    CHECK(um == Approx(-u).margin(test::kVmcMirrorCommandAbs));
   }
   // Closed loop: 3 s of VMC from mirrored starts stay mirrored (tight CVODE).
   IntegratorOptions io;
@@ -128,10 +129,10 @@ TEST_CASE("a mirrored start gives the mirrored command and the mirrored path", "
   VmcController ca(o), cb(o);
   for (int tick = 0; tick < 30 && !a.done(); ++tick) {
     const double ua = ca.command(a), ub = cb.command(b);
-    CHECK(ub == Approx(-ua).margin(1e-6));
+    CHECK(ub == Approx(-ua).margin(test::kVmcMirrorLoopCommandAbs));
     a.step(ua);
     b.step(-ua);  // apply the exact mirror so round-off in u cannot fork the paths
-    CHECK(b.state()[kX] == Approx(a.state()[kX]).margin(1e-7));
-    CHECK(b.state()[kY] == Approx(-a.state()[kY]).margin(1e-7));
+    CHECK(b.state()[kX] == Approx(a.state()[kX]).margin(test::kVmcMirrorLoopPositionAbs));
+    CHECK(b.state()[kY] == Approx(-a.state()[kY]).margin(test::kVmcMirrorLoopPositionAbs));
   }
 }

@@ -8,7 +8,7 @@
 #include "learning/fizzy_env.hpp"
 #include "learning/pendulum.hpp"
 #include "learning/vec_env.hpp"
-#include "tests/learning/learning_tolerances.hpp"
+#include "tests/tolerances.hpp"
 
 using namespace fizzy;
 using namespace fizzy::learning;

@@ -5,7 +5,7 @@
 #include "common/random.hpp"
 #include "learning/network.hpp"
 #include "learning/optim.hpp"
-#include "tests/learning/learning_tolerances.hpp"
+#include "tests/tolerances.hpp"
 
 using namespace fizzy;
 using namespace fizzy::learning;
@@ -37,7 +37,7 @@ void check_gradients(Network net, int batch, int max_params, std::uint64_t seed)
   Vector grad = Vector::Zero(net.num_params());
   Matrix grad_x;
   net.backward(c, ws, &grad, &grad_x);
-  const double h = test::kFiniteDiffStep;
+  const double h = test::kNetworkFiniteDiffStep;
   const Eigen::Index n = net.num_params();
   const Eigen::Index stride = std::max<Eigen::Index>(1, n / max_params);
   for (Eigen::Index k = 0; k < n; k += stride) {
@@ -46,7 +46,7 @@ void check_gradients(Network net, int batch, int max_params, std::uint64_t seed)
     m.params()[k] -= h;
     const double fd = (loss(p, x, c) - loss(m, x, c)) / (2 * h);
     INFO("param " << k);
-    REQUIRE(grad[k] == Approx(fd).epsilon(test::kFiniteDiffRel).margin(test::kFiniteDiffRel));
+    REQUIRE(grad[k] == Approx(fd).epsilon(test::kNetworkFiniteDiffRel).margin(test::kNetworkFiniteDiffRel));
   }
   for (Eigen::Index i = 0; i < x.rows(); ++i) {
     for (Eigen::Index j = 0; j < x.cols(); ++j) {
@@ -55,7 +55,7 @@ void check_gradients(Network net, int batch, int max_params, std::uint64_t seed)
       xm(i, j) -= h;
       const double fd = (loss(net, xp, c) - loss(net, xm, c)) / (2 * h);
       INFO("input " << i << "," << j);
-      REQUIRE(grad_x(i, j) == Approx(fd).epsilon(test::kFiniteDiffRel).margin(test::kFiniteDiffRel));
+      REQUIRE(grad_x(i, j) == Approx(fd).epsilon(test::kNetworkFiniteDiffRel).margin(test::kNetworkFiniteDiffRel));
     }
   }
 }

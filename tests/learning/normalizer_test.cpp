@@ -2,7 +2,7 @@
 
 #include "common/random.hpp"
 #include "learning/normalizer.hpp"
-#include "tests/learning/learning_tolerances.hpp"
+#include "tests/tolerances.hpp"
 
 using namespace fizzy;
 using namespace fizzy::learning;

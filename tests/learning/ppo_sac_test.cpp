@@ -6,7 +6,7 @@
 #include "common/random.hpp"
 #include "learning/ppo.hpp"
 #include "learning/sac.hpp"
-#include "tests/learning/learning_tolerances.hpp"
+#include "tests/tolerances.hpp"
 
 using namespace fizzy;
 using namespace fizzy::learning;
@@ -79,7 +79,7 @@ TEST_CASE("PPO loss gradients match finite differences", "[learning][ppo]") {
   PpoOptions o;
   o.ent_coef = 0.01;
   const PpoLoss l = ppo_loss(actions, mean, log_std, old, adv, ret, val, o);
-  const double h = test::kFiniteDiffStep;
+  const double h = test::kNetworkFiniteDiffStep;
   auto total = [&](const Matrix& m, const Vector& s, const Vector& v) {
     return ppo_loss(actions, m, s, old, adv, ret, v, o).total;
   };
@@ -89,20 +89,20 @@ TEST_CASE("PPO loss gradients match finite differences", "[learning][ppo]") {
       p(j, i) += h;
       q(j, i) -= h;
       CHECK(l.grad_mean(j, i) == Approx((total(p, log_std, val) - total(q, log_std, val)) / (2 * h))
-                                     .epsilon(test::kFiniteDiffRel).margin(test::kFiniteDiffRel));
+                                     .epsilon(test::kNetworkFiniteDiffRel).margin(test::kNetworkFiniteDiffRel));
     }
     Vector vp = val, vq = val;
     vp[i] += h;
     vq[i] -= h;
     CHECK(l.grad_value[i] == Approx((total(mean, log_std, vp) - total(mean, log_std, vq)) / (2 * h))
-                                 .epsilon(test::kFiniteDiffRel).margin(test::kFiniteDiffRel));
+                                 .epsilon(test::kNetworkFiniteDiffRel).margin(test::kNetworkFiniteDiffRel));
   }
   for (int j = 0; j < A; ++j) {
     Vector p = log_std, q = log_std;
     p[j] += h;
     q[j] -= h;
     CHECK(l.grad_log_std[j] == Approx((total(mean, p, val) - total(mean, q, val)) / (2 * h))
-                                   .epsilon(test::kFiniteDiffRel).margin(test::kFiniteDiffRel));
+                                   .epsilon(test::kNetworkFiniteDiffRel).margin(test::kNetworkFiniteDiffRel));
   }
 }
 
@@ -153,14 +153,14 @@ TEST_CASE("Squashed-Gaussian backward matches finite differences", "[learning][s
   Matrix grad;
   squashed_backward(out, eps, s, w, c, grad);
   CHECK(grad(A + 1, 2) == 0.0);
-  const double h = test::kFiniteDiffStep;
+  const double h = test::kNetworkFiniteDiffStep;
   for (int i = 0; i < B; ++i) {
     for (int r = 0; r < 2 * A; ++r) {
       Matrix p = out, q = out;
       p(r, i) += h;
       q(r, i) -= h;
       INFO("row " << r << " col " << i);
-      CHECK(grad(r, i) == Approx((L(p) - L(q)) / (2 * h)).epsilon(test::kFiniteDiffRel).margin(test::kFiniteDiffRel));
+      CHECK(grad(r, i) == Approx((L(p) - L(q)) / (2 * h)).epsilon(test::kNetworkFiniteDiffRel).margin(test::kNetworkFiniteDiffRel));
     }
   }
 }

@@ -3,6 +3,7 @@
 // and resumed run that ends byte for byte like an uninterrupted one.
 #include "optimize/design_search.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <filesystem>
@@ -201,6 +202,12 @@ TEST_CASE("resume rejects conflicting settings and malformed folders", "[design_
   DesignSearchOptions c = o;
   c.population = 13;
   CHECK_THROWS_AS(run_design_search(c, a.fn(), dir, true), InputError);
+  // All differing settings in one readable line.
+  c.seed = o.seed + 1;
+  CHECK_THROWS_WITH(run_design_search(c, a.fn(), dir, true),
+                    "--resume: settings differ from the checkpoint: population 13 (checkpoint: " +
+                        std::to_string(o.population) + "); seed " + std::to_string(o.seed + 1) +
+                        " (checkpoint: " + std::to_string(o.seed) + ")");
   c = o;
   c.seed = 99;
   CHECK_THROWS_AS(run_design_search(c, a.fn(), dir, true), InputError);
@@ -209,11 +216,16 @@ TEST_CASE("resume rejects conflicting settings and malformed folders", "[design_
   CHECK_THROWS_AS(run_design_search(c, a.fn(), dir, true), InputError);
   CHECK(read(dir / "checkpoint.json") == before);  // nothing written
 
+  // history.csv damaged by a kill between renames (or by hand) is rebuilt from the
+  // checkpoint on resume, so the finished run's file is whole.
+  write_text_atomic(dir / "history.csv", "generation,evalu");
   // More generations than planned is a valid continuation.
   c = o;
   c.generations = 9;
   c.stop_after = 0;
   CHECK(run_design_search(c, a.fn(), dir, true).generations_done == 9);
+  const std::string history = read(dir / "history.csv");
+  CHECK(std::count(history.begin(), history.end(), '\n') == 10);  // header + 9 rows
 
   const fs::path empty = fresh_dir("empty");
   CHECK_THROWS_AS(run_design_search(o, a.fn(), empty, true), InputError);
