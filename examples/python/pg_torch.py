@@ -101,6 +101,26 @@ def gae(rew, val, mask, gamma, lam):
     return adv
 
 
+def plot_curve(history, args):
+    """Mean return and success rate against environment steps, one point per iteration."""
+    import matplotlib
+    import matplotlib.ticker
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    ret, succ, steps = (np.array(c) for c in zip(*history))
+    fig, ax = plt.subplots(1, 2, figsize=(9, 3.2))
+    ax[0].plot(steps, ret, "-o", ms=3)
+    ax[0].set(xlabel="environment steps", ylabel="mean episode return")
+    ax[1].plot(steps, 100 * succ, "-o", ms=3)
+    ax[1].set(xlabel="environment steps", ylabel="success (%)", ylim=(0, 100))
+    for a in ax:
+        a.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda x, _: f"{x / 1000:.0f}k"))
+    fig.suptitle(f"PyTorch policy gradient on fizzy.VectorGoalEnv({args.envs}), design {args.design}, seed {args.seed}")
+    fig.tight_layout()
+    fig.savefig(args.plot, dpi=120)
+    print(f"training curve: {args.plot}")
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--iterations", type=int, default=30)
@@ -113,6 +133,7 @@ def main():
     p.add_argument("--gamma", type=float, default=0.99)
     p.add_argument("--lam", type=float, default=0.95)
     p.add_argument("--threads", type=int, default=0, help="env threads (0: all cores)")
+    p.add_argument("--plot", help="write the training curve (return and success per iteration) to this image")
     args = p.parse_args()
 
     torch.manual_seed(args.seed)
@@ -144,11 +165,13 @@ def main():
                 (pg + 0.5 * vl).backward()
                 torch.nn.utils.clip_grad_norm_(ac.parameters(), 0.5)
                 opt.step()
-        history.append((ret, succ))
+        history.append((ret, succ, steps))
         print(f"iteration {it:3d}: mean return {ret:7.2f}  success {100 * succ:5.1f} %  "
               f"std {ac.log_std.exp().item():.2f}  ({steps} steps, {time.time() - t0:.1f} s)", flush=True)
     k = max(1, min(5, args.iterations // 4))
     first, last = np.mean(history[:k], axis=0), np.mean(history[-k:], axis=0)
+    if args.plot:
+        plot_curve(history, args)
     print(f"first {k} iterations: return {first[0]:.2f}, success {100 * first[1]:.1f} %")
     print(f"last {k} iterations: return {last[0]:.2f}, success {100 * last[1]:.1f} %")
 

@@ -43,9 +43,11 @@ def test_design_search_improves_on_the_start():
 
 
 @pytest.mark.slow
-def test_pytorch_policy_gradient_learns():
+def test_pytorch_policy_gradient_learns(tmp_path):
     pytest.importorskip("torch")
-    out = run("pg_torch.py", "--iterations", 30, timeout=1800)
+    curve = tmp_path / "curve.png"
+    out = run("pg_torch.py", "--iterations", 30, "--plot", curve, timeout=1800)
+    assert curve.stat().st_size > 10000, out
     first = re.search(r"first \d+ iterations: return (-?[\d.]+), success ([\d.]+) %", out)
     last = re.search(r"last \d+ iterations: return (-?[\d.]+), success ([\d.]+) %", out)
     assert first and last, out
