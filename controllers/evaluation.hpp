@@ -1,7 +1,7 @@
 #pragma once
 // Evaluation at scale: many goal-task trials side by side on all cores, with results that
-// depend only on the seeds (never on thread count), the Table I metrics, and the
-// design-search proxy (mean VMC time to target over a trial set).
+// depend only on the seeds (never on thread count) and the Table I metrics. The
+// design-search proxy built on them is optimize/vmc_objective.hpp.
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -24,7 +24,8 @@ SimulatorFactory analytic_simulator(const IntegratorOptions& options);
 // The integrator used for bulk rollouts (evaluation, design search, training): RK4 at a
 // step chosen by the accuracy sweep in docs/vmc.md.
 IntegratorOptions rollout_integrator();
-// The same without the contact monitor: the design-search proxy scores time to target only.
+// The same without the contact monitor: the design-search proxy (optimize/vmc_objective.hpp)
+// scores time to target only.
 IntegratorOptions proxy_integrator();
 
 // One trial: the seed draws the random start (and the target unless one is fixed).
@@ -90,19 +91,5 @@ std::string table_row(const EvaluationSummary& s);
 
 // Percentile with linear interpolation between order statistics (numpy's default).
 double percentile(std::vector<double> values, double p);
-
-// Design-search proxy (paper eq. 5, SPEC §6): mean VMC time to target over the trials.
-struct ProxyOptions {
-  int n_trials = 20;
-  VmcOptions vmc;
-  TaskOptions task;
-  IntegratorOptions integrator = proxy_integrator();
-  bool IsValid(std::string* why = nullptr) const;
-};
-// Scores every design on the same trial set (common random numbers) drawn from
-// trial_seed; non-physical designs score the time limit. Parallel over (design, trial).
-std::vector<double> vmc_proxy_scores(const std::vector<Design>& designs,
-                                     std::uint64_t trial_seed, const ProxyOptions& options,
-                                     int threads);
 
 }  // namespace fizzy

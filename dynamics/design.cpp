@@ -34,13 +34,13 @@ Design preset_design(const std::string& name) {
 
 double block_reach(const Design& d) { return std::hypot(d.a, d.b + d.r); }
 
-namespace {
-void require(bool ok, const std::string& msg) {
-  if (!ok) throw InputError("non-physical design: " + msg);
-}
-}  // namespace
-
-void validate(const Design& d) {
+// The rules are checked in order and the first one broken is reported, so that validate()
+// and the non-throwing check of the design search give the same message.
+std::string design_error(const Design& d) {
+  std::string why;
+  auto require = [&why](bool ok, const std::string& msg) {
+    if (!ok && why.empty()) why = msg;
+  };
   const std::pair<const char*, double> all[] = {
       {"R", d.R},   {"m_s", d.m_s}, {"m_a", d.m_a},         {"m_b", d.m_b},
       {"a", d.a},   {"r", d.r},     {"b", d.b},             {"tau_max", d.tau_max},
@@ -66,6 +66,12 @@ void validate(const Design& d) {
     require(std::isfinite(*d.no_load_speed), "no_load_speed must be finite");
     require(*d.no_load_speed > 0, "no_load_speed must be > 0");
   }
+  return why;
+}
+
+void validate(const Design& d) {
+  const std::string why = design_error(d);
+  if (!why.empty()) throw InputError("non-physical design: " + why);
 }
 
 Design design_from_json(const nlohmann::json& j, const std::string& where) {

@@ -64,6 +64,9 @@ Design preset_design(const std::string& name);
 // able to leave the shell (sqrt(a^2 + (b + r)^2) >= R), non-positive tau_max or
 // no_load_speed, negative damping or mu, restitution outside [0, 1], non-positive g.
 void validate(const Design& d);
+// The rule validate() would name (without the "non-physical design: " prefix), or "" when
+// the design is physical: for callers that skip non-physical designs rather than fail.
+std::string design_error(const Design& d);
 
 // Block reach from the centre: max over phi of |P| = sqrt(a^2 + (b + r)^2).
 double block_reach(const Design& d);

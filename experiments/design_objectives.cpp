@@ -66,9 +66,12 @@ std::vector<nlohmann::json> JobCache::run(JobPool& pool, const std::vector<nlohm
   return results;
 }
 
-optimize::BatchObjective pooled_vmc_objective(const Design& base, const ProxyOptions& proxy, int threads,
+optimize::BatchObjective pooled_vmc_objective(const Design& base, const optimize::ProxyOptions& proxy, int threads,
                                               JobPool& pool) {
-  return [base, proxy, threads, &pool](const std::vector<DesignParams>& thetas, std::uint64_t seed) {
+  return [base, proxy, threads, &pool](const std::vector<Model>& candidates, std::uint64_t seed) {
+    // A job carries θ only (the ranks rebuild the model from base and θ).
+    std::vector<DesignParams> thetas;
+    for (const Model& m : candidates) thetas.push_back(design_params(m.design()));
     // One contiguous slice per rank: each design's score does not depend on its batch
     // (vmc_proxy_scores averages its own trials), so any split gives the same scores.
     const std::size_t k = static_cast<std::size_t>(pool.size());
@@ -98,13 +101,13 @@ nlohmann::json ppo_objective_info(const learning::DesignTrainingOptions& trainin
   return {{"name", "ppo"}, {"training", training.ToJson()}};
 }
 
-optimize::BatchObjective ppo_objective(const Design& base, const PpoObjectiveOptions& o, JobPool& pool) {
+optimize::BatchObjective ppo_objective(const PpoObjectiveOptions& o, JobPool& pool) {
   std::string why;
   if (!o.training.IsValid(&why)) throw InputError(why);
-  return [base, o, &pool](const std::vector<DesignParams>& thetas, std::uint64_t /*generation_seed*/) {
+  return [o, &pool](const std::vector<Model>& candidates, std::uint64_t /*generation_seed*/) {
     std::vector<nlohmann::json> jobs;
-    for (const auto& theta : thetas) {
-      jobs.push_back(ppo_design_job(with_design_params(base, theta), ppo_design_seed(o.seed, theta),
+    for (const Model& m : candidates) {
+      jobs.push_back(ppo_design_job(m.design(), ppo_design_seed(o.seed, design_params(m.design())),
                                     ppo_trial_seed(o.seed), o.training, o.threads));
     }
     const JobCache cache(o.cache_dir);

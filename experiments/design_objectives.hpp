@@ -29,6 +29,7 @@
 #include "experiments/job_pool.hpp"
 #include "learning/design_training.hpp"
 #include "optimize/design_search.hpp"
+#include "optimize/vmc_objective.hpp"
 
 namespace fizzy::experiments {
 
@@ -48,7 +49,7 @@ class JobCache {
   std::filesystem::path dir_;
 };
 
-optimize::BatchObjective pooled_vmc_objective(const Design& base, const ProxyOptions& proxy, int threads,
+optimize::BatchObjective pooled_vmc_objective(const Design& base, const optimize::ProxyOptions& proxy, int threads,
                                               JobPool& pool);
 
 struct PpoObjectiveOptions {
@@ -66,7 +67,7 @@ std::uint64_t ppo_trial_seed(std::uint64_t run_seed);
 // What a checkpoint records about the PPO objective; a resume must match it.
 nlohmann::json ppo_objective_info(const learning::DesignTrainingOptions& training);
 
-optimize::BatchObjective ppo_objective(const Design& base, const PpoObjectiveOptions& options, JobPool& pool);
+optimize::BatchObjective ppo_objective(const PpoObjectiveOptions& options, JobPool& pool);
 
 // Every field where two settings objects differ, as "training.steps = 2000 (checkpoint:
 // 1000); ..." (one line); empty when equal. For resume errors that name the settings.

@@ -16,11 +16,13 @@ namespace {
 int threads_of(const nlohmann::json& job) { return job.value("threads", 1); }
 
 nlohmann::json run_vmc_proxy(const nlohmann::json& job) {
+  // The thetas are admissible candidates of the sender's search: a non-physical one is a
+  // malformed job (Model throws InputError), not a design to skip.
   const Design base = design_from_json(job.at("base"), "job.base");
-  std::vector<Design> designs;
-  for (const auto& t : job.at("thetas")) designs.push_back(with_design_params(base, t.get<DesignParams>()));
-  const ProxyOptions proxy = proxy_options_from_info(job.at("proxy"));
-  return {{"scores", vmc_proxy_scores(designs, job.at("seed").get<std::uint64_t>(), proxy, threads_of(job))}};
+  std::vector<Model> models;
+  for (const auto& t : job.at("thetas")) models.emplace_back(with_design_params(base, t.get<DesignParams>()));
+  const optimize::ProxyOptions proxy = optimize::proxy_options_from_info(job.at("proxy"));
+  return {{"scores", optimize::vmc_proxy_scores(models, job.at("seed").get<std::uint64_t>(), proxy, threads_of(job))}};
 }
 
 nlohmann::json run_ppo_design(const nlohmann::json& job) {
@@ -37,11 +39,10 @@ nlohmann::json run_ppo_design(const nlohmann::json& job) {
 }
 
 nlohmann::json run_vmc_row(const nlohmann::json& job) {
-  const Design design = design_from_json(job.at("design"), "job.design");
-  const ProxyOptions proxy = proxy_options_from_info(job.at("proxy"));
+  const Model model(design_from_json(job.at("design"), "job.design"));
+  const optimize::ProxyOptions proxy = optimize::proxy_options_from_info(job.at("proxy"));
   const double proxy_score =
-      vmc_proxy_scores({design}, job.at("proxy_seed").get<std::uint64_t>(), proxy, threads_of(job)).at(0);
-  const Model model(design);
+      optimize::vmc_proxy_scores({model}, job.at("proxy_seed").get<std::uint64_t>(), proxy, threads_of(job)).at(0);
   EvaluationOptions eo;
   eo.task = proxy.task;
   eo.threads = threads_of(job);
@@ -68,27 +69,8 @@ std::string hex_key(std::uint64_t key) {
   return buf;
 }
 
-ProxyOptions proxy_options_from_info(const nlohmann::json& info) {
-  ProxyOptions p;
-  try {
-    p.n_trials = info.at("trials").get<int>();
-    p.task.time_limit = info.at("time_limit_s").get<double>();
-    const auto& v = info.at("vmc");
-    p.vmc.K = v.at("K").get<double>();
-    p.vmc.epsilon = v.at("epsilon").get<double>();
-    p.vmc.carrot = v.at("carrot").get<double>();
-    p.vmc.stiffen = v.at("stiffen").get<bool>();
-    p.integrator.rk4_step = info.at("rk4_step_s").get<double>();
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(std::string("VMC proxy settings: ") + e.what());
-  }
-  std::string why;
-  if (!p.IsValid(&why)) throw InputError("VMC proxy settings: " + why);
-  return p;
-}
-
 nlohmann::json vmc_proxy_job(const Design& base, const std::vector<DesignParams>& thetas, std::uint64_t seed,
-                             const ProxyOptions& proxy, int threads) {
+                             const optimize::ProxyOptions& proxy, int threads) {
   return {{"kind", "vmc_proxy"}, {"base", design_to_json(base)}, {"thetas", thetas},
           {"seed", seed},        {"proxy", optimize::vmc_objective_info(proxy)}, {"threads", threads}};
 }
@@ -99,7 +81,7 @@ nlohmann::json ppo_design_job(const Design& design, std::uint64_t seed, std::uin
           {"trial_seed", trial_seed}, {"training", training.ToJson()}, {"threads", threads}};
 }
 
-nlohmann::json vmc_row_job(const Design& design, const ProxyOptions& proxy, std::uint64_t proxy_seed,
+nlohmann::json vmc_row_job(const Design& design, const optimize::ProxyOptions& proxy, std::uint64_t proxy_seed,
                            std::uint64_t trial_seed, int trials, int threads) {
   return {{"kind", "vmc_row"},   {"design", design_to_json(design)}, {"proxy", optimize::vmc_objective_info(proxy)},
           {"proxy_seed", proxy_seed}, {"trial_seed", trial_seed}, {"trials", trials}, {"threads", threads}};

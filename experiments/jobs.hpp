@@ -21,20 +21,18 @@
 #include "controllers/evaluation.hpp"
 #include "dynamics/design.hpp"
 #include "learning/design_training.hpp"
+#include "optimize/vmc_objective.hpp"
 
 namespace fizzy::experiments {
 
 // Runs any job above; std::invalid_argument for an unknown kind.
 nlohmann::json run_job(const nlohmann::json& job);
 
-// Proxy options from a checkpoint's objective description (optimize::vmc_objective_info).
-ProxyOptions proxy_options_from_info(const nlohmann::json& info);
-
 nlohmann::json vmc_proxy_job(const Design& base, const std::vector<DesignParams>& thetas,
-                             std::uint64_t seed, const ProxyOptions& proxy, int threads);
+                             std::uint64_t seed, const optimize::ProxyOptions& proxy, int threads);
 nlohmann::json ppo_design_job(const Design& design, std::uint64_t seed, std::uint64_t trial_seed,
                               const learning::DesignTrainingOptions& training, int threads);
-nlohmann::json vmc_row_job(const Design& design, const ProxyOptions& proxy, std::uint64_t proxy_seed,
+nlohmann::json vmc_row_job(const Design& design, const optimize::ProxyOptions& proxy, std::uint64_t proxy_seed,
                            std::uint64_t trial_seed, int trials, int threads);
 
 // A stable 64-bit key of a JSON value (FNV-1a over its compact dump): names cache files and

@@ -59,8 +59,8 @@ std::vector<DesignParams> latin_hypercube(int n, std::uint64_t seed) {
   return u;
 }
 
-ProxyOptions proxy_options(const ProxyFidelityOptions& o) {
-  ProxyOptions p;
+optimize::ProxyOptions proxy_options(const ProxyFidelityOptions& o) {
+  optimize::ProxyOptions p;
   p.n_trials = o.proxy_trials;
   return p;
 }
@@ -134,15 +134,15 @@ std::vector<StudyDesign> proxy_fidelity_designs(const ProxyFidelityOptions& o, J
     }
     for (int g = 1; g <= o.path_generations; ++g) {
       const auto us = es.ask();
-      std::vector<DesignParams> feasible;
+      std::vector<Model> feasible;
       std::vector<std::size_t> where;
       std::vector<double> f(us.size(), 20.0);  // the search's penalty (= the time limit)
       for (std::size_t i = 0; i < us.size(); ++i) {
         DesignParams u{};
         for (int d = 0; d < kNumDesignParams; ++d) u[d] = us[i][d];
         const DesignParams theta = optimize::denormalize_design(u);
-        if (optimize::admissible_design(base, theta, kClearance)) {
-          feasible.push_back(theta);
+        if (auto m = optimize::admissible_model(base, theta, kClearance)) {
+          feasible.push_back(std::move(*m));
           where.push_back(i);
         }
       }
@@ -155,8 +155,8 @@ std::vector<StudyDesign> proxy_fidelity_designs(const ProxyFidelityOptions& o, J
         DesignParams u{};
         for (int d = 0; d < kNumDesignParams; ++d) u[d] = es.state().mean[d];
         const DesignParams theta = optimize::denormalize_design(u);
-        if (auto d = optimize::admissible_design(base, theta, kClearance)) {
-          out.push_back({"path_g" + two(g), "path", *d});
+        if (auto m = optimize::admissible_model(base, theta, kClearance)) {
+          out.push_back({"path_g" + two(g), "path", m->design()});
         }
       }
     }
@@ -168,8 +168,8 @@ std::vector<StudyDesign> proxy_fidelity_designs(const ProxyFidelityOptions& o, J
     if (batch > 1000) throw std::runtime_error("Latin hypercube: too few admissible designs");
     for (const DesignParams& u : latin_hypercube(o.designs, derive_seed(lhs_seed, batch))) {
       if (kept == o.designs) break;
-      if (auto d = optimize::admissible_design(base, optimize::denormalize_design(u), kClearance)) {
-        out.push_back({"lhs_" + two(kept), "lhs", *d});
+      if (auto m = optimize::admissible_model(base, optimize::denormalize_design(u), kClearance)) {
+        out.push_back({"lhs_" + two(kept), "lhs", m->design()});
         ++kept;
       }
     }
@@ -250,7 +250,7 @@ nlohmann::json run_proxy_fidelity(const ProxyFidelityOptions& o, const std::file
   const std::vector<StudyDesign> designs = proxy_fidelity_designs(o, pool);
   log << "proxy-fidelity: " << designs.size() << " designs (" << pool.size() << " rank"
       << (pool.size() > 1 ? "s" : "") << "), PPO " << o.ppo_steps << " steps each\n";
-  const ProxyOptions proxy = proxy_options(o);
+  const optimize::ProxyOptions proxy = proxy_options(o);
   const std::uint64_t proxy_seed = derive_seed(o.seed, kProxyStream);
   const std::uint64_t trial_seed = derive_seed(o.seed, kTrialStream);
   const learning::DesignTrainingOptions training = training_options(o);

@@ -70,7 +70,7 @@ DesignTrainingOptions DesignTrainingOptions::FromJson(const nlohmann::json& j) {
 }
 
 double mean_time_to_target(const std::vector<TrialResult>& results, double time_limit) {
-  // Summed in trial order, as vmc_proxy_scores does.
+  // Summed in trial order, as optimize::vmc_proxy_scores does.
   double sum = 0.0;
   for (const TrialResult& r : results) sum += r.success ? r.time : time_limit;
   return results.empty() ? time_limit : sum / static_cast<double>(results.size());

@@ -58,11 +58,11 @@ std::vector<double> score_batch(const DesignSearchOptions& o, const BatchObjecti
                                 const std::vector<DesignParams>& thetas, std::uint64_t seed,
                                 int* penalized) {
   std::vector<double> scores(thetas.size(), o.penalty);
-  std::vector<DesignParams> feasible;
+  std::vector<Model> feasible;
   std::vector<std::size_t> index;
   for (std::size_t k = 0; k < thetas.size(); ++k) {
-    if (admissible_design(o.base, thetas[k], o.clearance)) {
-      feasible.push_back(thetas[k]);
+    if (auto m = admissible_model(o.base, thetas[k], o.clearance)) {
+      feasible.push_back(std::move(*m));
       index.push_back(k);
     }
   }
@@ -384,16 +384,12 @@ bool DesignSearchOptions::IsValid(std::string* why) const {
   return true;
 }
 
-std::optional<Design> admissible_design(const Design& base, const DesignParams& theta,
-                                        double clearance) {
+std::optional<Model> admissible_model(const Design& base, const DesignParams& theta,
+                                      double clearance) {
   const Design d = with_design_params(base, theta);
   if (!(block_reach(d) <= d.R - clearance)) return std::nullopt;  // also catches NaN
-  try {
-    validate(d);
-  } catch (const InputError&) {
-    return std::nullopt;
-  }
-  return d;
+  if (!design_error(d).empty()) return std::nullopt;
+  return Model(d);
 }
 
 std::string history_csv(const std::vector<GenerationRecord>& history) {

@@ -23,13 +23,16 @@
 
 #include "common/paper.hpp"
 #include "dynamics/design.hpp"
+#include "dynamics/model.hpp"
 
 namespace fizzy::optimize {
 
-// Scores (lower is better) of physically valid candidates, all on the trial set of
-// generation_seed (common random numbers). Must return one finite score per candidate.
+// Scores (lower is better) of the admissible candidates, all on the trial set of
+// generation_seed (common random numbers). The candidates arrive as models, built and
+// checked once by admissible_model; design_params(m.design()) is the candidate θ. Must
+// return one finite score per candidate.
 using BatchObjective = std::function<std::vector<double>(
-    const std::vector<DesignParams>& candidates, std::uint64_t generation_seed)>;
+    const std::vector<Model>& candidates, std::uint64_t generation_seed)>;
 
 // u = (θ − lower) / (upper − lower), Table III bounds (dynamics/design.hpp).
 DesignParams normalize_design(const DesignParams& theta);
@@ -87,9 +90,10 @@ struct DesignSearchResult {
   double wall_s = 0.0;
 };
 
-// Penalty rule of SPEC §6: the design built from `base` and θ, or std::nullopt when it scores
-// `penalty` without simulating (block closer than `clearance` to the shell, or non-physical).
-std::optional<Design> admissible_design(const Design& base, const DesignParams& theta, double clearance);
+// Penalty rule of SPEC §6: the model of the design built from `base` and θ, or std::nullopt
+// when it scores `penalty` without simulating (block closer than `clearance` to the shell,
+// or non-physical: design_error, no exception).
+std::optional<Model> admissible_model(const Design& base, const DesignParams& theta, double clearance);
 
 // Runs (or, with resume, continues from out_dir/checkpoint.json) the search, writing the
 // files listed above into out_dir (which must exist). On resume, the checkpoint's settings

@@ -1,14 +1,73 @@
 #include "optimize/vmc_objective.hpp"
 
+#include <memory>
+
+#include "common/error.hpp"
+#include "common/parallel.hpp"
+#include "controllers/goal_task.hpp"
+#include "dynamics/integrator.hpp"
+
 namespace fizzy::optimize {
 
-BatchObjective vmc_proxy_objective(const Design& base, const ProxyOptions& options, int threads) {
-  return [base, options, threads](const std::vector<DesignParams>& candidates,
-                                  std::uint64_t generation_seed) {
-    std::vector<Design> designs;
-    designs.reserve(candidates.size());
-    for (const auto& theta : candidates) designs.push_back(with_design_params(base, theta));
-    return vmc_proxy_scores(designs, generation_seed, options, threads);
+bool ProxyOptions::IsValid(std::string* why) const {
+  if (n_trials <= 0) {
+    if (why) *why = "n_trials must be > 0";
+    return false;
+  }
+  return vmc.IsValid(why) && task.IsValid(why) && integrator.IsValid(why);
+}
+
+// score(d) = (1/n) Σ_i t_i(d), t_i the time to target of trial i (the time limit on
+// failure), summed in trial order so that the score does not depend on the thread count.
+std::vector<double> vmc_proxy_scores(const std::vector<Model>& models, std::uint64_t trial_seed,
+                                     const ProxyOptions& options, int threads) {
+  std::string why;
+  if (!options.IsValid(&why)) throw InputError("proxy options: " + why);
+  const long nd = static_cast<long>(models.size());
+  const long nt = options.n_trials;
+  const std::vector<TrialSpec> trials = random_trials(trial_seed, options.n_trials);
+  std::vector<double> times(static_cast<std::size_t>(nd * nt), options.task.time_limit);
+  VmcController vmc(options.vmc);  // stateless: shared read-only by all workers
+  parallel_for(nd * nt, threads, [&](long j, int) {
+    const long d = j / nt, i = j % nt;
+    const Model& model = models[static_cast<std::size_t>(d)];
+    GoalTask task(model, options.task, std::make_unique<Integrator>(model, options.integrator));
+    const TaskStart start = sample_task_start(model, options.task, trials[i].seed);
+    task.reset(start.x0, start.target);
+    StepResult step;
+    do {
+      step = task.step(vmc.command(task));
+    } while (!step.done);
+    times[static_cast<std::size_t>(j)] = step.success ? step.time : options.task.time_limit;
+  });
+  std::vector<double> scores(models.size());
+  for (long d = 0; d < nd; ++d) {
+    double sum = 0.0;
+    for (long i = 0; i < nt; ++i) sum += times[static_cast<std::size_t>(d * nt + i)];
+    scores[d] = sum / static_cast<double>(nt);
+  }
+  return scores;
+}
+
+std::vector<double> vmc_proxy_design_scores(const std::vector<Design>& designs,
+                                            std::uint64_t trial_seed, const ProxyOptions& options,
+                                            int threads) {
+  std::vector<Model> models;
+  std::vector<std::size_t> where;
+  for (std::size_t k = 0; k < designs.size(); ++k) {
+    if (!design_error(designs[k]).empty()) continue;
+    models.emplace_back(designs[k]);
+    where.push_back(k);
+  }
+  std::vector<double> scores(designs.size(), options.task.time_limit);
+  const std::vector<double> physical = vmc_proxy_scores(models, trial_seed, options, threads);
+  for (std::size_t k = 0; k < where.size(); ++k) scores[where[k]] = physical[k];
+  return scores;
+}
+
+BatchObjective vmc_proxy_objective(const ProxyOptions& options, int threads) {
+  return [options, threads](const std::vector<Model>& candidates, std::uint64_t generation_seed) {
+    return vmc_proxy_scores(candidates, generation_seed, options, threads);
   };
 }
 
@@ -19,6 +78,25 @@ nlohmann::json vmc_objective_info(const ProxyOptions& options) {
           {"vmc", {{"K", options.vmc.K}, {"epsilon", options.vmc.epsilon},
                    {"carrot", options.vmc.carrot}, {"stiffen", options.vmc.stiffen}}},
           {"rk4_step_s", options.integrator.rk4_step}};
+}
+
+ProxyOptions proxy_options_from_info(const nlohmann::json& info) {
+  ProxyOptions p;
+  try {
+    p.n_trials = info.at("trials").get<int>();
+    p.task.time_limit = info.at("time_limit_s").get<double>();
+    const auto& v = info.at("vmc");
+    p.vmc.K = v.at("K").get<double>();
+    p.vmc.epsilon = v.at("epsilon").get<double>();
+    p.vmc.carrot = v.at("carrot").get<double>();
+    p.vmc.stiffen = v.at("stiffen").get<bool>();
+    p.integrator.rk4_step = info.at("rk4_step_s").get<double>();
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(std::string("VMC proxy settings: ") + e.what());
+  }
+  std::string why;
+  if (!p.IsValid(&why)) throw InputError("VMC proxy settings: " + why);
+  return p;
 }
 
 }  // namespace fizzy::optimize

@@ -1,19 +1,48 @@
 #pragma once
 // The real design-search objective (paper eq. (5), SPEC §6): the mean VMC time to target over
-// n_trials random trials, scored by controllers/evaluation.hpp's vmc_proxy_scores, in
-// parallel over (design, trial) and deterministic for any thread count.
+// n_trials random trials, in parallel over (design, trial) and deterministic for any thread
+// count. The trials run on controllers/evaluation.hpp's task and integrator choice.
+#include <cstdint>
+#include <string>
+#include <vector>
+
 #include <nlohmann/json.hpp>
 
 #include "controllers/evaluation.hpp"
+#include "controllers/vmc.hpp"
+#include "dynamics/model.hpp"
 #include "optimize/design_search.hpp"
 
 namespace fizzy::optimize {
 
-// Candidates θ are completed with `base` (R, motor, ...) and scored on the trial set drawn
-// from the generation seed. `threads` 0: all cores.
-BatchObjective vmc_proxy_objective(const Design& base, const ProxyOptions& options, int threads);
+// Design-search proxy (paper eq. 5, SPEC §6): mean VMC time to target over the trials.
+struct ProxyOptions {
+  int n_trials = 20;
+  VmcOptions vmc;
+  TaskOptions task;
+  IntegratorOptions integrator = proxy_integrator();
+  bool IsValid(std::string* why = nullptr) const;
+};
 
-// What a checkpoint records about this objective (a resume must match it).
+// Scores every model on the same trial set (common random numbers) drawn from trial_seed.
+// The models are the candidates as the design search built and checked them once
+// (admissible_model); nothing is rebuilt here. Parallel over (model, trial).
+std::vector<double> vmc_proxy_scores(const std::vector<Model>& models, std::uint64_t trial_seed,
+                                     const ProxyOptions& options, int threads);
+
+// The same for designs that may be non-physical (a Python list, a hand-written set): those
+// score the time limit without simulating (design_error, no exception), the others as above.
+std::vector<double> vmc_proxy_design_scores(const std::vector<Design>& designs,
+                                            std::uint64_t trial_seed, const ProxyOptions& options,
+                                            int threads);
+
+// The candidates' models scored on the trial set drawn from the generation seed.
+// `threads` 0: all cores.
+BatchObjective vmc_proxy_objective(const ProxyOptions& options, int threads);
+
+// What a checkpoint records about this objective (a resume must match it), and the options
+// read back from that record (InputError "VMC proxy settings: ..." when malformed).
 nlohmann::json vmc_objective_info(const ProxyOptions& options);
+ProxyOptions proxy_options_from_info(const nlohmann::json& info);
 
 }  // namespace fizzy::optimize

@@ -11,7 +11,7 @@ find_package(pybind11 2.6 CONFIG REQUIRED)
 # NO_EXTRAS: no LTO (the libraries are not LTO objects; it only slows the link down).
 pybind11_add_module(_fizzy MODULE NO_EXTRAS src/module.cpp)
 target_include_directories(_fizzy PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(_fizzy PRIVATE fizzy_controllers fizzy_learning fizzy_validation fizzy_warnings)
+target_link_libraries(_fizzy PRIVATE fizzy_controllers fizzy_learning fizzy_optimize fizzy_validation fizzy_warnings)
 set_target_properties(_fizzy PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/fizzy)
 
 # The pure-Python part, copied beside the core (re-copied when a file changes).

@@ -43,7 +43,7 @@ fizzy_test(learning_tests
 
 fizzy_test(optimize_tests
   SOURCES optimize/cmaes_test.cpp optimize/benchmarks_test.cpp optimize/nlopt_adapter_test.cpp
-          optimize/design_search_test.cpp optimize/cli_test.cpp
+          optimize/design_search_test.cpp optimize/vmc_objective_test.cpp optimize/cli_test.cpp
   LIBS fizzy_optimize)
 # The CLI cases run the real binary.
 target_compile_definitions(optimize_tests PRIVATE FIZZY_EXE="$<TARGET_FILE:fizzy>")

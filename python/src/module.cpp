@@ -2,7 +2,7 @@
 // re-implemented here: designs are read by design_from_json, cases by
 // simulation_case_from_json, episodes are GoalTask's, the vector env is learning::VecEnv
 // over learning::FizzyEnv, evaluation is run_trials + summarize, the proxy is
-// vmc_proxy_scores. The Python layer (python/fizzy/__init__.py) adds the Gymnasium classes.
+// optimize::vmc_proxy_design_scores. The Python layer (python/fizzy/__init__.py) adds the Gymnasium classes.
 // Long C++ work runs with the GIL released; C++ exceptions become Python ones
 // (InputError -> ValueError) and never reach the interpreter as a crash.
 #include <pybind11/numpy.h>
@@ -33,6 +33,7 @@
 #include "learning/policy_controller.hpp"
 #include "learning/thread_pool.hpp"
 #include "learning/vec_env.hpp"
+#include "optimize/vmc_objective.hpp"
 #include "python/src/convert.hpp"
 #include "validation/backend.hpp"
 #include "validation/mujoco_ball.hpp"
@@ -536,13 +537,13 @@ py::dict evaluate(const py::object& controller, const Design& design, int n_tria
 py::array_t<double> vmc_proxy(const std::vector<Design>& designs, int n_trials, std::uint64_t seed,
                               int threads, const py::dict& vmc_kw) {
   if (threads < 0) throw py::value_error("threads must be >= 0 (0: all cores)");
-  ProxyOptions o;
+  optimize::ProxyOptions o;
   o.n_trials = n_trials;
   o.vmc = vmc_options_from(to_json(vmc_kw, "vmc"));
   std::vector<double> scores;
   {
     py::gil_scoped_release release;
-    scores = vmc_proxy_scores(designs, seed, o, threads);
+    scores = optimize::vmc_proxy_design_scores(designs, seed, o, threads);
   }
   py::array_t<double> out(static_cast<py::ssize_t>(scores.size()));
   for (std::size_t i = 0; i < scores.size(); ++i) out.mutable_at(static_cast<py::ssize_t>(i)) = scores[i];

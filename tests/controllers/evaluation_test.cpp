@@ -1,4 +1,5 @@
-// Evaluation harness: determinism across thread counts, metrics, proxy scores.
+// Evaluation harness: determinism across thread counts, metrics (the proxy scores built on
+// it: tests/optimize/vmc_objective_test.cpp).
 #include <catch2/catch.hpp>
 
 #include "common/random.hpp"
@@ -46,23 +47,6 @@ TEST_CASE("fixed-goal trials share goals per group", "[eval]") {
   CHECK(*t[0].target == *t[2].target);
   CHECK(*t[0].target != *t[3].target);
   CHECK(t[11].group == 3);
-}
-
-TEST_CASE("proxy scores: deterministic, common trial set, non-physical designs score 20", "[eval]") {
-  ProxyOptions po;
-  po.n_trials = 6;
-  Design bad = preset_design("original");
-  bad.b = 0.09;  // block leaves the shell
-  const std::vector<Design> designs = {preset_design("original"), preset_design("optimized"), bad};
-  const auto s1 = vmc_proxy_scores(designs, 77, po, 1);
-  const auto s2 = vmc_proxy_scores(designs, 77, po, 2);
-  CHECK(s1 == s2);
-  CHECK(s1[2] == po.task.time_limit);
-  // Same trial set as the harness with the same seed gives the same mean time.
-  EvaluationOptions eo;
-  const auto res = run_trials(Model(designs[1]), [] { return std::make_unique<VmcController>(); },
-                              analytic_simulator(po.integrator), random_trials(77, 6), eo);
-  CHECK(summarize(res).mean_time == Approx(s1[1]).epsilon(1e-12));
 }
 
 TEST_CASE("the rollout integrator stays accurate for a light, stiff motor block", "[eval]") {

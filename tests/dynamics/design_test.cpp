@@ -38,6 +38,18 @@ TEST_CASE("non-physical designs are rejected with the rule named", "[design]") {
   CHECK_THROWS_AS(Model(d), InputError);
 }
 
+TEST_CASE("design_error names the first rule validate() throws for, without throwing", "[design]") {
+  CHECK(design_error(preset_design("optimized")).empty());
+  Design d = preset_design("original");
+  d.r = std::nan("");  // breaks "r must be finite" first, then the reach rule
+  CHECK(design_error(d) == "r must be finite");
+  CHECK_THROWS_WITH(validate(d), "non-physical design: r must be finite");
+  d = preset_design("original");
+  d.m_b = 0.0;
+  d.g = -1.0;
+  CHECK(design_error(d) == "m_b must be > 0");
+}
+
 TEST_CASE("design JSON is strict and round-trips", "[design]") {
   const Design o = preset_design("optimized");
   const Design back = design_from_json(design_to_json(o));

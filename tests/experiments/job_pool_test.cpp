@@ -48,13 +48,13 @@ TEST_CASE("A one-process pool runs jobs in order and reports a failed job", "[ex
 }
 
 TEST_CASE("The pooled VMC objective equals the proxy objective", "[experiments][objective]") {
-  ProxyOptions proxy;
+  optimize::ProxyOptions proxy;
   proxy.n_trials = 3;
   const Design base = preset_design("original");
-  std::vector<DesignParams> thetas = {design_params(base), design_params(preset_design("optimized"))};
+  const std::vector<Model> models = {Model(base), Model(preset_design("optimized"))};
   JobPool pool(run_job);
-  const auto a = pooled_vmc_objective(base, proxy, 1, pool)(thetas, 9);
-  const auto b = optimize::vmc_proxy_objective(base, proxy, 2)(thetas, 9);
+  const auto a = pooled_vmc_objective(base, proxy, 1, pool)(models, 9);
+  const auto b = optimize::vmc_proxy_objective(proxy, 2)(models, 9);
   CHECK(a == b);
 }
 
@@ -71,12 +71,13 @@ TEST_CASE("The PPO objective caches each design and never trusts a bad record", 
   });
   const Design base = preset_design("original");
   const std::vector<DesignParams> thetas = {design_params(base), design_params(preset_design("optimized"))};
-  const auto objective = ppo_objective(base, o, pool);
-  const auto first = objective(thetas, 1);
+  const std::vector<Model> models = {Model(base), Model(preset_design("optimized"))};
+  const auto objective = ppo_objective(o, pool);
+  const auto first = objective(models, 1);
   CHECK(trained == 2);
   // Another generation seed: the score is a function of (run seed, design) only, so the
   // cache answers and nothing trains.
-  CHECK(objective(thetas, 2) == first);
+  CHECK(objective(models, 2) == first);
   CHECK(trained == 2);
   // The score is the one train_and_score gives directly.
   const auto direct = learning::train_and_score(with_design_params(base, thetas[1]), o.training,
@@ -91,12 +92,12 @@ TEST_CASE("The PPO objective caches each design and never trusts a bad record", 
     break;
   }
   CHECK(files == 1);
-  CHECK(objective(thetas, 3) == first);
+  CHECK(objective(models, 3) == first);
   CHECK(trained == 3);
   // Other settings: another record, not the cached one.
   PpoObjectiveOptions o2 = o;
   o2.training.steps = 256;
-  ppo_objective(base, o2, pool)({thetas[0]}, 1);
+  ppo_objective(o2, pool)({models[0]}, 1);
   CHECK(trained == 4);
   std::filesystem::remove_all(dir);
 }

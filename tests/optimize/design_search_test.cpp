@@ -34,12 +34,13 @@ struct Analytic {
   std::vector<std::uint64_t> seeds;  // seed of each call
   std::vector<DesignParams> seen;    // every design passed in
   BatchObjective fn() {
-    return [this](const std::vector<DesignParams>& c, std::uint64_t seed) {
+    return [this](const std::vector<Model>& c, std::uint64_t seed) {
       seeds.push_back(seed);
       const DesignParams ustar = normalize_design(target_params());
       const double offset = Rng(seed).uniform();
       std::vector<double> f;
-      for (const auto& theta : c) {
+      for (const Model& m : c) {
+        const DesignParams theta = design_params(m.design());
         seen.push_back(theta);
         const DesignParams u = normalize_design(theta);
         double s = 0.0;
@@ -98,13 +99,13 @@ TEST_CASE("the Table III box maps onto [0, 1]^6 and back", "[design_search]") {
 
 TEST_CASE("clearance penalty and non-physical designs are scored without simulating", "[design_search]") {
   const Design base;
-  CHECK(admissible_design(base, design_params(base), 0.013));
+  CHECK(admissible_model(base, design_params(base), 0.013));
   // Reach sqrt(a² + (b + r)²) = sqrt(0.01² + 0.085²) = 0.0856 < 0.087: admissible ...
-  CHECK(admissible_design(base, {0.1, 0.05, 0.1, 0.01, 0.045, 0.04}, 0.013));
+  CHECK(admissible_model(base, {0.1, 0.05, 0.1, 0.01, 0.045, 0.04}, 0.013));
   // ... but not with 2 mm more clearance, nor a reach of 0.09.
-  CHECK_FALSE(admissible_design(base, {0.1, 0.05, 0.1, 0.01, 0.045, 0.04}, 0.015));
-  CHECK_FALSE(admissible_design(base, {0.1, 0.05, 0.1, 0.0, 0.045, 0.045}, 0.013));
-  CHECK_FALSE(admissible_design(base, {-0.1, 0.05, 0.1, 0.01, 0.03, 0.02}, 0.013));  // negative mass
+  CHECK_FALSE(admissible_model(base, {0.1, 0.05, 0.1, 0.01, 0.045, 0.04}, 0.015));
+  CHECK_FALSE(admissible_model(base, {0.1, 0.05, 0.1, 0.0, 0.045, 0.045}, 0.013));
+  CHECK_FALSE(admissible_model(base, {-0.1, 0.05, 0.1, 0.01, 0.03, 0.02}, 0.013));  // negative mass
 
   // A search from a corner where most samples violate the clearance: the objective sees none.
   DesignSearchOptions o = small_options("cmaes");
@@ -113,7 +114,7 @@ TEST_CASE("clearance penalty and non-physical designs are scored without simulat
   o.generations = 3;
   Analytic a;
   const DesignSearchResult r = run_design_search(o, a.fn(), fresh_dir("penalty"), false);
-  for (const auto& theta : a.seen) CHECK(admissible_design(o.base, theta, o.clearance));
+  for (const auto& theta : a.seen) CHECK(admissible_model(o.base, theta, o.clearance));
   int penalized = 0;
   for (const auto& h : r.history) penalized += h.penalized;
   CHECK(penalized > 0);

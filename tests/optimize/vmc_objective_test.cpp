@@ -1,0 +1,70 @@
+// The design-search objective (optimize/vmc_objective.hpp): deterministic for any thread
+// count, the harness's mean time on the same trial set, non-physical designs scored the time
+// limit without simulating, and the checkpoint record read back to the same options.
+#include "optimize/vmc_objective.hpp"
+
+#include <catch2/catch.hpp>
+
+#include "common/error.hpp"
+#include "common/random.hpp"
+
+namespace fizzy::optimize {
+namespace {
+
+// Mean of n = 6 trial times, each a whole number of 10 ms ticks below 20 s.
+constexpr double kSameMeanRel = 1e-12;
+
+TEST_CASE("proxy scores: deterministic, common trial set, non-physical designs score 20", "[eval]") {
+  ProxyOptions po;
+  po.n_trials = 6;
+  Design bad = preset_design("original");
+  bad.b = 0.09;  // block leaves the shell
+  const std::vector<Design> designs = {preset_design("original"), preset_design("optimized"), bad};
+  const auto s1 = vmc_proxy_design_scores(designs, 77, po, 1);
+  const auto s2 = vmc_proxy_design_scores(designs, 77, po, 2);
+  CHECK(s1 == s2);
+  CHECK(s1[2] == po.task.time_limit);
+  // The models of the physical designs score exactly as the design list does.
+  const auto by_model = vmc_proxy_scores({Model(designs[0]), Model(designs[1])}, 77, po, 2);
+  REQUIRE(by_model.size() == 2);
+  CHECK(by_model[0] == s1[0]);
+  CHECK(by_model[1] == s1[1]);
+  // ... and as the batch objective of the search.
+  CHECK(vmc_proxy_objective(po, 1)({Model(designs[1]), Model(designs[0])}, 77) ==
+        std::vector<double>{s1[1], s1[0]});
+  // Same trial set as the harness with the same seed gives the same mean time.
+  EvaluationOptions eo;
+  const auto res = run_trials(Model(designs[1]), [] { return std::make_unique<VmcController>(); },
+                              analytic_simulator(po.integrator), random_trials(77, 6), eo);
+  CHECK(summarize(res).mean_time == Approx(s1[1]).epsilon(kSameMeanRel));
+}
+
+TEST_CASE("proxy scores: invalid options are refused even with no design to score", "[eval]") {
+  ProxyOptions po;
+  po.n_trials = 0;
+  CHECK_THROWS_WITH(vmc_proxy_scores({}, 1, po, 1), "proxy options: n_trials must be > 0");
+  Design bad = preset_design("original");
+  bad.m_s = -1.0;
+  CHECK_THROWS_AS(vmc_proxy_design_scores({bad}, 1, po, 1), InputError);
+}
+
+TEST_CASE("the objective's checkpoint record reads back to the same options", "[eval]") {
+  ProxyOptions po;
+  po.n_trials = 7;
+  po.task.time_limit = 12.5;
+  po.vmc.K = 3.0;
+  po.vmc.stiffen = !po.vmc.stiffen;
+  po.integrator.rk4_step = 0.005;
+  const nlohmann::json info = vmc_objective_info(po);
+  const ProxyOptions back = proxy_options_from_info(info);
+  CHECK(vmc_objective_info(back) == info);
+  nlohmann::json broken = info;
+  broken.erase("trials");
+  CHECK_THROWS_WITH(proxy_options_from_info(broken), Catch::StartsWith("VMC proxy settings: "));
+  broken = info;
+  broken["trials"] = 0;
+  CHECK_THROWS_WITH(proxy_options_from_info(broken), "VMC proxy settings: n_trials must be > 0");
+}
+
+}  // namespace
+}  // namespace fizzy::optimize
