@@ -134,7 +134,7 @@ void run_search_mode(const OptimizeArgs& a, const CLI::App& cmd, experiments::Jo
   const fs::path dir = resume ? fs::path(a.resume) : fs::path(a.out);
 
   optimize::DesignSearchOptions o;
-  ProxyOptions proxy;
+  optimize::ProxyOptions proxy;
   std::string objective = a.objective;
   learning::DesignTrainingOptions ppo = a.ppo;
   if (resume) {
@@ -240,7 +240,7 @@ void run_search_mode(const OptimizeArgs& a, const CLI::App& cmd, experiments::Jo
   if (!resume) ensure_output_folder(dir, "--out");
   optimize::BatchObjective batch;
   if (objective == "vmc") {
-    batch = pool.size() == 1 ? optimize::vmc_proxy_objective(o.base, proxy, a.threads)
+    batch = pool.size() == 1 ? optimize::vmc_proxy_objective(proxy, a.threads)
                              : experiments::pooled_vmc_objective(o.base, proxy, a.threads, pool);
   } else {
     experiments::PpoObjectiveOptions po;
@@ -251,7 +251,7 @@ void run_search_mode(const OptimizeArgs& a, const CLI::App& cmd, experiments::Jo
     po.progress = [](std::size_t done, std::size_t total) {
       std::cerr << "  ppo designs " << done << "/" << total << "\n";
     };
-    batch = experiments::ppo_objective(o.base, po, pool);
+    batch = experiments::ppo_objective(po, pool);
   }
   const optimize::DesignSearchResult r = optimize::run_design_search(o, batch, dir, resume);
   if (!r.finished) {
