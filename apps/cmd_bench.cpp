@@ -11,6 +11,7 @@
 #include "bench/bench_section.hpp"
 #include "bench/learning_bench.hpp"
 #include "bench/dynamics_bench.hpp"
+#include "bench/hybrid_bench.hpp"
 #include "bench/mujoco_bench.hpp"
 #include "common/error.hpp"
 
@@ -26,6 +27,7 @@ const std::vector<Section>& sections() {
       {"dynamics", bench::dynamics_section},
       {"mujoco", bench::mujoco_section},
       {"learning", bench::learning_section},
+      {"hybrid", bench::hybrid_section},
   };
   return kSections;
 }

@@ -1,5 +1,6 @@
 // fizzy evaluate --controller vmc|FILE --design PRESET|FILE --trials N --seed S
-//                [--backend analytic|mujoco] [--threads T] [--json] [--trajectories FILE]
+//                [--backend analytic|mujoco] [--contact rolling|hybrid] [--threads T] [--json]
+//                [--trajectories FILE]
 //                [--goals K --goal-radius M] [--animation FILE.gif|.mp4 [--animation-trials N]]
 // fizzy evaluate --env pendulum --controller FILE --episodes N [--seed S] [--json]
 #include <chrono>
@@ -88,6 +89,9 @@ void add_evaluate_command(CLI::App& app) {
     SimulatorOptions so;
     so.backend = parse_backend(a->backend);
     so.analytic = a->rollout.options();
+    if (so.backend == Backend::kMujoco && so.analytic.contact != ContactModel::kRolling) {
+      throw InputError("--contact " + a->rollout.contact + " applies to the analytic backend only (MuJoCo has its own contact)");
+    }
     std::string why;
     if (!so.IsValid(&why)) throw InputError("--backend: " + why);
     // The policy is loaded once and shared read-only by every worker's controller.
@@ -147,10 +151,13 @@ void add_evaluate_command(CLI::App& app) {
       j["design"] = design_to_json(design);
       j["seed"] = a->seed;
       j["backend"] = a->backend;
+      if (so.backend == Backend::kAnalytic) j["contact"] = to_string(so.analytic.contact);
       std::cout << j.dump(2) << "\n";
     } else {
       std::cout << a->controller << " on " << a->design << ": " << table_row(s)
-                << "  (contact flags in " << 100.0 * s.contact_flag_rate << "% of trials)\n";
+                << (s.has_modes ? "  (left rolling in " : "  (contact flags in ")
+                << 100.0 * s.contact_flag_rate << "% of trials)\n";
+      if (s.has_modes) std::cout << "  " << mode_row(s) << "\n";
     }
   });
 }

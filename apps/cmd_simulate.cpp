@@ -1,9 +1,10 @@
 // fizzy simulate --case FILE [--backend analytic|mujoco] [--rtol X] [--atol Y]
-//                [--method adams|bdf|rk4] [--output FILE]
+//                [--method adams|bdf|rk4] [--contact rolling|hybrid] [--output FILE]
 #include <iostream>
 #include <string>
 
 #include "apps/commands.hpp"
+#include "apps/common_options.hpp"
 #include "common/error.hpp"
 #include "common/io.hpp"
 #include "dynamics/simulation_case.hpp"
@@ -15,7 +16,7 @@ namespace fizzy::apps {
 void add_simulate_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("simulate", "Simulate one case (JSON) and write a CSV trajectory");
   struct Args {
-    std::string case_file, output, method = "adams", backend = "analytic";
+    std::string case_file, output, method = "adams", backend = "analytic", contact = "rolling";
     IntegratorOptions opts;
   };
   auto args = std::make_shared<Args>();
@@ -33,12 +34,17 @@ void add_simulate_command(CLI::App& app) {
                   "Simulator: analytic (reduced model, the options above) or mujoco (reference, "
                   "docs/validation.md defaults)")
       ->capture_default_str();
+  add_contact_option(*cmd, args->contact);
   cmd->callback([args] {
     IntegratorOptions opts = args->opts;
     opts.method = parse_integration_method(args->method);
+    opts.contact = parse_contact_model(args->contact);
     std::string why;
     if (!opts.IsValid(&why)) throw InputError("--rtol/--atol/--step: " + why);
     const Backend backend = parse_backend(args->backend);
+    if (backend == Backend::kMujoco && opts.contact != ContactModel::kRolling) {
+      throw InputError("--contact " + args->contact + " applies to the analytic backend only (MuJoCo has its own contact)");
+    }
     const SimulationCase c = simulation_case_from_json(read_json_file(args->case_file));
     SimulationResult r;
     if (backend == Backend::kMujoco) {
@@ -53,15 +59,27 @@ void add_simulate_command(CLI::App& app) {
     } else {
       write_file_atomic(args->output, [&](std::ostream& o) { write_simulation_csv(o, r); });
     }
+    if (opts.contact == ContactModel::kHybrid && backend == Backend::kAnalytic) {
+      // The hybrid model does what the rolling one only flags: report the modes instead.
+      const ContactEvents& e = r.contact;
+      std::cerr << "contact: rolling " << e.time_rolling << " s, sliding " << e.time_sliding
+                << " s, flight " << e.time_flight << " s; " << e.transitions << " mode changes, "
+                << e.impacts << " impacts\n";
+      if (e.painleve) {
+        std::cerr << "warning: Painleve configuration at t = " << e.painleve_time
+                  << " s (no consistent sliding contact force; resolved as docs/dynamics.md §12 says)\n";
+      }
+      return;
+    }
     if (r.contact.lift_off) {
       std::cerr << "warning: lift-off: the normal force reached " << r.contact.min_normal
                 << " N (first at t = " << r.contact.lift_off_time
-                << " s); the rolling model is not physical from there on\n";
+                << " s); the rolling model is not physical from there on (try --contact hybrid)\n";
     }
     if (r.contact.friction_exceeded) {
       std::cerr << "warning: friction demand |F_t|/(mu N) reached " << r.contact.max_friction_ratio
                 << " (first above 1 at t = " << r.contact.friction_time
-                << " s); a real ball would slip\n";
+                << " s); a real ball would slip (try --contact hybrid)\n";
     }
   });
 }

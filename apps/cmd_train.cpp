@@ -2,7 +2,7 @@
 //             [--envs 16] [--seed S] [--threads T] --out DIR [--resume DIR]
 //             [--options FILE] [--lr-schedule constant|linear] [--log-every N]
 //             [--checkpoint-every N]
-//             [--eval-every N --eval-episodes K] [--no-plot]
+//             [--eval-every N --eval-episodes K] [--contact rolling|hybrid] [--no-plot]
 #include <iostream>
 #include <memory>
 #include <string>
@@ -54,6 +54,9 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--eval-episodes", a->config.eval_episodes,
                   "Episodes (pendulum) or goal-task trials (fizzy) per evaluation, also run at the end")
       ->capture_default_str();
+  cmd->add_option("--contact", a->config.contact,
+                  "fizzy: analytic contact model, rolling (default) or hybrid (docs/dynamics.md §12); "
+                  "on --resume the checkpoint's, and another is refused");
   cmd->add_flag("--no-plot", a->no_plot, "Do not draw training.png (scripts/plot_training.py)");
   cmd->callback([a] {
     learning::TrainConfig c = a->config;

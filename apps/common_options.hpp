@@ -31,12 +31,23 @@ inline void add_vmc_options(CLI::App& cmd, VmcArgs& a) {
   cmd.add_flag("--no-stiffen", a.no_stiffen, "Drop the 1/(1 - |s| + eps) stiffening");
 }
 
+// --contact rolling|hybrid (dynamics/simulator.hpp ContactModel), checked when used so
+// that a bad value is the one-line input error of parse_contact_model.
+inline void add_contact_option(CLI::App& cmd, std::string& contact) {
+  cmd.add_option("--contact", contact,
+                 "Analytic contact model: rolling (reduced model; lift-off and slip only flagged) "
+                 "or hybrid (rolls, slides and flies; docs/dynamics.md §12)")
+      ->capture_default_str();
+}
+
 struct RolloutArgs {
   IntegratorOptions o = rollout_integrator();
   std::string method = to_string(rollout_integrator().method);
+  std::string contact = to_string(ContactModel::kRolling);
   IntegratorOptions options() const {
     IntegratorOptions v = o;
     v.method = parse_integration_method(method);
+    v.contact = parse_contact_model(contact);
     std::string why;
     if (!v.IsValid(&why)) throw InputError("--method/--step/--rtol: " + why);
     return v;
@@ -48,6 +59,7 @@ inline void add_rollout_options(CLI::App& cmd, RolloutArgs& a) {
   cmd.add_option("--step", a.o.rk4_step, "RK4 step, s")->capture_default_str();
   cmd.add_option("--rtol", a.o.rtol, "CVODE relative tolerance")->capture_default_str();
   cmd.add_option("--atol", a.o.atol, "CVODE absolute tolerance")->capture_default_str();
+  add_contact_option(cmd, a.contact);
 }
 
 // Rules every flag of every subcommand obeys, applied once to the whole command tree after

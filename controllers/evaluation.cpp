@@ -9,13 +9,12 @@
 #include "common/error.hpp"
 #include "common/parallel.hpp"
 #include "common/random.hpp"
+#include "dynamics/hybrid_ball.hpp"
 
 namespace fizzy {
 
 SimulatorFactory analytic_simulator(const IntegratorOptions& options) {
-  return [options](const Model& model) -> std::unique_ptr<BallSimulator> {
-    return std::make_unique<Integrator>(model, options);
-  };
+  return [options](const Model& model) { return make_analytic_simulator(model, options); };
 }
 
 IntegratorOptions rollout_integrator() {
@@ -98,14 +97,23 @@ std::vector<TrialResult> run_trials(const Model& model, const ControllerFactory&
     r.time = step.success ? step.time : options.task.time_limit;
     r.final_distance = step.distance;
     r.final_position = task.state().head<2>();
-    r.lift_off = task.contact_events().lift_off;
-    r.friction_exceeded = task.contact_events().friction_exceeded;
+    record_contact(task.contact_events(), r);
     if (options.progress) {
       std::lock_guard<std::mutex> lock(progress_mutex);
       options.progress(++done, n);
     }
   });
   return results;
+}
+
+void record_contact(const ContactEvents& e, TrialResult& r) {
+  r.lift_off = e.lift_off;
+  r.friction_exceeded = e.friction_exceeded;
+  r.time_rolling = e.time_rolling;
+  r.time_sliding = e.time_sliding;
+  r.time_flight = e.time_flight;
+  r.impacts = e.impacts;
+  r.painleve = e.painleve;
 }
 
 double percentile(std::vector<double> v, double p) {
@@ -122,9 +130,14 @@ EvaluationSummary summarize(const std::vector<TrialResult>& results) {
   s.trials = static_cast<long>(results.size());
   if (results.empty()) return s;
   std::vector<double> times;
-  long succ = 0, flag = 0, lift = 0, fric = 0;
-  double sum_t = 0.0, sum_r = 0.0;
+  long succ = 0, flag = 0, lift = 0, fric = 0, impacts = 0, painleve = 0;
+  double sum_t = 0.0, sum_r = 0.0, t_roll = 0.0, t_slide = 0.0, t_fly = 0.0;
   for (const auto& r : results) {
+    t_roll += r.time_rolling;
+    t_slide += r.time_sliding;
+    t_fly += r.time_flight;
+    impacts += r.impacts;
+    painleve += r.painleve;
     times.push_back(r.time);
     sum_t += r.time;
     sum_r += r.episode_return;
@@ -143,11 +156,20 @@ EvaluationSummary summarize(const std::vector<TrialResult>& results) {
   s.contact_flag_rate = flag / n;
   s.lift_off_rate = lift / n;
   s.friction_rate = fric / n;
+  const double t_modes = t_roll + t_slide + t_fly;
+  if (t_modes > 0.0) {
+    s.has_modes = true;
+    s.rolling_share = t_roll / t_modes;
+    s.sliding_share = t_slide / t_modes;
+    s.flight_share = t_fly / t_modes;
+    s.impacts_per_trial = static_cast<double>(impacts) / n;
+    s.painleve_rate = painleve / n;
+  }
   return s;
 }
 
 nlohmann::json to_json(const EvaluationSummary& s) {
-  return {{"trials", s.trials},
+  nlohmann::json j = {{"trials", s.trials},
           {"success_rate", s.success_rate},
           {"median_time_s", s.median_time},
           {"p05_time_s", s.p05_time},
@@ -157,6 +179,25 @@ nlohmann::json to_json(const EvaluationSummary& s) {
           {"contact_flag_rate", s.contact_flag_rate},
           {"lift_off_rate", s.lift_off_rate},
           {"friction_rate", s.friction_rate}};
+  if (s.has_modes) {
+    j["modes"] = {{"rolling_time_share", s.rolling_share},
+                  {"sliding_time_share", s.sliding_share},
+                  {"flight_time_share", s.flight_share},
+                  {"impacts_per_trial", s.impacts_per_trial},
+                  {"painleve_rate", s.painleve_rate}};
+  }
+  return j;
+}
+
+std::string mode_row(const EvaluationSummary& s) {
+  if (!s.has_modes) return "";
+  char buf[200];
+  std::snprintf(buf, sizeof buf,
+                "modes: rolling %.1f%%, sliding %.1f%%, flight %.1f%% of the time; %.2f impacts "
+                "per trial; Painleve in %.1f%% of trials",
+                100.0 * s.rolling_share, 100.0 * s.sliding_share, 100.0 * s.flight_share,
+                s.impacts_per_trial, 100.0 * s.painleve_rate);
+  return buf;
 }
 
 std::string table_row(const EvaluationSummary& s) {

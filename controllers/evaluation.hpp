@@ -48,7 +48,11 @@ struct TrialResult {
   Vec2 final_position = Vec2::Zero();
   int group = 0;
   bool lift_off = false;           // the analytic contact monitor fired during the trial
-  bool friction_exceeded = false;
+  bool friction_exceeded = false;  // (hybrid contact: the trial entered flight / sliding)
+  // Hybrid contact only (zero otherwise): time in each mode, impacts, Painleve met.
+  double time_rolling = 0.0, time_sliding = 0.0, time_flight = 0.0;
+  long impacts = 0;
+  bool painleve = false;
   std::vector<Vec2> path;          // O at every tick (only when recording)
 };
 
@@ -83,11 +87,23 @@ struct EvaluationSummary {
   double contact_flag_rate = 0.0;  // share of trials with lift-off or excess friction
   double lift_off_rate = 0.0;
   double friction_rate = 0.0;
+  // Hybrid contact (ContactModel::kHybrid): share of all simulated time spent rolling,
+  // sliding and flying, impacts per trial, share of trials meeting a Painleve
+  // configuration. has_modes is false for a backend without modes (then all zero).
+  bool has_modes = false;
+  double rolling_share = 0.0, sliding_share = 0.0, flight_share = 0.0;
+  double impacts_per_trial = 0.0;
+  double painleve_rate = 0.0;
 };
 EvaluationSummary summarize(const std::vector<TrialResult>& results);
 nlohmann::json to_json(const EvaluationSummary& s);
 // "success 46.0%  time 20.00 s [1.30, 20.00]" as in Table I.
 std::string table_row(const EvaluationSummary& s);
+// "modes: rolling 93.1%, sliding 5.2%, flight 1.7% of the time; 0.8 impacts per trial"
+// (empty without modes).
+std::string mode_row(const EvaluationSummary& s);
+// Copies the simulator's contact record into a finished trial's result.
+void record_contact(const ContactEvents& e, TrialResult& r);
 
 // Percentile with linear interpolation between order statistics (numpy's default).
 double percentile(std::vector<double> values, double p);

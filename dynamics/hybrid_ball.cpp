@@ -30,7 +30,7 @@ std::string to_string(ContactMode m) {
 ContactModel parse_contact_model(const std::string& name) {
   if (name == "rolling") return ContactModel::kRolling;
   if (name == "hybrid") return ContactModel::kHybrid;
-  throw InputError("unknown contact model '" + name + "' (allowed: rolling, hybrid)");
+  throw InputError("--contact: unknown contact model '" + name + "' (allowed: rolling, hybrid)");
 }
 
 std::string to_string(ContactModel m) {
@@ -279,7 +279,9 @@ void hybrid_derivative(const Model& m, const HybridVector& x, double u, ContactM
     // The reduced model itself: hybrid rolling is the rolling model, bit for bit.
     StateVector x11 = x.head<11>(), xd11;
     ContactForce cf;
-    state_derivative(m, x11, u, xd11, &cf);
+    // The contact force only where the caller reads it (step ends, events): RK4's inner
+    // stages skip it, as the rolling integrator's do.
+    state_derivative(m, x11, u, xd11, c ? &cf : nullptr);
     xd.head<11>() = xd11;
     xd[kVx] = R * xd11[kWy];  // a_O = w_dot x R e_z
     xd[kVy] = -R * xd11[kWx];
@@ -694,6 +696,14 @@ void HybridIntegrator::set_control(double u, double t_hold) {
   need_restart_ = true;
 }
 
+CentreMotion HybridIntegrator::centre_motion() const {
+  CentreMotion c;
+  c.mode = mode_;
+  c.z = x_[kZ];
+  c.v = Vec3(x_[kVx], x_[kVy], x_[kVz]);
+  return c;
+}
+
 HybridContact HybridIntegrator::contact() const {
   HybridVector xd;
   HybridContact c;
@@ -908,6 +918,20 @@ bool HybridIntegrator::advance_rk4(double t_target, const StopFunction* stop) {
   t_ = t_target;
   sync();
   return false;
+}
+
+std::unique_ptr<BallSimulator> make_analytic_simulator(const Model& model,
+                                                       const IntegratorOptions& options) {
+  if (options.contact == ContactModel::kRolling) return std::make_unique<Integrator>(model, options);
+  HybridOptions ho;
+  ho.integrator = options;
+  return std::make_unique<HybridIntegrator>(model, ho);
+}
+
+long analytic_rhs_evaluations(const BallSimulator& sim) {
+  if (const auto* i = dynamic_cast<const Integrator*>(&sim)) return i->rhs_evaluations();
+  if (const auto* h = dynamic_cast<const HybridIntegrator*>(&sim)) return h->rhs_evaluations();
+  return 0;
 }
 
 }  // namespace fizzy

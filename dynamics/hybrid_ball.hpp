@@ -24,6 +24,7 @@
 // and tangential restitution e (Glocker), xi = v_C+ + e v_C-, v_C+ = v_C- + G P,
 //   P in the Coulomb cone, xi_n >= 0 _|_ P_n, xi_t = 0 (stick) or P_t = -mu P_n xi_t/|xi_t|;
 // it dissipates T- - T+ = -P.xi/(1+e) + (1-e)/(2(1+e)) P^T G P >= 0 for any e in [0, 1].
+#include <memory>
 #include <string>
 
 #include <Eigen/Core>
@@ -35,13 +36,7 @@
 
 namespace fizzy {
 
-enum class ContactMode { kRolling = 0, kSliding = 1, kFlight = 2 };
-std::string to_string(ContactMode m);  // "rolling", "sliding", "flight"
-
-// Which simulator --contact selects: the reduced rolling model (flags only) or this one.
-enum class ContactModel { kRolling, kHybrid };
-ContactModel parse_contact_model(const std::string& name);  // "rolling" | "hybrid"
-std::string to_string(ContactModel m);
+// ContactMode and ContactModel: dynamics/simulator.hpp.
 
 using Vec7 = Eigen::Matrix<double, 7, 1>;
 using Mat7 = Eigen::Matrix<double, 7, 7>;
@@ -153,6 +148,8 @@ class HybridIntegrator final : public BallSimulator {
   const ContactEvents& contact_events() const override { return events_; }
   const Model& model() const override { return model_; }
 
+  CentreMotion centre_motion() const override;
+
   const HybridVector& hybrid_state() const { return x_; }
   ContactMode mode() const { return mode_; }
   // The contact quantities of the current mode at the current state.
@@ -187,5 +184,13 @@ class HybridIntegrator final : public BallSimulator {
   std::unique_ptr<Cvode> cv_;
   friend struct HybridCallbacks;
 };
+
+// The analytic simulator options.contact selects: the rolling Integrator, or the hybrid
+// one (default event thresholds) on the same integrator options. RK4 lanes
+// (dynamics/lanes.hpp) take only the rolling Integrator; a hybrid one runs scalar.
+std::unique_ptr<BallSimulator> make_analytic_simulator(const Model& model,
+                                                       const IntegratorOptions& options);
+// Right-hand-side evaluations of an analytic simulator (0 for another backend).
+long analytic_rhs_evaluations(const BallSimulator& sim);
 
 }  // namespace fizzy

@@ -42,6 +42,9 @@ struct IntegratorOptions {
   long max_steps = 1000000;         // CVODE steps allowed per advance() call
   bool monitor_contact = true;      // track lift-off / friction demand
   double event_time_tol = 1e-9;     // RK4 stop-event location tolerance, s
+  // The contact model of the analytic simulator built from these options
+  // (make_analytic_simulator, dynamics/hybrid_ball.hpp); Integrator itself is rolling.
+  ContactModel contact = ContactModel::kRolling;
 
   // False (with a reason) when a value is out of range.
   bool IsValid(std::string* why = nullptr) const;

@@ -9,6 +9,7 @@
 
 #include "common/error.hpp"
 #include "common/json_fields.hpp"
+#include "dynamics/hybrid_ball.hpp"
 
 namespace fizzy {
 
@@ -92,15 +93,26 @@ SimulationResult run_simulation(BallSimulator& sim, const SimulationCase& c,
   auto hold_next = [&](double t_now) {
     sim.set_control(profile_command(c.torque_profile, t_now), switches[k]);
   };
+  const auto* hybrid = dynamic_cast<const HybridIntegrator*>(&sim);
   auto sample = [&](double t) {
     const StateVector& x = sim.state();
-    const ContactForce cf = contact ? contact(sim) : contact_force(model, x, sim.control());
+    ContactForce cf;
+    if (contact) {
+      cf = contact(sim);
+    } else if (hybrid) {
+      const HybridContact hc = hybrid->contact();
+      cf.normal = hc.normal;
+      cf.friction_ratio = hc.friction_ratio;
+    } else {
+      cf = contact_force(model, x, sim.control());
+    }
     // A non-finite state is a failed run, never a result (RK4 blows up silently).
     if (!x.allFinite()) {
       throw std::runtime_error("the simulation diverged (non-finite state) before t = " + std::to_string(t) +
                                " s; use a smaller --step, --method adams, or smaller initial speeds");
     }
-    res.rows.push_back({t, x, energy(model, x), cf.normal, cf.friction_ratio});
+    const double e = hybrid ? hybrid_energy(model, hybrid->hybrid_state()) : energy(model, x);
+    res.rows.push_back({t, x, e, cf.normal, cf.friction_ratio, sim.centre_motion()});
   };
   constexpr double kTimeEps = 1e-12;
   hold_next(0.0);
@@ -126,14 +138,14 @@ SimulationResult run_simulation(BallSimulator& sim, const SimulationCase& c,
 
 SimulationResult run_simulation(const SimulationCase& c, const IntegratorOptions& opts) {
   const Model model(c.design);
-  Integrator integ(model, opts);
-  SimulationResult res = run_simulation(integ, c);
-  res.rhs_evaluations = integ.rhs_evaluations();
+  const std::unique_ptr<BallSimulator> sim = make_analytic_simulator(model, opts);
+  SimulationResult res = run_simulation(*sim, c);
+  res.rhs_evaluations = analytic_rhs_evaluations(*sim);
   return res;
 }
 
 std::string simulation_csv_header() {
-  return "t,x,y,qw,qx,qy,qz,phi,wx,wy,wz,phidot,energy,normal_force,friction_ratio";
+  return "t,x,y,qw,qx,qy,qz,phi,wx,wy,wz,phidot,energy,normal_force,friction_ratio,mode,z,vx,vy,vz";
 }
 
 void write_simulation_csv(std::ostream& out, const SimulationResult& r) {
@@ -145,6 +157,8 @@ void write_simulation_csv(std::ostream& out, const SimulationResult& r) {
     out << "," << row.energy << "," << row.normal_force << ",";
     if (std::isfinite(row.friction_ratio)) out << row.friction_ratio;
     else out << "inf";
+    out << "," << to_string(row.centre.mode) << "," << row.centre.z;
+    for (int i = 0; i < 3; ++i) out << "," << row.centre.v[i];
     out << "\n";
   }
 }

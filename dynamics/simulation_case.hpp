@@ -31,13 +31,15 @@ SimulationCase simulation_case_from_json(const nlohmann::json& j);
 nlohmann::json state_to_json(const BallState& s);
 BallState state_from_json(const nlohmann::json& j, const std::string& where = "state");
 
-// One output row (SPEC §7 columns).
+// One output row (SPEC §7 columns, then the contact mode and the centre's height and
+// velocity, which the hybrid model and MuJoCo can leave the rolling values).
 struct SampleRow {
   double t;
   StateVector x;
   double energy;
   double normal_force;
   double friction_ratio;
+  CentreMotion centre;
 };
 
 struct SimulationResult {
@@ -49,16 +51,20 @@ struct SimulationResult {
 // Command in force at time t under the profile.
 double profile_command(const std::vector<std::pair<double, double>>& profile, double t);
 
+// On the analytic simulator opts.contact selects (make_analytic_simulator).
 SimulationResult run_simulation(const SimulationCase& c, const IntegratorOptions& opts);
 
 // The case on any backend (starting from c.state, the profile held between its switch
 // times, a row at every multiple of dt_out). The contact columns come from
-// `contact(sim)`; by default the reduced model's contact_force at the sim's state.
+// `contact(sim)`; by default the hybrid simulator's own floor force, or the reduced
+// model's contact_force at the sim's state. Energy is the hybrid energy (height and
+// velocity of O included) for the hybrid simulator, the reduced model's otherwise.
 using ContactColumns = std::function<ContactForce(const BallSimulator&)>;
 SimulationResult run_simulation(BallSimulator& sim, const SimulationCase& c,
                                 const ContactColumns& contact = {});
 
-// CSV header and rows: t,x,y,qw,qx,qy,qz,phi,wx,wy,wz,phidot,energy,normal_force,friction_ratio
+// CSV header and rows: t,x,y,qw,qx,qy,qz,phi,wx,wy,wz,phidot,energy,normal_force,friction_ratio,
+// mode,z,vx,vy,vz (mode: rolling, sliding or flight).
 std::string simulation_csv_header();
 void write_simulation_csv(std::ostream& out, const SimulationResult& r);
 

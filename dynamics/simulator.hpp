@@ -5,11 +5,33 @@
 // dynamics/rolling_ball.hpp, whatever the backend stores internally.
 #include <functional>
 #include <limits>
+#include <string>
 
 #include "dynamics/model.hpp"
 #include "dynamics/rolling_ball.hpp"
 
 namespace fizzy {
+
+// The contact modes of the hybrid model (dynamics/hybrid_ball.hpp). A backend without
+// them (the reduced rolling model) is always rolling.
+enum class ContactMode { kRolling = 0, kSliding = 1, kFlight = 2 };
+std::string to_string(ContactMode m);  // "rolling", "sliding", "flight"
+
+// Which analytic model `--contact` selects: the reduced rolling model, which only flags
+// where a real ball would hop or skid, or the hybrid model, which does (docs/dynamics.md
+// §12). The factory is make_analytic_simulator (dynamics/hybrid_ball.hpp).
+enum class ContactModel { kRolling, kHybrid };
+// "rolling" | "hybrid"; anything else is an InputError naming the allowed values.
+ContactModel parse_contact_model(const std::string& name);
+std::string to_string(ContactModel m);
+
+// The motion of the shell centre O that the reduced state leaves out: the contact mode,
+// the height z of O and its velocity v_O (world). Rolling: z = R, v_O = w x R e_z.
+struct CentreMotion {
+  ContactMode mode = ContactMode::kRolling;
+  double z = 0.0;
+  Vec3 v = Vec3::Zero();
+};
 
 // What the contact monitor saw since the last reset().
 struct ContactEvents {
@@ -52,6 +74,15 @@ class BallSimulator {
   virtual double control() const = 0;
   virtual const ContactEvents& contact_events() const = 0;
   virtual const Model& model() const = 0;
+  // Mode, height and velocity of O now; by default those of rolling at state().
+  virtual CentreMotion centre_motion() const {
+    const double R = model().design().R;
+    const StateVector& x = state();
+    CentreMotion c;
+    c.z = R;
+    c.v = Vec3(R * x[kWy], -R * x[kWx], 0.0);
+    return c;
+  }
 };
 
 }  // namespace fizzy

@@ -4,8 +4,16 @@
 
 namespace fizzy::learning {
 
-FizzyEnv::FizzyEnv(const Model& model, const TaskOptions& task)
-    : task_(model, task, analytic_simulator(rollout_integrator())(model)) {}
+namespace {
+IntegratorOptions env_integrator(ContactModel contact) {
+  IntegratorOptions o = rollout_integrator();
+  o.contact = contact;
+  return o;
+}
+}  // namespace
+
+FizzyEnv::FizzyEnv(const Model& model, const TaskOptions& task, ContactModel contact)
+    : task_(model, task, analytic_simulator(env_integrator(contact))(model)) {}
 
 void FizzyEnv::reset(std::uint64_t seed, Eigen::Ref<Eigen::VectorXd> obs) {
   obs = task_.reset(seed);

@@ -14,7 +14,9 @@ namespace fizzy::learning {
 class FizzyEnv final : public Env {
  public:
   // `model` must outlive the env.
-  explicit FizzyEnv(const Model& model, const TaskOptions& task = {});
+  // `contact` picks the analytic contact model (dynamics/simulator.hpp).
+  explicit FizzyEnv(const Model& model, const TaskOptions& task = {},
+                    ContactModel contact = ContactModel::kRolling);
   int obs_dim() const override { return kObsDim; }
   int act_dim() const override { return 1; }
   Eigen::VectorXd action_low() const override { return Eigen::VectorXd::Constant(1, -1.0); }

@@ -114,8 +114,10 @@ EvalResult evaluate_policy(const Policy& policy, const TrainConfig& c, const Mod
   }
   EvaluationOptions eo;
   eo.threads = c.threads;
+  IntegratorOptions io = rollout_integrator();
+  io.contact = parse_contact_model(c.contact.empty() ? "rolling" : c.contact);
   const auto results = run_trials(*model, policy_controller_factory(policy),
-                                  analytic_simulator(rollout_integrator()),
+                                  analytic_simulator(io),
                                   random_trials(seed, c.eval_episodes), eo);
   const EvaluationSummary s = summarize(results);
   r.mean_return = s.mean_return;
@@ -150,6 +152,13 @@ bool TrainConfig::IsValid(std::string* why) const {
   if (eval_every > 0 && eval_episodes == 0) return fail("--eval-every needs --eval-episodes");
   if (checkpoint_every < 0) return fail("--checkpoint-every must be >= 0");
   if (!options.is_object()) return fail("--options must hold a JSON object");
+  if (!contact.empty() && contact != "rolling" && contact != "hybrid") {
+    return fail("--contact: unknown contact model '" + contact + "' (allowed: rolling, hybrid)");
+  }
+  // (On --resume the env is the checkpoint's, checked once it is read.)
+  if (contact == "hybrid" && env != "fizzy" && resume.empty()) {
+    return fail("--contact applies to --env fizzy only");
+  }
   return true;
 }
 
@@ -187,11 +196,13 @@ nlohmann::json TrainSummary::ToJson() const {
           {"eval_median_time_s", num(eval_median_time)}};
 }
 
-EnvFactory make_env_factory(const std::string& env, const Model* model) {
+EnvFactory make_env_factory(const std::string& env, const Model* model, ContactModel contact) {
   if (env == "pendulum") return [] { return std::make_unique<PendulumEnv>(); };
   if (env == "fizzy") {
     if (!model) throw std::invalid_argument("make_env_factory: fizzy needs a model");
-    return [model]() -> std::unique_ptr<Env> { return std::make_unique<FizzyEnv>(*model); };
+    return [model, contact]() -> std::unique_ptr<Env> {
+      return std::make_unique<FizzyEnv>(*model, TaskOptions{}, contact);
+    };
   }
   throw InputError("--env '" + env + "' is unknown (allowed: pendulum, fizzy)");
 }
@@ -223,6 +234,17 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
       config.seed = c.at("seed").get<std::uint64_t>();
       config.envs = c.at("envs").get<int>();
       config.options = c.at("options");
+      // The contact model is part of the dynamics the policy was trained on: continuing
+      // under another would mix two tasks in one run. (Checkpoints from before the flag
+      // were all rolling.)
+      const std::string ck_contact = c.contains("contact") ? c.at("contact").get<std::string>() : "rolling";
+      const std::string asked = config_in.contact.empty() ? ck_contact : config_in.contact;
+      if (asked != ck_contact) {
+        throw InputError("--contact " + asked + ": the run in '" + config.resume.string() +
+                         "' was trained with --contact " + ck_contact +
+                         "; resume it with that contact model or start a new run");
+      }
+      config.contact = ck_contact;
       wall_before = checkpoint.at("wall_seconds_total").get<double>();
       episodes_before = checkpoint.at("episodes_total").get<long>();
       if (!checkpoint.at("trainer").is_object()) throw InputError("--resume: checkpoint field 'trainer' must be an object");
@@ -280,7 +302,9 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
   std::unique_ptr<const Model> model;
   if (config.env == "fizzy") model = std::make_unique<const Model>(load_design_arg(config.design));
   ensure_output_folder(config.out, "--out");
-  const EnvFactory factory = make_env_factory(config.env, model.get());
+  if (config.contact.empty()) config.contact = "rolling";
+  const EnvFactory factory =
+      make_env_factory(config.env, model.get(), parse_contact_model(config.contact));
   std::vector<std::unique_ptr<Env>> envs;
   for (int i = 0; i < config.envs; ++i) envs.push_back(factory());
   ThreadPool pool(config.threads);
@@ -310,7 +334,8 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
 
   nlohmann::json run_config = {{"algorithm", config.algorithm}, {"env", config.env},
                                {"design", config.design},       {"seed", config.seed},
-                               {"envs", config.envs},           {"options", learner->options()}};
+                               {"envs", config.envs},           {"options", learner->options()},
+                               {"contact", config.contact}};
   write_json_atomic(config.out / "config.json", run_config);
 
   std::ostringstream csv;

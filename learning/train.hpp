@@ -18,6 +18,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "dynamics/simulator.hpp"
 #include "learning/env.hpp"
 
 namespace fizzy {
@@ -30,6 +31,9 @@ struct TrainConfig {
   std::string algorithm = "ppo";   // ppo | sac
   std::string env = "pendulum";    // pendulum | fizzy
   std::string design = "original"; // fizzy: preset name or design JSON file
+  // fizzy: analytic contact model, rolling | hybrid; empty: rolling, or on --resume the
+  // checkpoint's (a different one given with --resume is refused).
+  std::string contact;
   std::int64_t steps = 0;          // total environment steps (all envs together)
   int envs = 0;                    // 0: default (fizzy 16; pendulum PPO 4, SAC 1)
   std::uint64_t seed = 0;
@@ -69,7 +73,8 @@ struct TrainSummary {
 };
 
 // Makes environments of the named kind; fizzy envs share `model`, which must outlive them.
-EnvFactory make_env_factory(const std::string& env, const Model* model);
+EnvFactory make_env_factory(const std::string& env, const Model* model,
+                            ContactModel contact = ContactModel::kRolling);
 
 // Runs the training; progress lines go to `log`. InputError for a bad configuration.
 TrainSummary train(const TrainConfig& config, std::ostream& log);

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "common/error.hpp"
+#include "dynamics/hybrid_ball.hpp"
 #include "validation/mujoco_ball.hpp"
 
 namespace fizzy {
@@ -16,6 +17,11 @@ Backend parse_backend(const std::string& name) {
 std::string to_string(Backend b) { return b == Backend::kAnalytic ? "analytic" : "mujoco"; }
 
 bool SimulatorOptions::IsValid(std::string* why) const {
+  // MuJoCo's soft contact is its own: a hybrid request there is a mistake, not a no-op.
+  if (backend == Backend::kMujoco && analytic.contact != ContactModel::kRolling) {
+    if (why) *why = "--contact " + to_string(analytic.contact) + " applies to the analytic backend only (MuJoCo has its own contact)";
+    return false;
+  }
   return backend == Backend::kAnalytic ? analytic.IsValid(why) : mujoco.IsValid(why);
 }
 
@@ -23,7 +29,7 @@ std::unique_ptr<BallSimulator> make_simulator(const Model& model, const Simulato
   std::string why;
   if (!o.IsValid(&why)) throw InputError(to_string(o.backend) + " simulator options: " + why);
   if (o.backend == Backend::kMujoco) return std::make_unique<MujocoBall>(model, o.mujoco);
-  return std::make_unique<Integrator>(model, o.analytic);
+  return make_analytic_simulator(model, o.analytic);
 }
 
 SimulatorFactory simulator_factory(const SimulatorOptions& options) {

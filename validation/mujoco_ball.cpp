@@ -119,6 +119,16 @@ void MujocoBall::set_control(double u, double t_hold) {
 
 double MujocoBall::height() const { return d_->qpos[2]; }
 
+CentreMotion MujocoBall::centre_motion() const {
+  CentreMotion c;
+  c.mode = normal_ <= 0.0 ? ContactMode::kFlight
+                          : (slip_speed() > options_.skid_speed ? ContactMode::kSliding
+                                                                : ContactMode::kRolling);
+  c.z = height();
+  c.v = centre_velocity();
+  return c;
+}
+
 Vec3 MujocoBall::centre_velocity() const { return Vec3(d_->qvel[0], d_->qvel[1], d_->qvel[2]); }
 
 double MujocoBall::slip_speed() const {

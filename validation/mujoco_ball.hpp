@@ -61,6 +61,9 @@ class MujocoBall final : public BallSimulator {
   // lift_off: no active contact or N <= 0; friction_exceeded: slip speed > skid_speed.
   const ContactEvents& contact_events() const override { return events_; }
   const Model& model() const override { return model_; }
+  // Flight without an active contact (N = 0), sliding while the contact point slips
+  // faster than skid_speed, rolling otherwise; z and v of O are MuJoCo's own.
+  CentreMotion centre_motion() const override;
 
   const MujocoOptions& options() const { return options_; }
   const MujocoContactStats& contact_stats() const { return stats_; }

@@ -35,22 +35,28 @@ __all__ = [
 SIMULATION_COLUMNS = tuple(_fizzy.simulation_csv_header().split(","))
 
 
-def simulate(case, rtol=1e-8, atol=1e-10, method="adams", backend="analytic", step=0.01):
+def simulate(case, rtol=1e-8, atol=1e-10, method="adams", backend="analytic", step=0.01,
+             contact="rolling"):
     """Simulates one case, as `fizzy simulate --case FILE` does.
 
     case: a dict in the SPEC §7 case form ({"design", "state", "torque_profile",
     "duration", "dt_out"}) or the path of such a JSON file. method: "adams" or "bdf"
     (CVODE, with rtol/atol) or "rk4" (fixed step `step`, s). backend: "analytic" or
-    "mujoco" (the reference simulator; its own settings, docs/validation.md).
+    "mujoco" (the reference simulator; its own settings, docs/validation.md). contact:
+    "rolling" (the reduced model) or "hybrid" (rolls, slides and flies, docs/dynamics.md
+    §12), as `--contact`; analytic backend only.
 
-    Returns a dict with one float64 numpy array per CSV column of `fizzy simulate` (same
-    names: t, x, y, qw, qx, qy, qz, phi, wx, wy, wz, phidot, energy, normal_force,
-    friction_ratio; see SIMULATION_COLUMNS) and "contact": a dict of the contact events
+    Returns a dict with one numpy array per CSV column of `fizzy simulate` (same names:
+    t, x, y, qw, qx, qy, qz, phi, wx, wy, wz, phidot, energy, normal_force,
+    friction_ratio, mode, z, vx, vy, vz; see SIMULATION_COLUMNS), float64 except "mode"
+    (strings rolling, sliding, flight), and "contact": a dict of the contact events
     (lift_off, lift_off_time, min_normal, friction_exceeded, friction_time,
-    max_friction_ratio; times are NaN when the event never happened). to_csv(result)
+    max_friction_ratio; times are NaN when the event never happened; with hybrid contact
+    also time_rolling, time_sliding, time_flight in s, impacts, painleve). to_csv(result)
     writes the CLI's CSV byte for byte.
     """
-    return _fizzy.simulate(case, rtol=rtol, atol=atol, method=method, step=step, backend=backend)
+    return _fizzy.simulate(case, rtol=rtol, atol=atol, method=method, step=step, backend=backend,
+                           contact=contact)
 
 
 def _csv_number(v):
@@ -62,18 +68,22 @@ def to_csv(result):
     12 significant digits, a non-finite friction_ratio written as inf)."""
     cols = [_np.asarray(result[name]) for name in SIMULATION_COLUMNS]
     lines = [",".join(SIMULATION_COLUMNS)]
-    last = len(cols) - 1
+
+    def field(name, v):
+        if name == "mode":
+            return str(v)
+        if name == "friction_ratio" and not _np.isfinite(v):
+            return "inf"
+        return _csv_number(v)
+
     for i in range(len(cols[0])):
-        fields = [_csv_number(c[i]) for c in cols[:last]]
-        fr = cols[last][i]
-        fields.append(_csv_number(fr) if _np.isfinite(fr) else "inf")
-        lines.append(",".join(fields))
+        lines.append(",".join(field(n, c[i]) for n, c in zip(SIMULATION_COLUMNS, cols)))
     return "\n".join(lines) + "\n"
 
 
 def evaluate(controller="vmc", design="original", trials=500, seed=0, threads=0, backend="analytic",
              *, goals=0, goal_radius=2.0, method="rk4", step=0.01, task=None, return_trials=False,
-             **vmc_options):
+             contact="rolling", **vmc_options):
     """A Table I row: the controller on `trials` random trials, as `fizzy evaluate --json`.
 
     controller: "vmc" (options K, epsilon, carrot, stiffen as keyword arguments), a policy
@@ -82,8 +92,8 @@ def evaluate(controller="vmc", design="original", trials=500, seed=0, threads=0,
     called once per tick with the trials still running and must be a pure function of the
     observations. design: a Design, preset name or file. goals > 0: fixed goals on a circle
     of goal_radius (Figures 2 and 5), `trials` per goal. method/step: the rollout
-    integrator (rk4, 0.01 s). task: a dict of task options. threads: 0 = all cores; the
-    numbers never depend on it.
+    integrator (rk4, 0.01 s). contact: "rolling" or "hybrid" (`--contact`). task: a dict
+    of task options. threads: 0 = all cores; the numbers never depend on it.
 
     Returns the dict `fizzy evaluate --json` prints (trials, success_rate, median_time_s,
     p05_time_s, p95_time_s, mean_time_s, mean_return, contact_flag_rate, lift_off_rate,
@@ -93,7 +103,7 @@ def evaluate(controller="vmc", design="original", trials=500, seed=0, threads=0,
     d = as_design(design)
     return _fizzy.evaluate(controller, d, int(trials), int(seed), int(threads), backend, int(goals),
                            float(goal_radius), method, float(step), dict(task or {}), vmc_options,
-                           bool(return_trials))
+                           bool(return_trials), contact=contact)
 
 
 def vmc_proxy(designs, trials=20, seed=0, threads=0, *, base="original", **vmc_options):

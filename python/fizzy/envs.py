@@ -95,17 +95,20 @@ class GoalEnv(_EnvBase):
     reset(options={"target": (x, y)}) fixes the target (paper Figures 2 and 5).
 
     backend: "analytic" (the reduced model, RK4) or "mujoco" (the reference simulator).
+    contact: "rolling" or "hybrid" (the analytic contact model, `--contact`).
     """ + _SPACE_DOC
 
     metadata = {"render_modes": []}
 
-    def __init__(self, design="original", backend="analytic", render_mode=None, **task_options):
+    def __init__(self, design="original", backend="analytic", render_mode=None, contact="rolling",
+                 **task_options):
         if render_mode is not None:
             raise ValueError("GoalEnv has no render modes (use the viewer or the figure scripts)")
         self.render_mode = None
         self.design = as_design(design)
         self.backend = backend
-        self._core = _fizzy.GoalEnvCore(self.design, task_options, backend)
+        self.contact = contact
+        self._core = _fizzy.GoalEnvCore(self.design, task_options, backend, contact)
         self.observation_space = Box(-np.inf, np.inf, shape=(OBS_DIM,), dtype=np.float32)
         self.action_space = Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
         self._stream = None

@@ -88,7 +88,7 @@ DesignParams params_from(const py::handle& h) {
 // ---------------------------------------------------------------------------- simulate
 
 py::dict simulate(const py::object& case_arg, double rtol, double atol, const std::string& method,
-                  double step, const std::string& backend_name) {
+                  double step, const std::string& backend_name, const std::string& contact_name) {
   nlohmann::json j;
   if (py::isinstance<py::dict>(case_arg)) {
     j = to_json(case_arg, "case");
@@ -104,9 +104,13 @@ py::dict simulate(const py::object& case_arg, double rtol, double atol, const st
   opts.atol = atol;
   opts.method = parse_integration_method(method);
   opts.rk4_step = step;
+  opts.contact = parse_contact_model(contact_name);
   std::string why;
   if (!opts.IsValid(&why)) throw InputError("rtol/atol/step: " + why);
   const Backend backend = parse_backend(backend_name);
+  if (backend == Backend::kMujoco && opts.contact != ContactModel::kRolling) {
+    throw InputError("contact='" + contact_name + "' applies to the analytic backend only");
+  }
   const SimulationCase c = simulation_case_from_json(j);
   SimulationResult r;
   {
@@ -129,8 +133,11 @@ py::dict simulate(const py::object& case_arg, double rtol, double atol, const st
     pos = comma + 1;
   }
   const auto n = static_cast<py::ssize_t>(r.rows.size());
+  // Every column but "mode" (text: rolling, sliding, flight) is float64.
+  const std::size_t k_mode = 15;
   std::vector<py::array_t<double>> cols;
-  for (std::size_t k = 0; k < names.size(); ++k) cols.emplace_back(n);
+  for (std::size_t k = 0; k < names.size(); ++k) cols.emplace_back(k == k_mode ? 0 : n);
+  py::list modes;
   for (py::ssize_t i = 0; i < n; ++i) {
     const SampleRow& row = r.rows[static_cast<std::size_t>(i)];
     cols[0].mutable_at(i) = row.t;
@@ -138,9 +145,18 @@ py::dict simulate(const py::object& case_arg, double rtol, double atol, const st
     cols[12].mutable_at(i) = row.energy;
     cols[13].mutable_at(i) = row.normal_force;
     cols[14].mutable_at(i) = row.friction_ratio;
+    modes.append(to_string(row.centre.mode));
+    cols[16].mutable_at(i) = row.centre.z;
+    for (int v = 0; v < 3; ++v) cols[static_cast<std::size_t>(17 + v)].mutable_at(i) = row.centre.v[v];
   }
   py::dict out;
-  for (std::size_t k = 0; k < names.size(); ++k) out[py::str(names[k])] = cols[k];
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    if (k == k_mode) {
+      out[py::str(names[k])] = py::module_::import("numpy").attr("array")(modes, "U7");
+    } else {
+      out[py::str(names[k])] = cols[k];
+    }
+  }
   py::dict contact;
   contact["lift_off"] = r.contact.lift_off;
   contact["lift_off_time"] = r.contact.lift_off_time;
@@ -148,6 +164,12 @@ py::dict simulate(const py::object& case_arg, double rtol, double atol, const st
   contact["friction_exceeded"] = r.contact.friction_exceeded;
   contact["friction_time"] = r.contact.friction_time;
   contact["max_friction_ratio"] = r.contact.max_friction_ratio;
+  // Hybrid contact (zero for the rolling model and MuJoCo).
+  contact["time_rolling"] = r.contact.time_rolling;
+  contact["time_sliding"] = r.contact.time_sliding;
+  contact["time_flight"] = r.contact.time_flight;
+  contact["impacts"] = r.contact.impacts;
+  contact["painleve"] = r.contact.painleve;
   out["contact"] = contact;
   return out;
 }
@@ -458,7 +480,7 @@ std::vector<TrialResult> run_trials_callable(const Model& model, const py::funct
 py::dict evaluate(const py::object& controller, const Design& design, int n_trials, std::uint64_t seed,
                   int threads, const std::string& backend_name, int goals, double goal_radius,
                   const std::string& method, double step, const py::dict& task_kw,
-                  const py::dict& vmc_kw, bool return_trials) {
+                  const py::dict& vmc_kw, bool return_trials, const std::string& contact_name) {
   if (n_trials < 1) throw py::value_error("trials must be >= 1");
   if (threads < 0) throw py::value_error("threads must be >= 0 (0: all cores)");
   if (goals < 0) throw py::value_error("goals must be >= 0 (0: random targets)");
@@ -468,8 +490,9 @@ py::dict evaluate(const py::object& controller, const Design& design, int n_tria
   so.backend = parse_backend(backend_name);
   so.analytic.method = parse_integration_method(method);
   so.analytic.rk4_step = step;
+  so.analytic.contact = parse_contact_model(contact_name);
   std::string why;
-  if (!so.IsValid(&why)) throw InputError("backend/method/step: " + why);
+  if (!so.IsValid(&why)) throw InputError("backend/method/step/contact: " + why);
   EvaluationOptions eo;
   eo.threads = threads;
   eo.task = task_options_from(to_json(task_kw, "task"));
@@ -511,6 +534,7 @@ py::dict evaluate(const py::object& controller, const Design& design, int n_tria
   j["design"] = design_to_json(design);
   j["seed"] = seed;
   j["backend"] = backend_name;
+  if (so.backend == Backend::kAnalytic) j["contact"] = contact_name;
   py::dict out = to_python(j);
   if (return_trials) {
     py::list rows;
@@ -690,16 +714,21 @@ new validated ones. They compare with == (all fields exactly), hash, print and p
   }
 
   m.def("simulate", &simulate, py::arg("case"), py::arg("rtol") = 1e-8, py::arg("atol") = 1e-10,
-        py::arg("method") = "adams", py::arg("step") = 0.01, py::arg("backend") = "analytic");
+        py::arg("method") = "adams", py::arg("step") = 0.01, py::arg("backend") = "analytic",
+        py::arg("contact") = "rolling");
   m.def("simulation_csv_header", &simulation_csv_header);
 
   py::class_<GoalEnvCore>(m, "GoalEnvCore")
-      .def(py::init([](const Design& d, const py::dict& task_kw, const std::string& backend) {
+      .def(py::init([](const Design& d, const py::dict& task_kw, const std::string& backend,
+                       const std::string& contact) {
              SimulatorOptions so;
              so.backend = parse_backend(backend);
+             so.analytic.contact = parse_contact_model(contact);
+             std::string why;
+             if (!so.IsValid(&why)) throw InputError(why);
              return std::make_unique<GoalEnvCore>(d, task_options_from(to_json(task_kw, "task")), so);
            }),
-           py::arg("design"), py::arg("task"), py::arg("backend"))
+           py::arg("design"), py::arg("task"), py::arg("backend"), py::arg("contact") = "rolling")
       .def("reset", &GoalEnvCore::reset, py::arg("seed"), py::arg("target") = py::none())
       .def("step", &GoalEnvCore::step, py::arg("u"))
       .def("info", &GoalEnvCore::info)
@@ -728,7 +757,8 @@ new validated ones. They compare with == (all fields exactly), hash, print and p
 
   m.def("evaluate", &evaluate, py::arg("controller"), py::arg("design"), py::arg("trials"), py::arg("seed"),
         py::arg("threads"), py::arg("backend"), py::arg("goals"), py::arg("goal_radius"), py::arg("method"),
-        py::arg("step"), py::arg("task"), py::arg("vmc"), py::arg("return_trials"));
+        py::arg("step"), py::arg("task"), py::arg("vmc"), py::arg("return_trials"),
+        py::arg("contact") = "rolling");
   m.def("vmc_proxy_params", &vmc_proxy_params, py::arg("base"), py::arg("thetas"), py::arg("trials"),
         py::arg("seed"), py::arg("threads"), py::arg("vmc"));
   m.def("vmc_proxy", &vmc_proxy, py::arg("designs"), py::arg("trials"), py::arg("seed"), py::arg("threads"),

@@ -25,6 +25,55 @@ TEST_CASE("evaluate: JSON row, byte-identical for any thread count", "[cli]") {
   CHECK(j["success_rate"].get<double>() <= 1.0);
 }
 
+TEST_CASE("evaluate --contact hybrid: the summary reports the time in each mode", "[cli][hybrid]") {
+  CliScratch s("evalhybrid");
+  const std::string base = "evaluate --controller vmc --design original --trials 6 --seed 5 --threads 1 --json";
+  const auto roll = s.fizzy(base);
+  const auto hyb = s.fizzy(base + " --contact hybrid");
+  INFO(roll.err << hyb.err);
+  REQUIRE(roll.status == 0);
+  REQUIRE(hyb.status == 0);
+  const auto a = nlohmann::json::parse(roll.out), b = nlohmann::json::parse(hyb.out);
+  CHECK(a["contact"] == "rolling");
+  CHECK(b["contact"] == "hybrid");
+  CHECK_FALSE(a.contains("modes"));  // the rolling model has no modes to report
+  const auto& m = b["modes"];
+  const double shares = m["rolling_time_share"].get<double>() + m["sliding_time_share"].get<double>() +
+                        m["flight_time_share"].get<double>();
+  CHECK(std::abs(shares - 1.0) <= 1e-12);
+  CHECK(m["rolling_time_share"].get<double>() > 0.0);
+  CHECK(m["impacts_per_trial"].get<double>() >= 0.0);
+  // The text row names the modes too.
+  const auto text = s.fizzy("evaluate --trials 2 --seed 5 --threads 1 --contact hybrid");
+  REQUIRE(text.status == 0);
+  CHECK(text.out.find("modes: rolling ") != std::string::npos);
+}
+
+TEST_CASE("train --contact: kept in the checkpoint, a resume under another model refused", "[cli][hybrid]") {
+  CliScratch s("trainhybrid");
+  const std::string out = s.path("run").string();
+  s.write("opts.json", R"({"n_steps": 16, "batch_size": 16, "n_epochs": 1})");
+  const std::string opts = " --options '" + s.path("opts.json").string() + "' --no-plot --threads 1";
+  const auto first = s.fizzy("train --algorithm ppo --env fizzy --envs 2 --steps 32 --contact hybrid --out '" +
+                             out + "'" + opts);
+  INFO(first.err);
+  REQUIRE(first.status == 0);
+  CHECK(nlohmann::json::parse(fizzy::test::slurp(fs::path(out) / "config.json"))["contact"] == "hybrid");
+  const std::string ck_before = fizzy::test::slurp(fs::path(out) / "checkpoint.json");
+  const auto other = s.fizzy("train --steps 64 --contact rolling --resume '" + out + "' --out '" + out + "'" + opts);
+  INFO(other.err);
+  CHECK(other.status == 2);
+  CHECK(fizzy::test::count_lines(other.err) == 1);
+  CHECK(other.err.find("--contact rolling") != std::string::npos);
+  CHECK(other.err.find("--contact hybrid") != std::string::npos);
+  CHECK(fizzy::test::slurp(fs::path(out) / "checkpoint.json") == ck_before);  // nothing written
+  // Without --contact the resume keeps the checkpoint's model.
+  const auto same = s.fizzy("train --steps 64 --resume '" + out + "' --out '" + out + "'" + opts);
+  INFO(same.err);
+  REQUIRE(same.status == 0);
+  CHECK(nlohmann::json::parse(fizzy::test::slurp(fs::path(out) / "config.json"))["contact"] == "hybrid");
+}
+
 TEST_CASE("evaluate: trajectories CSV for the figure scripts", "[cli]") {
   CliScratch s("evaltraj");
   const auto r = s.fizzy("evaluate --goals 2 --trials 3 --seed 1 --trajectories '" +
@@ -55,6 +104,10 @@ TEST_CASE("evaluate, reproduce and train: bad input is one line on stderr, exit 
       {"reproduce --skip-validation --validation-trials 20 --out OUT", "conflicts"},
       {"train --algorithm sac --env fizzy --steps 1000 --lr-schedule linear --out OUT", "--lr-schedule"},
       {"train --algorithm ppo --env fizzy --steps 1000 --lr-schedule cosine --out OUT", "--lr-schedule"},
+      {"evaluate --contact sticky", "--contact: unknown contact model 'sticky'"},
+      {"evaluate --backend mujoco --contact hybrid", "analytic backend only"},
+      {"train --env fizzy --steps 1000 --contact sticky --out OUT", "--contact: unknown contact model"},
+      {"train --env pendulum --steps 1000 --contact hybrid --out OUT", "--contact applies to --env fizzy"},
   };
   for (const Bad& b : bad) {
     std::string args = b.args;

@@ -98,11 +98,14 @@ TEST_CASE("CSV has the SPEC header and one line per row", "[simulation_case]") {
   std::istringstream in(out.str());
   std::string header;
   std::getline(in, header);
-  CHECK(header == "t,x,y,qw,qx,qy,qz,phi,wx,wy,wz,phidot,energy,normal_force,friction_ratio");
+  // The SPEC's columns first, then the contact mode and the centre's height and velocity.
+  CHECK(header == "t,x,y,qw,qx,qy,qz,phi,wx,wy,wz,phidot,energy,normal_force,friction_ratio,"
+                  "mode,z,vx,vy,vz");
   int lines = 0;
   for (std::string line; std::getline(in, line);) {
     ++lines;
-    CHECK(std::count(line.begin(), line.end(), ',') == 14);
+    CHECK(std::count(line.begin(), line.end(), ',') == 19);
+    CHECK(line.find(",rolling,0.1,") != std::string::npos);  // the rolling model: z = R
   }
   CHECK(lines == static_cast<int>(r.rows.size()));
   CHECK(lines == 5);  // 0, 0.25, ..., 1.0

@@ -13,6 +13,7 @@ CASE = REPO / "examples" / "driven_roll.json"
     {},                                            # the CLI's defaults (CVODE Adams, 1e-8/1e-10)
     {"method": "rk4", "step": 0.005},
     {"method": "bdf", "rtol": 1e-6, "atol": 1e-9},
+    {"contact": "hybrid"},                         # the hybrid model's mode, z, v columns
 ])
 def test_trajectory_byte_for_byte_with_the_cli_csv(run_cli, tmp_path, args):
     out = tmp_path / "cli.csv"
@@ -31,11 +32,14 @@ def test_columns_and_contact_events():
     n = len(r["t"])
     assert n == 1001  # 10 s at 0.01 s, both ends
     for name in fizzy.SIMULATION_COLUMNS:
-        assert isinstance(r[name], np.ndarray) and r[name].dtype == np.float64 and r[name].shape == (n,)
+        dtype = np.dtype("U7") if name == "mode" else np.float64
+        assert isinstance(r[name], np.ndarray) and r[name].dtype == dtype and r[name].shape == (n,)
     np.testing.assert_allclose(r["qw"] ** 2 + r["qx"] ** 2 + r["qy"] ** 2 + r["qz"] ** 2, 1.0, atol=1e-9)
     c = r["contact"]
     assert set(c) == {"lift_off", "lift_off_time", "min_normal", "friction_exceeded", "friction_time",
-                      "max_friction_ratio"}
+                      "max_friction_ratio", "time_rolling", "time_sliding", "time_flight", "impacts",
+                      "painleve"}
+    assert set(r["mode"]) == {"rolling"}
     assert isinstance(c["lift_off"], bool) and c["min_normal"] > 0
 
 
