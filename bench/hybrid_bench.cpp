@@ -24,22 +24,45 @@ struct Run {
   long left_rolling = 0;         // trials that slid or flew (hybrid)
 };
 
-// One proxy evaluation: 20 trials, one thread, one simulator reused as the proxy does.
-void time_once(const Model& model, const IntegratorOptions& io, const std::vector<TrialSpec>& trials,
-               Run& run) {
-  std::vector<BallSimulator*> sims;
+// Forwards to an analytic simulator and adds its RHS count to `total` when destroyed
+// (the tasks of run_trials own their simulators). Used for the counting run only.
+class Counted final : public BallSimulator {
+ public:
+  Counted(std::unique_ptr<BallSimulator> s, long* total) : s_(std::move(s)), total_(total) {}
+  ~Counted() override { *total_ += analytic_rhs_evaluations(*s_); }
+  void reset(const StateVector& x, double t) override { s_->reset(x, t); }
+  void set_control(double u, double t_hold) override { s_->set_control(u, t_hold); }
+  bool advance(double t, const StopFunction* stop) override { return s_->advance(t, stop); }
+  const StateVector& state() const override { return s_->state(); }
+  double time() const override { return s_->time(); }
+  double control() const override { return s_->control(); }
+  const ContactEvents& contact_events() const override { return s_->contact_events(); }
+  const Model& model() const override { return s_->model(); }
+
+ private:
+  std::unique_ptr<BallSimulator> s_;
+  long* total_;
+};
+
+// One proxy evaluation: 20 trials, one thread (timed); with `count`, the RHS count instead.
+void run_once(const Model& model, const IntegratorOptions& io, const std::vector<TrialSpec>& trials,
+              Run& run, bool count) {
   const SimulatorFactory base = analytic_simulator(io);
-  const SimulatorFactory counted = [&](const Model& m) {
-    auto s = base(m);
-    sims.push_back(s.get());
-    return s;
+  long rhs = 0;
+  const SimulatorFactory counted = [&](const Model& m) -> std::unique_ptr<BallSimulator> {
+    return std::make_unique<Counted>(base(m), &rhs);
   };
   EvaluationOptions eo;
   eo.threads = 1;
   const auto t0 = Clock::now();
-  const auto res = run_trials(model, [] { return std::make_unique<VmcController>(); }, counted,
-                              trials, eo);
-  run.ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+  const auto res = run_trials(model, [] { return std::make_unique<VmcController>(); },
+                              count ? counted : base, trials, eo);
+  const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  if (count) {
+    run.rhs = rhs;
+    return;
+  }
+  run.ms.push_back(ms);
   double sum = 0;
   long left = 0;
   for (const auto& r : res) {
@@ -49,8 +72,6 @@ void time_once(const Model& model, const IntegratorOptions& io, const std::vecto
   run.simulated_seconds = sum;
   run.mean_time = sum / static_cast<double>(res.size());
   run.left_rolling = left;
-  run.rhs = 0;
-  for (const BallSimulator* s : sims) run.rhs += analytic_rhs_evaluations(*s);
 }
 
 double best(std::vector<double> v) { return *std::min_element(v.begin(), v.end()); }
@@ -69,9 +90,11 @@ BenchReport hybrid_section(const BenchConfig& config) {
   Run r, h;
   // Interleaved, so that a load change hits both.
   for (int i = 0; i < std::max(1, config.repeats); ++i) {
-    time_once(model, rolling, trials, r);
-    time_once(model, hybrid, trials, h);
+    run_once(model, rolling, trials, r, false);
+    run_once(model, hybrid, trials, h, false);
   }
+  run_once(model, rolling, trials, r, true);
+  run_once(model, hybrid, trials, h, true);
   const double ratio = best(h.ms) / best(r.ms);
   BenchReport rep;
   rep.json = {{"design", "original"},
