@@ -194,7 +194,8 @@ def rect(driver, element_id):
 def read_csv(path):
     with open(path, newline="") as f:
         rows = list(csv.DictReader(f))
-    return {k: [float(r[k]) for r in rows] for k in rows[0]}
+    # Every column is a number but the contact mode (rolling, sliding, flight).
+    return {k: [r[k] if k == "mode" else float(r[k]) for r in rows] for k in rows[0]}
 
 
 def hermite(p0, m0, p1, m1, h, s):

@@ -69,7 +69,8 @@ TEST_CASE("viewer page: data embedded from a case, command from its profile", "[
     CHECK(t["x"][k].get<double>() == Approx(r.rows[k].x[kX]).epsilon(1e-11));
     CHECK(t["u"][k].get<double>() == profile_command(c.torque_profile, r.rows[k].t));
   }
-  CHECK(t["mode"].is_null());
+  REQUIRE(t["mode"].size() == r.rows.size());  // the simulate CSV's mode column: rolling
+  CHECK(t["mode"][0] == "rolling");
   CHECK(d["layout"] == "overlay");
 }
 

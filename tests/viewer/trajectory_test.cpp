@@ -53,7 +53,10 @@ TEST_CASE("viewer trajectory: a simulate CSV parses with every column", "[viewer
   CHECK(t.energy.size() == t.rows());
   CHECK(t.friction_ratio.size() == t.rows());
   CHECK(t.u.empty());
-  CHECK(t.mode.empty());
+  // The rolling model's CSV has the mode columns too, rolling throughout.
+  REQUIRE(t.mode.size() == t.rows());
+  for (const std::string& m : t.mode) CHECK(m == "rolling");
+  CHECK(mode_spans(t).size() == 1);
 }
 
 TEST_CASE("viewer trajectory: the design check tells the presets apart", "[viewer]") {
