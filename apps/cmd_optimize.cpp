@@ -3,29 +3,22 @@
 //                --seed S --threads T --out DIR [--resume DIR] [--json]
 //                [--objective vmc|ppo --ppo-steps N --ppo-trials N --ppo-envs N]
 // Under `mpirun -n K` a generation's candidates are spread over the ranks; rank 0 runs
-// ask/tell and writes (experiments/job_pool.hpp).
-#include <algorithm>
-#include <cstdio>
+// ask/tell and writes (experiments/job_pool.hpp). The run itself is
+// experiments/design_search_run.hpp; this file parses the flags into its options.
 #include <filesystem>
 #include <iostream>
 #include <memory>
 #include <string>
-#include <thread>
 
 #include <nlohmann/json.hpp>
 
 #include "apps/commands.hpp"
 #include "common/error.hpp"
-#include "common/io.hpp"
-#include "experiments/figures.hpp"
-#include "optimize/benchmarks.hpp"
-#include "optimize/design_search.hpp"
-#include "optimize/nlopt_adapter.hpp"
-#include "optimize/vmc_objective.hpp"
-#include "experiments/design_objectives.hpp"
+#include "experiments/design_search_run.hpp"
 #include "experiments/job_pool.hpp"
 #include "experiments/jobs.hpp"
 #include "learning/design_training.hpp"
+#include "optimize/benchmarks.hpp"
 
 namespace fizzy::apps {
 
@@ -83,38 +76,6 @@ void run_benchmark_mode(const OptimizeArgs& a, const CLI::App& cmd) {
   }
 }
 
-// Paper Table II: original vs found (and the paper's optimized body), masses in g, lengths in cm.
-nlohmann::json table_ii(const DesignParams& found) {
-  const DesignParams orig = design_params(preset_design("original"));
-  const DesignParams paper = design_params(preset_design("optimized"));
-  nlohmann::json t = nlohmann::json::object();
-  for (int i = 0; i < kNumDesignParams; ++i) {
-    const bool mass = i < 3;
-    const double k = mass ? 1000.0 : 100.0;
-    t[kDesignParamNames[i]] = {{"unit", mass ? "g" : "cm"},
-                               {"original", orig[i] * k},
-                               {"paper_optimized", paper[i] * k},
-                               {"found", found[i] * k}};
-  }
-  return t;
-}
-
-void print_table_ii(std::ostream& out, const nlohmann::json& t) {
-  char line[160];
-  std::snprintf(line, sizeof line, "%-10s %10s %16s %10s\n", "parameter", "original",
-                "paper optimized", "found");
-  out << "Table II (design parameters)\n" << line;
-  for (int i = 0; i < kNumDesignParams; ++i) {
-    const auto& r = t.at(kDesignParamNames[i]);
-    const std::string name =
-        std::string(kDesignParamNames[i]) + " (" + r.at("unit").get<std::string>() + ")";
-    std::snprintf(line, sizeof line, "%-10s %10.2f %16.2f %10.2f\n", name.c_str(),
-                  r.at("original").get<double>(), r.at("paper_optimized").get<double>(),
-                  r.at("found").get<double>());
-    out << line;
-  }
-}
-
 void run_search_mode(const OptimizeArgs& a, const CLI::App& cmd, experiments::JobPool& pool) {
   namespace fs = std::filesystem;
   auto given = [&](const char* flag) { return cmd.count(flag) > 0; };
@@ -130,167 +91,42 @@ void run_search_mode(const OptimizeArgs& a, const CLI::App& cmd, experiments::Jo
   if (a.objective != "vmc" && a.objective != "ppo") {
     throw InputError("--objective must be vmc or ppo (got '" + a.objective + "')");
   }
-  const bool resume = !a.resume.empty();
-  const fs::path dir = resume ? fs::path(a.resume) : fs::path(a.out);
-
-  optimize::DesignSearchOptions o;
-  optimize::ProxyOptions proxy;
-  std::string objective = a.objective;
-  learning::DesignTrainingOptions ppo = a.ppo;
-  if (resume) {
-    const nlohmann::json ckpt = optimize::read_checkpoint(dir);
-    o = optimize::options_from_checkpoint(ckpt);
-    const nlohmann::json& info = o.objective_info;
-    objective = info.is_object() && info.value("name", std::string()) == "ppo" ? "ppo" : "vmc";
-    if (given("--objective") && a.objective != objective) {
-      throw InputError("--resume: --objective " + a.objective + " conflicts with the checkpoint's " + objective);
-    }
-    if (objective == "ppo") {
-      ppo = learning::DesignTrainingOptions::FromJson(info.at("training"));
-      if (given("--ppo-steps")) ppo.steps = a.ppo.steps;
-      if (given("--ppo-trials")) ppo.eval_trials = a.ppo.eval_trials;
-      if (given("--ppo-envs")) ppo.envs = a.ppo.envs;
-    } else if (!info.is_object() || !info.contains("trials") || !info.at("trials").is_number_integer()) {
-      throw InputError("--resume: checkpoint does not describe a VMC-proxy objective");
-    } else {
-      proxy.n_trials = info.at("trials").get<int>();
-    }
-    if (objective == "vmc" && given("--trials") && a.trials != proxy.n_trials) {
-      throw InputError("--resume: --trials " + std::to_string(a.trials) +
-                       " conflicts with the checkpoint's " + std::to_string(proxy.n_trials));
-    }
-  } else {
-    proxy.n_trials = a.trials;
-    o.base = load_design_arg(a.design);
-    o.start = design_params(o.base);
-    o.population = 200;
-    o.sigma0 = 0.1;
-  }
-  // Explicit flags override (for a resume they must agree with the checkpoint; checked by
-  // run_design_search, which names the conflicting setting).
-  if (given("--algorithm")) o.algorithm = a.algorithm;
-  if (given("--seed")) o.seed = a.seed;
-  if (given("--population")) o.population = a.population;
-  if (given("--generations")) o.generations = a.generations;
-  if (given("--sigma0")) o.sigma0 = a.sigma0;
-  if (given("--fixed-trials")) o.fixed_trials = a.fixed_trials;
-  if (given("--active") || given("--no-active")) o.active = a.active;
-  if (given("--clearance")) o.clearance = a.clearance;
-  if (resume && given("--design")) {
-    const Design d = load_design_arg(a.design);
-    if (design_to_json(d) != design_to_json(o.base)) {
-      throw InputError("--resume: --design conflicts with the checkpoint's start design");
-    }
-  }
-  o.stop_after = a.stop_after;
-  std::string why;
-  if (!proxy.IsValid(&why)) throw InputError("--trials: " + why);
-  if (objective == "vmc") {
-    for (const char* f : {"--ppo-steps", "--ppo-trials", "--ppo-envs"}) {
-      if (given(f)) throw InputError(std::string(f) + " applies to --objective ppo only");
-    }
-    o.objective_info = optimize::vmc_objective_info(proxy);
-  } else {
-    if (given("--trials")) throw InputError("--trials applies to --objective vmc (use --ppo-trials)");
-    if (!ppo.IsValid(&why)) throw InputError(why);
-    o.objective_info = experiments::ppo_objective_info(ppo);
-  }
-  if (resume) {
-    const std::string diff =
-        experiments::settings_differences(o.objective_info, optimize::read_checkpoint(dir).at("settings").at("objective"));
-    if (!diff.empty()) throw InputError("--resume: objective settings differ from the checkpoint's: " + diff);
-  }
-  if (!o.IsValid(&why)) throw InputError(why);
-  if (!resume) {
-    if (fs::exists(dir / "checkpoint.json")) {
-      throw InputError("--out: '" + dir.string() + "' already holds a run; continue it with --resume " +
-                       dir.string());
-    }
-    if (fs::exists(dir) && !fs::is_directory(dir)) {
-      throw InputError("--out: '" + dir.string() + "' exists and is not a folder");
-    }
-    if (dir.has_parent_path() && !fs::is_directory(dir.parent_path())) {
-      throw InputError("--out: parent folder of '" + dir.string() + "' does not exist");
-    }
-  }
-
-  // Progress: wall time and evaluations of this generation from the previous row.
-  double last_wall = 0.0;
-  long last_evals = 0;
-  o.on_generation = [&](const optimize::GenerationRecord& r, int total) {
-    const double dt = r.wall_s - last_wall;
-    const long evals_gen = r.evaluations - last_evals;
-    last_wall = r.wall_s;
-    last_evals = r.evaluations;
-    char line[200];
-    std::snprintf(line, sizeof line,
-                  "gen %3d/%d  best %7.3f  mean %7.3f +- %6.3f  sigma %s  evals %ld  %.0f evals/s\n",
-                  r.generation, total, r.best, r.mean, r.std,
-                  r.sigma ? std::to_string(*r.sigma).c_str() : "-", r.evaluations,
-                  dt > 0.0 ? static_cast<double>(evals_gen) / dt : 0.0);
-    std::cerr << line;
+  experiments::DesignSearchRunOptions o;
+  o.resume = !a.resume.empty();
+  o.dir = o.resume ? fs::path(a.resume) : fs::path(a.out);
+  auto set = [&](const char* flag, auto& field, const auto& value) {
+    if (given(flag)) field = value;
   };
-  // Only a resumed run knows its past wall time; start the progress clock from it.
-  if (resume) {
-    const nlohmann::json ckpt = optimize::read_checkpoint(dir);
-    last_wall = ckpt.at("state").at("wall_s").get<double>();
-    last_evals = ckpt.at("state").at("evaluations").get<long>();
-  }
-
-  if (!resume) ensure_output_folder(dir, "--out");
-  optimize::BatchObjective batch;
-  if (objective == "vmc") {
-    batch = pool.size() == 1 ? optimize::vmc_proxy_objective(proxy, a.threads)
-                             : experiments::pooled_vmc_objective(o.base, proxy, a.threads, pool);
-  } else {
-    experiments::PpoObjectiveOptions po;
-    po.training = ppo;
-    po.seed = o.seed;
-    po.threads = a.threads > 0 ? a.threads : static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
-    po.cache_dir = dir / "designs";
-    po.progress = [](std::size_t done, std::size_t total) {
-      std::cerr << "  ppo designs " << done << "/" << total << "\n";
-    };
-    batch = experiments::ppo_objective(po, pool);
-  }
-  const optimize::DesignSearchResult r = optimize::run_design_search(o, batch, dir, resume);
-  if (!r.finished) {
-    std::cerr << "stopped after generation " << r.generations_done << " of " << o.generations
-              << "; continue with: fizzy optimize --resume " << dir.string() << "\n";
-    if (a.json) {
-      std::cout << nlohmann::json{{"finished", false}, {"generations_done", r.generations_done},
-                                  {"evaluations", r.evaluations}, {"out", dir.string()}}
-                       .dump(2)
-                << "\n";
-    }
+  set("--algorithm", o.algorithm, a.algorithm);
+  set("--seed", o.seed, a.seed);
+  set("--population", o.population, a.population);
+  set("--generations", o.generations, a.generations);
+  set("--sigma0", o.sigma0, a.sigma0);
+  set("--fixed-trials", o.fixed_trials, a.fixed_trials);
+  if (given("--active") || given("--no-active")) o.active = a.active;
+  set("--clearance", o.clearance, a.clearance);
+  set("--design", o.design, a.design);
+  set("--objective", o.objective, a.objective);
+  set("--trials", o.trials, a.trials);
+  set("--ppo-steps", o.ppo_steps, a.ppo.steps);
+  set("--ppo-trials", o.ppo_trials, a.ppo.eval_trials);
+  set("--ppo-envs", o.ppo_envs, a.ppo.envs);
+  o.threads = a.threads;
+  o.stop_after = a.stop_after;
+  o.plot = !a.no_plot;
+  const experiments::DesignSearchRunResult r = experiments::run_design_search_folder(o, pool, std::cerr);
+  if (!r.result.finished) {
+    std::cerr << "stopped after generation " << r.result.generations_done << " of " << r.options.generations
+              << "; continue with: fizzy optimize --resume " << o.dir.string() << "\n";
+    if (a.json) std::cout << r.summary.dump(2) << "\n";
     return;
   }
-  if (!a.no_plot) {
-    experiments::draw_figure_or_warn("Figure 3", "plot_optimization.py",
-                                     {"--history", (dir / "history.csv").string(), "--out", (dir / "figure3.png").string()});
-  }
-  const nlohmann::json table = table_ii(r.best);
   if (a.json) {
-    nlohmann::json j = {{"algorithm", o.algorithm},
-                        {"seed", o.seed},
-                        {"population", o.population},
-                        {"generations", o.generations},
-                        {"objective", o.objective_info},
-                        {"ranks", pool.size()},
-                        {"bytes_per_generation", r.generations_done > 0 ? static_cast<double>(pool.stats().bytes_sent + pool.stats().bytes_received) / r.generations_done : 0.0},
-                        {"evaluations", r.evaluations},
-                        {"best_score", r.best_score},
-                        {"best_generation", r.best_generation},
-                        {"best_design", design_to_json(with_design_params(o.base, r.best))},
-                        {"table_ii", table},
-                        {"wall_s", r.wall_s},
-                        {"out", dir.string()},
-                        {"finished", true}};
-    std::cout << j.dump(2) << "\n";
+    std::cout << r.summary.dump(2) << "\n";
   } else {
-    print_table_ii(std::cout, table);
-    std::cout << "best score " << r.best_score << " s (generation " << r.best_generation << "), "
-              << r.evaluations << " evaluations; results in " << dir.string() << "\n";
+    std::cout << experiments::table_ii_text(r.table_ii);
+    std::cout << "best score " << r.result.best_score << " s (generation " << r.result.best_generation << "), "
+              << r.result.evaluations << " evaluations; results in " << o.dir.string() << "\n";
   }
 }
 

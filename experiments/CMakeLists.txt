@@ -13,6 +13,7 @@ add_library(fizzy_experiments
   job_pool.cpp
   jobs.cpp
   design_objectives.cpp
+  design_search_run.cpp
   rank_stats.cpp
   proxy_fidelity.cpp
 )

@@ -63,7 +63,8 @@ fizzy_test(common_tests
 fizzy_test(experiments_tests
   SOURCES experiments/stage_engine_test.cpp experiments/process_test.cpp experiments/report_test.cpp
           experiments/figures_test.cpp
-          experiments/rank_stats_test.cpp experiments/job_pool_test.cpp experiments/cli_test.cpp
+          experiments/rank_stats_test.cpp experiments/job_pool_test.cpp experiments/design_search_run_test.cpp
+          experiments/cli_test.cpp
   LIBS fizzy_experiments)
 target_compile_definitions(experiments_tests PRIVATE FIZZY_EXE="$<TARGET_FILE:fizzy>")
 if(FIZZY_HAVE_MPI)
