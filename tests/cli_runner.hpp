@@ -11,6 +11,8 @@
 #include <sstream>
 #include <string>
 
+#include "tests/scratch.hpp"
+
 #ifndef FIZZY_EXE
 #error "FIZZY_EXE (path of the fizzy binary) must be defined by the build"
 #endif
@@ -26,23 +28,9 @@ inline int count_lines(const std::string& s) {
   return static_cast<int>(std::count(s.begin(), s.end(), '\n'));
 }
 
-inline std::string slurp(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-class CliScratch {
+class CliScratch : public ScratchDir {
  public:
-  explicit CliScratch(const std::string& tag)
-      : dir_(std::filesystem::temp_directory_path() /
-             ("fizzy_" + tag + "_" + std::to_string(::getpid()))) {
-    std::filesystem::remove_all(dir_);
-    std::filesystem::create_directories(dir_);
-  }
-  ~CliScratch() { std::filesystem::remove_all(dir_); }
-  std::filesystem::path path(const std::string& name) const { return dir_ / name; }
+  explicit CliScratch(const std::string& tag) : ScratchDir(tag) {}
   std::filesystem::path write(const std::string& name, const std::string& text) const {
     std::ofstream(path(name)) << text;
     return path(name);
@@ -57,9 +45,6 @@ class CliScratch {
     r.err = slurp(path("stderr"));
     return r;
   }
-
- private:
-  std::filesystem::path dir_;
 };
 
 }  // namespace fizzy::test

@@ -8,24 +8,16 @@
 
 #include <catch2/catch.hpp>
 
+#include "tests/scratch.hpp"
+
 namespace fs = std::filesystem;
 using namespace fizzy;
 
 namespace {
-struct Scratch {
-  fs::path dir = fs::temp_directory_path() / ("fizzy_ckpt_" + std::to_string(::getpid()));
-  Scratch() {
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-  }
-  ~Scratch() { fs::remove_all(dir); }
+struct Scratch : fizzy::test::ScratchDir {
+  Scratch() : ScratchDir("ckpt") {}
 };
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using fizzy::test::slurp;
 const checkpoint::Format kFormat{"fizzy-test", 2};
 }  // namespace
 

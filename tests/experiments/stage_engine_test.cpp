@@ -16,6 +16,7 @@
 
 #include "common/error.hpp"
 #include "common/folder_lock.hpp"
+#include "tests/scratch.hpp"
 
 namespace fs = std::filesystem;
 using fizzy::experiments::EngineOptions;
@@ -24,21 +25,10 @@ using fizzy::experiments::StageEngine;
 
 namespace {
 
-struct Scratch {
-  fs::path dir = fs::temp_directory_path() / ("fizzy_engine_" + std::to_string(::getpid()));
-  Scratch() {
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-  }
-  ~Scratch() { fs::remove_all(dir); }
+struct Scratch : fizzy::test::ScratchDir {
+  Scratch() : ScratchDir("engine") {}
 };
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using fizzy::test::slurp;
 
 // Stage "a" prints {"a": A}; "b" reads a's result and prints it with B; "c" is independent.
 // Every run of a stage appends its name to runs.log, so the test sees what ran.
