@@ -50,9 +50,10 @@ target_compile_definitions(optimize_tests PRIVATE FIZZY_EXE="$<TARGET_FILE:fizzy
 add_dependencies(optimize_tests fizzy)
 
 fizzy_test(apps_tests
-  SOURCES apps/evaluate_cli_test.cpp apps/reliability_cli_test.cpp
+  SOURCES apps/evaluate_cli_test.cpp apps/reliability_cli_test.cpp apps/success_cli_test.cpp
   LIBS nlohmann_json::nlohmann_json)
-target_compile_definitions(apps_tests PRIVATE FIZZY_EXE="$<TARGET_FILE:fizzy>")
+target_compile_definitions(apps_tests PRIVATE FIZZY_EXE="$<TARGET_FILE:fizzy>"
+                                              FIZZY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(apps_tests fizzy)
 
 fizzy_test(common_tests
@@ -95,6 +96,13 @@ add_test(NAME cpp_package_consumer
                  -DWORK=${CMAKE_CURRENT_BINARY_DIR}/package_consumer -DGENERATOR=${CMAKE_GENERATOR}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/package/consumer_test.cmake)
 set_tests_properties(cpp_package_consumer PROPERTIES LABELS unit)
+# The same consumer with fizzy as an add_subdirectory() subproject (builds the libraries and
+# `fizzy` once more, so slow).
+add_test(NAME cpp_subproject_consumer
+         COMMAND ${CMAKE_COMMAND} -DSOURCE=${PROJECT_SOURCE_DIR}
+                 -DWORK=${CMAKE_CURRENT_BINARY_DIR}/subproject_consumer -DGENERATOR=${CMAKE_GENERATOR}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/package/subproject_test.cmake)
+set_tests_properties(cpp_subproject_consumer PROPERTIES LABELS slow TIMEOUT 3000)
 
 # The Python module's pytest suite (tests/python), against this build's module and `fizzy`:
 # everyday cases, and the slow ones (marked slow) under the slow label. pytest's exit status

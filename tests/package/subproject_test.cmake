@@ -1,0 +1,51 @@
+# CTest (slow): the toolkit builds as a CMake subproject of another project
+# (docs/python.md "As a subproject"): a parent project add_subdirectory()s the source tree,
+# links the example consumer (examples/cpp/main.cpp) against the fizzy:: ALIAS targets, and
+# builds it together with the `fizzy` command (which must not need a top-level-only target).
+#   cmake -DSOURCE=<fizzy source> -DWORK=<scratch> -DGENERATOR=<gen> -P subproject_test.cmake
+cmake_minimum_required(VERSION 3.20)
+foreach(v SOURCE WORK GENERATOR)
+  if(NOT DEFINED ${v})
+    message(FATAL_ERROR "subproject_test.cmake needs -D${v}=...")
+  endif()
+endforeach()
+
+function(run)
+  execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "failed (${rc}): ${ARGN}\n${out}\n${err}")
+  endif()
+  set(out "${out}" PARENT_SCOPE)
+endfunction()
+
+file(REMOVE_RECURSE ${WORK})
+file(WRITE ${WORK}/parent/CMakeLists.txt "cmake_minimum_required(VERSION 3.20)
+project(fizzy_parent LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+add_subdirectory(${SOURCE} fizzy)
+if(TARGET fizzy_tests OR TARGET dynamics_tests)
+  message(FATAL_ERROR \"the tests must be off in a subproject\")
+endif()
+add_executable(fizzy_consumer ${SOURCE}/examples/cpp/main.cpp)
+target_link_libraries(fizzy_consumer PRIVATE fizzy::dynamics fizzy::controllers)
+")
+
+find_program(CCACHE ccache)
+set(launcher)
+if(CCACHE)
+  set(launcher -DCMAKE_CXX_COMPILER_LAUNCHER=${CCACHE})
+endif()
+run(${CMAKE_COMMAND} -S ${WORK}/parent -B ${WORK}/build -G ${GENERATOR} -DCMAKE_BUILD_TYPE=Release ${launcher})
+run(${CMAKE_COMMAND} --build ${WORK}/build --target fizzy_consumer fizzy)
+run(${WORK}/build/fizzy_consumer ${SOURCE}/examples/driven_roll.json 20)
+if(NOT out MATCHES "simulate: 1001 rows" OR NOT out MATCHES "evaluate: vmc on original, 20 trials: success")
+  message(FATAL_ERROR "unexpected consumer output:\n${out}")
+endif()
+set(exe ${WORK}/build/fizzy/apps/fizzy)  # the subproject's binary folder is "fizzy"
+if(NOT EXISTS ${exe})
+  message(FATAL_ERROR "the fizzy command was not built in the subproject")
+endif()
+run(${exe} --help)
+message(STATUS "subproject consumer: ${out}")
+file(REMOVE_RECURSE ${WORK})
