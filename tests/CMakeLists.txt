@@ -32,7 +32,7 @@ fizzy_test(validation_tests
 
 fizzy_test(controllers_tests
   SOURCES controllers/vmc_test.cpp controllers/goal_task_test.cpp controllers/evaluation_test.cpp
-          controllers/trajectories_test.cpp
+          controllers/trajectories_test.cpp controllers/singularity_test.cpp
   LIBS fizzy_controllers)
 
 fizzy_test(learning_tests
