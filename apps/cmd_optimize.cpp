@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/commands.hpp"
+#include "apps/common_options.hpp"
 #include "common/error.hpp"
 #include "experiments/design_search_run.hpp"
 #include "experiments/job_pool.hpp"
@@ -47,6 +48,7 @@ struct OptimizeArgs {
   bool no_plot = false;
   // Objective: the VMC proxy (paper) or PPO trained per design (issue 12).
   std::string objective = "vmc";
+  std::string contact = "rolling";  // --contact of the VMC proxy's simulator
   learning::DesignTrainingOptions ppo;
 };
 
@@ -108,6 +110,7 @@ void run_search_mode(const OptimizeArgs& a, const CLI::App& cmd, experiments::Jo
   set("--design", o.design, a.design);
   set("--objective", o.objective, a.objective);
   set("--trials", o.trials, a.trials);
+  set("--contact", o.contact, a.contact);
   set("--ppo-steps", o.ppo_steps, a.ppo.steps);
   set("--ppo-trials", o.ppo_trials, a.ppo.eval_trials);
   set("--ppo-envs", o.ppo_envs, a.ppo.envs);
@@ -169,6 +172,7 @@ void add_optimize_command(CLI::App& app) {
   cmd->add_flag("--no-plot", a->no_plot, "Design search: skip Figure 3 (figure3.png)");
   cmd->add_option("--objective", a->objective, "Design search: vmc (the paper's proxy) or ppo (PPO trained per design)")
       ->capture_default_str();
+  add_contact_option(*cmd, a->contact);
   cmd->add_option("--ppo-steps", a->ppo.steps, "--objective ppo: training budget per design, steps")->capture_default_str();
   cmd->add_option("--ppo-trials", a->ppo.eval_trials, "--objective ppo: trials of the fixed evaluation set")
       ->capture_default_str();
@@ -177,7 +181,7 @@ void add_optimize_command(CLI::App& app) {
     if (!a->benchmark.empty()) {
       for (const char* f : {"--out", "--resume", "--generations", "--trials", "--threads", "--design",
                             "--fixed-trials", "--clearance", "--stop-after", "--no-plot", "--objective",
-                            "--ppo-steps", "--ppo-trials", "--ppo-envs"}) {
+                            "--ppo-steps", "--ppo-trials", "--ppo-envs", "--contact"}) {
         if (cmd->count(f) > 0) throw InputError(std::string(f) + " does not apply to --benchmark");
       }
       run_benchmark_mode(*a, *cmd);

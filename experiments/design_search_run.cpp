@@ -91,6 +91,9 @@ ResolvedRun resolve(const DesignSearchRunOptions& a) {
       throw InputError("--resume: checkpoint does not describe a VMC-proxy objective");
     } else {
       proxy.n_trials = info.at("trials").get<int>();
+      // The checkpoint's contact model (absent: rolling); another --contact is then named
+      // by the settings diff below.
+      proxy.integrator.contact = optimize::proxy_options_from_info(info).integrator.contact;
     }
     if (run.objective == "vmc" && a.trials && *a.trials != proxy.n_trials) {
       throw InputError("--resume: --trials " + std::to_string(*a.trials) +
@@ -128,9 +131,11 @@ ResolvedRun resolve(const DesignSearchRunOptions& a) {
     if (a.ppo_steps) throw InputError("--ppo-steps applies to --objective ppo only");
     if (a.ppo_trials) throw InputError("--ppo-trials applies to --objective ppo only");
     if (a.ppo_envs) throw InputError("--ppo-envs applies to --objective ppo only");
+    if (a.contact) proxy.integrator.contact = parse_contact_model(*a.contact);
     o.objective_info = optimize::vmc_objective_info(proxy);
   } else {
     if (a.trials) throw InputError("--trials applies to --objective vmc (use --ppo-trials)");
+    if (a.contact) throw InputError("--contact applies to --objective vmc only");
     if (!ppo.IsValid(&why)) throw InputError(why);
     o.objective_info = ppo_objective_info(ppo);
   }

@@ -36,6 +36,7 @@ struct DesignSearchRunOptions {
   std::optional<std::string> design;        // start design: preset or JSON file (default original)
   std::optional<std::string> objective;     // vmc (default) or ppo
   std::optional<int> trials;                // vmc: proxy trials per design (default 20)
+  std::optional<std::string> contact;       // vmc: rolling (default) or hybrid (--contact)
   std::optional<std::int64_t> ppo_steps;    // ppo: training budget per design
   std::optional<int> ppo_trials;            // ppo: trials of the fixed evaluation set
   std::optional<int> ppo_envs;              // ppo: vector-environment lanes

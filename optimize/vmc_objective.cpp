@@ -5,6 +5,7 @@
 #include "common/error.hpp"
 #include "common/parallel.hpp"
 #include "controllers/goal_task.hpp"
+#include "dynamics/hybrid_ball.hpp"
 #include "dynamics/integrator.hpp"
 
 namespace fizzy::optimize {
@@ -31,7 +32,7 @@ std::vector<double> vmc_proxy_scores(const std::vector<Model>& models, std::uint
   parallel_for(nd * nt, threads, [&](long j, int) {
     const long d = j / nt, i = j % nt;
     const Model& model = models[static_cast<std::size_t>(d)];
-    GoalTask task(model, options.task, std::make_unique<Integrator>(model, options.integrator));
+    GoalTask task(model, options.task, make_analytic_simulator(model, options.integrator));
     const TaskStart start = sample_task_start(model, options.task, trials[i].seed);
     task.reset(start.x0, start.target);
     StepResult step;
@@ -72,12 +73,17 @@ BatchObjective vmc_proxy_objective(const ProxyOptions& options, int threads) {
 }
 
 nlohmann::json vmc_objective_info(const ProxyOptions& options) {
-  return {{"name", "vmc_proxy"},
+  nlohmann::json j = {{"name", "vmc_proxy"},
           {"trials", options.n_trials},
           {"time_limit_s", options.task.time_limit},
           {"vmc", {{"K", options.vmc.K}, {"epsilon", options.vmc.epsilon},
                    {"carrot", options.vmc.carrot}, {"stiffen", options.vmc.stiffen}}},
           {"rk4_step_s", options.integrator.rk4_step}};
+  // Only when not the default, so that a rolling run's record (and every checkpoint from
+  // before the flag) stays as it was; a resume under the other model is then a settings
+  // difference naming "contact".
+  if (options.integrator.contact != ContactModel::kRolling) j["contact"] = to_string(options.integrator.contact);
+  return j;
 }
 
 ProxyOptions proxy_options_from_info(const nlohmann::json& info) {
@@ -91,6 +97,7 @@ ProxyOptions proxy_options_from_info(const nlohmann::json& info) {
     p.vmc.carrot = v.at("carrot").get<double>();
     p.vmc.stiffen = v.at("stiffen").get<bool>();
     p.integrator.rk4_step = info.at("rk4_step_s").get<double>();
+    if (info.contains("contact")) p.integrator.contact = parse_contact_model(info.at("contact").get<std::string>());
   } catch (const nlohmann::json::exception& e) {
     throw InputError(std::string("VMC proxy settings: ") + e.what());
   }

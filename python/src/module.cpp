@@ -549,6 +549,10 @@ py::dict evaluate(const py::object& controller, const Design& design, int n_tria
       t["group"] = r.group;
       t["lift_off"] = r.lift_off;
       t["friction_exceeded"] = r.friction_exceeded;
+      t["time_sliding"] = r.time_sliding;  // hybrid contact only (0 otherwise)
+      t["time_flight"] = r.time_flight;
+      t["impacts"] = r.impacts;
+      t["painleve"] = r.painleve;
       rows.append(t);
     }
     out["trial_results"] = rows;

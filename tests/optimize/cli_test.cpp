@@ -84,6 +84,8 @@ TEST_CASE("fizzy optimize rejects bad input with exit 2, one line, nothing writt
         "--sigma0 2 --out " + dir.string(),
         "--threads -1 --out " + dir.string(),
         "--design nosuchpreset --out " + dir.string(),
+        "--contact sticky --out " + dir.string(),
+        "--objective ppo --contact hybrid --out " + dir.string(),
         "--resume " + dir.string()}) {
     INFO(args);
     const Run r = fizzy("optimize " + args);
@@ -111,6 +113,29 @@ TEST_CASE("fizzy optimize refuses a conflicting or malformed resume", "[cli]") {
   CHECK(fizzy(kSearch + " --out " + dir.string()).status == 2);
   fizzy::write_text_atomic(dir / "checkpoint.json", "[1, 2");
   CHECK(fizzy("optimize --resume " + dir.string()).status == 2);
+}
+
+TEST_CASE("fizzy optimize --contact: kept in the checkpoint, another refused on resume", "[cli][hybrid]") {
+  const fs::path dir = fresh("contact");
+  const std::string small = "optimize --algorithm cmaes --population 6 --generations 2 --trials 2 "
+                            "--seed 5 --threads 2 --no-plot --contact hybrid --stop-after 1 --out ";
+  const Run first = fizzy(small + dir.string());
+  INFO(first.err);
+  REQUIRE(first.status == 0);
+  const std::string before = fizzy::read_text_file(dir / "checkpoint.json");
+  const nlohmann::json ck = nlohmann::json::parse(before);
+  CHECK(ck.at("settings").at("objective").at("contact") == "hybrid");
+  const Run other = fizzy("optimize --resume " + dir.string() + " --contact rolling --no-plot");
+  INFO(other.err);
+  CHECK(other.status == 2);
+  CHECK(lines(other.err) == 1);
+  CHECK(other.err.find("contact") != std::string::npos);
+  CHECK(fizzy::read_text_file(dir / "checkpoint.json") == before);
+  // Without the flag the resume continues under the checkpoint's model.
+  const Run same = fizzy("optimize --resume " + dir.string() + " --no-plot");
+  INFO(same.err);
+  CHECK(same.status == 0);
+  fs::remove_all(dir);
 }
 
 TEST_CASE("a SIGKILLed design search resumes to exactly the uninterrupted result", "[cli]") {

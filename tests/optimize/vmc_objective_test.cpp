@@ -39,6 +39,23 @@ TEST_CASE("proxy scores: deterministic, common trial set, non-physical designs s
   CHECK(summarize(res).mean_time == Approx(s1[1]).epsilon(kSameMeanRel));
 }
 
+TEST_CASE("proxy scores under --contact hybrid: the harness's hybrid mean time", "[eval][hybrid]") {
+  ProxyOptions po;
+  po.n_trials = 4;
+  po.integrator.contact = ContactModel::kHybrid;
+  const Model model(preset_design("original"));
+  const double hybrid = vmc_proxy_scores({model}, 77, po, 2).at(0);
+  EvaluationOptions eo;
+  const auto res = run_trials(model, [] { return std::make_unique<VmcController>(); },
+                              analytic_simulator(po.integrator), random_trials(77, 4), eo);
+  CHECK(summarize(res).mean_time == Approx(hybrid).epsilon(kSameMeanRel));
+  // The harness ran the hybrid model: VMC on `original` leaves rolling in these trials.
+  long left = 0;
+  for (const auto& r : res) left += r.lift_off || r.friction_exceeded;
+  CHECK(left > 0);
+  CHECK(summarize(res).has_modes);
+}
+
 TEST_CASE("proxy scores: invalid options are refused even with no design to score", "[eval]") {
   ProxyOptions po;
   po.n_trials = 0;
@@ -58,6 +75,13 @@ TEST_CASE("the objective's checkpoint record reads back to the same options", "[
   const nlohmann::json info = vmc_objective_info(po);
   const ProxyOptions back = proxy_options_from_info(info);
   CHECK(vmc_objective_info(back) == info);
+  CHECK_FALSE(info.contains("contact"));  // the rolling default leaves the record as before
+  // The hybrid contact model is recorded and read back.
+  po.integrator.contact = ContactModel::kHybrid;
+  const nlohmann::json hinfo = vmc_objective_info(po);
+  CHECK(hinfo.at("contact") == "hybrid");
+  CHECK(proxy_options_from_info(hinfo).integrator.contact == ContactModel::kHybrid);
+  CHECK(vmc_objective_info(proxy_options_from_info(hinfo)) == hinfo);
   nlohmann::json broken = info;
   broken.erase("trials");
   CHECK_THROWS_WITH(proxy_options_from_info(broken), Catch::StartsWith("VMC proxy settings: "));
