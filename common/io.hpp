@@ -11,7 +11,10 @@
 // virtual file system such as /proc) is bad input: InputError, exit 2. A failure of the
 // disk itself while writing (ENOSPC, EIO, quota) is a runtime failure: std::runtime_error,
 // exit 1. Both name the path and the reason in one line.
+#include <atomic>
 #include <cerrno>
+#include <csignal>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -92,6 +95,30 @@ inline std::filesystem::path resolve_output_path(const std::filesystem::path& pa
   throw InputError("cannot write '" + path.string() + "': too many levels of symbolic links");
 }
 
+namespace io_detail {
+
+// Kill points for the reliability tests (docs/reliability.md, "Kills"): with the
+// environment variable FIZZY_KILL_AT_WRITE=N this process sends itself SIGKILL at its N-th
+// atomic file write (N >= 1) — right after the rename ("N" or "N:after"), or with the
+// temporary file written but not yet renamed ("N:before"). A real kill can land anywhere,
+// but between two commit points nothing durable happens, so these two places per write
+// cover every state a kill can leave on disk. Unset (outside the tests) it costs one
+// getenv per file written.
+enum class KillPoint { kBeforeRename, kAfterRename };
+
+inline void kill_point(KillPoint at) {
+  static std::atomic<long> writes{0};
+  const char* spec = std::getenv("FIZZY_KILL_AT_WRITE");
+  if (spec == nullptr || *spec == '\0') return;
+  char* end = nullptr;
+  const long n = std::strtol(spec, &end, 10);
+  const bool before = std::strcmp(end, ":before") == 0;
+  const long k = at == KillPoint::kBeforeRename ? writes.fetch_add(1) + 1 : writes.load();
+  if (k == n && before == (at == KillPoint::kBeforeRename)) std::raise(SIGKILL);
+}
+
+}  // namespace io_detail
+
 // Calls `write` on a stream for a temporary file, then renames it over `path` (see above).
 // If `write` throws, nothing is left behind and the exception propagates.
 inline void write_file_atomic(const std::filesystem::path& path,
@@ -129,11 +156,13 @@ inline void write_file_atomic(const std::filesystem::path& path,
     remove_tmp();
     throw;
   }
+  io_detail::kill_point(io_detail::KillPoint::kBeforeRename);
   fs::rename(tmp, target, ec);
   if (ec) {
     remove_tmp();
     io_detail::fail_path("write", path, ec.value());
   }
+  io_detail::kill_point(io_detail::KillPoint::kAfterRename);
 }
 
 inline void write_text_atomic(const std::filesystem::path& path, const std::string& text) {

@@ -9,6 +9,7 @@
 
 #include "common/checkpoint.hpp"
 #include "common/error.hpp"
+#include "common/folder_lock.hpp"
 #include "common/io.hpp"
 #include "common/random.hpp"
 #include "dynamics/design.hpp"
@@ -196,6 +197,32 @@ nlohmann::json TrainSummary::ToJson() const {
           {"eval_median_time_s", num(eval_median_time)}};
 }
 
+TrainSummary TrainSummary::FromJson(const nlohmann::json& j) {
+  auto num = [&](const char* k) {
+    const auto& v = j.at(k);
+    return v.is_null() ? std::nan("") : v.get<double>();
+  };
+  try {
+    TrainSummary s;
+    s.algorithm = j.at("algorithm").get<std::string>();
+    s.env = j.at("env").get<std::string>();
+    s.steps = j.at("steps").get<std::int64_t>();
+    s.steps_this_run = j.at("steps_this_run").get<std::int64_t>();
+    s.episodes = j.at("episodes").get<long>();
+    s.wall_seconds = j.at("wall_seconds").get<double>();
+    s.rollout_seconds = j.at("rollout_seconds").get<double>();
+    s.update_seconds = j.at("update_seconds").get<double>();
+    s.ep_return_mean = num("ep_return_mean");
+    s.success_rate = num("success_rate");
+    s.eval_return = num("eval_return");
+    s.eval_success_rate = num("eval_success_rate");
+    s.eval_median_time = num("eval_median_time_s");
+    return s;
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(std::string("training summary: ") + e.what());
+  }
+}
+
 EnvFactory make_env_factory(const std::string& env, const Model* model, ContactModel contact) {
   if (env == "pendulum") return [] { return std::make_unique<PendulumEnv>(); };
   if (env == "fizzy") {
@@ -278,6 +305,27 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
   if (config.envs == 0) {
     config.envs = config.env == "fizzy" ? 16 : (config.algorithm == "ppo" ? 4 : 1);
   }
+  // Killed after the final checkpoint (the commit point) but before every file was in place:
+  // the run is complete, so its files are restored from the checkpoint and nothing is
+  // retrained (a rerun must finish the run, not refuse "--steps N is not beyond N").
+  if (!checkpoint.is_null() && checkpoint.value("complete", false) &&
+      checkpoint.at("trainer").at("steps").get<std::int64_t>() == config.steps &&
+      !checkpoint::companion_text(checkpoint, "summary.json").empty()) {
+    ensure_output_folder(config.out, "--out");
+    const FolderLock out_lock(config.out, "--out");
+    write_json_atomic(config.out / "config.json", checkpoint.at("config"));
+    checkpoint::restore_files(config.out, checkpoint);
+    if (!std::filesystem::equivalent(config.out, config.resume)) {
+      write_json_atomic(config.out / "checkpoint.json", checkpoint);
+    }
+    TrainSummary s = TrainSummary::FromJson(parse_json_text(
+        checkpoint::companion_text(checkpoint, "summary.json"), "checkpoint field 'files.summary.json'"));
+    s.steps_this_run = 0;
+    s.wall_seconds = 0.0;
+    log << config.algorithm << " " << config.env << ": already complete at " << s.steps
+        << " steps (final checkpoint); files restored from it\n";
+    return s;
+  }
 
   // Options first, so that a bad option fails before anything is built or written.
   std::unique_ptr<Learner> learner;
@@ -302,6 +350,9 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
   std::unique_ptr<const Model> model;
   if (config.env == "fizzy") model = std::make_unique<const Model>(load_design_arg(config.design));
   ensure_output_folder(config.out, "--out");
+  // One writer per run folder: a second `train` on it (or a stage engine's rerun while an
+  // orphaned trainer still runs) is refused instead of interleaving checkpoints.
+  const FolderLock out_lock(config.out, "--out");
   if (config.contact.empty()) config.contact = "rolling";
   const EnvFactory factory =
       make_env_factory(config.env, model.get(), parse_contact_model(config.contact));
@@ -353,7 +404,7 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
 
   // policy.json and progress.csv first, checkpoint.json last (the commit point); the
   // checkpoint holds both, so a resume or a stage engine restores them as they were.
-  auto save_checkpoint = [&](bool complete) {
+  auto save_checkpoint = [&](bool complete, const std::string& summary_json) {
     nlohmann::json ck = {{"format", kCheckpointFormat.name},
                          {"version", kCheckpointFormat.version},
                          {"config", run_config},
@@ -361,9 +412,10 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
                          {"episodes_total", window.total},
                          {"complete", complete},
                          {"trainer", learner->SaveState()}};
-    checkpoint::write_checkpoint(config.out, std::move(ck),
-                                 {{"policy.json", learner->policy(config.env).ToJson().dump() + "\n"},
-                                  {"progress.csv", csv.str()}});
+    std::vector<checkpoint::Companion> files = {
+        {"policy.json", learner->policy(config.env).ToJson().dump() + "\n"}, {"progress.csv", csv.str()}};
+    if (!summary_json.empty()) files.emplace_back("summary.json", summary_json);
+    checkpoint::write_checkpoint(config.out, std::move(ck), files);
   };
 
   std::int64_t next_log = (learner->steps() / log_every + 1) * log_every;
@@ -424,7 +476,7 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
     }
     // The checkpoint at the budget is the final one, written after the loop (complete).
     if (next_ck > 0 && learner->steps() >= next_ck && learner->steps() < config.steps) {
-      save_checkpoint(false);
+      save_checkpoint(false, "");
       while (next_ck <= learner->steps()) next_ck += config.checkpoint_every;
     }
   }
@@ -444,7 +496,6 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
   } else if (!logged_last) {
     log_row(nullptr);
   }
-  save_checkpoint(true);
 
   TrainSummary s;
   s.algorithm = config.algorithm;
@@ -466,7 +517,9 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
   sj["envs"] = config.envs;
   sj["seed"] = config.seed;
   sj["eval_episodes"] = config.eval_episodes;
-  write_json_atomic(config.out / "summary.json", sj);
+  // summary.json is the final checkpoint's companion (written just before its commit), so
+  // a run killed after the commit restores it on the rerun.
+  save_checkpoint(true, sj.dump(2) + "\n");
   return s;
 }
 

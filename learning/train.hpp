@@ -70,6 +70,8 @@ struct TrainSummary {
   // "ppo on pendulum: 200000 steps in 41.2 s (4850 steps/s; rollout 20000 steps/s) ..."
   std::string BriefReport() const;
   nlohmann::json ToJson() const;
+  // Inverse of ToJson (null numbers read as NaN); InputError naming a missing field.
+  static TrainSummary FromJson(const nlohmann::json& j);
 };
 
 // Makes environments of the named kind; fizzy envs share `model`, which must outlive them.

@@ -51,6 +51,7 @@ add_dependencies(optimize_tests fizzy)
 
 fizzy_test(apps_tests
   SOURCES apps/evaluate_cli_test.cpp apps/reliability_cli_test.cpp apps/success_cli_test.cpp
+          apps/kill_points_test.cpp
   LIBS nlohmann_json::nlohmann_json)
 target_compile_definitions(apps_tests PRIVATE FIZZY_EXE="$<TARGET_FILE:fizzy>"
                                               FIZZY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

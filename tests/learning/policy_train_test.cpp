@@ -163,7 +163,18 @@ TEST_CASE("Training run writes its files and --resume continues it", "[learning]
   const std::string csv = read_text_file(dir / "progress.csv");
   CHECK(std::count(csv.begin(), csv.end(), '\n') == 5);  // header + 4 rows
   CHECK(read_json_file(dir / "config.json").at("options").at("n_steps") == 32);
-  // Not beyond the checkpoint: refused.
+  // The same budget again: the run is complete (as after a kill past its final checkpoint),
+  // so its files are restored and nothing is retrained.
+  const std::string policy = read_text_file(dir / "policy.json");
+  std::filesystem::remove(dir / "summary.json");
+  const TrainSummary s3 = train(r, log);
+  CHECK(s3.steps == 512);
+  CHECK(s3.steps_this_run == 0);
+  CHECK(s3.episodes == s2.episodes);
+  CHECK(read_text_file(dir / "policy.json") == policy);
+  CHECK(read_json_file(dir / "summary.json").at("steps") == 512);
+  // Fewer steps than the checkpoint holds: refused.
+  r.steps = 2 * 4 * 32;
   CHECK_THROWS_AS(train(r, log), InputError);
   // Pendulum evaluation of the trained policy.
   std::ostringstream out;
