@@ -34,13 +34,19 @@ inline double physical_memory_bytes() {
 // Throws an InputError naming `what` when `bytes` (an estimate of what a setting will
 // allocate) exceeds half of this machine's memory: the other half is left to the OS and to
 // the other processes (the machine is shared).
-inline void check_fits_in_memory(const std::string& what, double bytes) {
+// The message for a setting that does not fit ("" when it does), for IsValid-style checks.
+inline std::string memory_shortfall(const std::string& what, double bytes) {
   const double limit = 0.5 * physical_memory_bytes();
   if (limit > 0 && !(bytes <= limit)) {
     const auto gib = [](double b) { return std::to_string(static_cast<long long>(std::ceil(b / (1 << 30)))); };
-    throw InputError(what + " needs about " + gib(bytes) + " GiB, more than the " + gib(limit) +
-                     " GiB (half of this machine's memory) a run may take");
+    return what + " needs about " + gib(bytes) + " GiB, more than the " + gib(limit) +
+           " GiB (half of this machine's memory) a run may take";
   }
+  return "";
+}
+
+inline void check_fits_in_memory(const std::string& what, double bytes) {
+  if (const std::string m = memory_shortfall(what, bytes); !m.empty()) throw InputError(m);
 }
 
 }  // namespace fizzy

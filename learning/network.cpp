@@ -8,6 +8,7 @@
 
 #include <Eigen/QR>
 
+#include "common/checks.hpp"
 #include "common/error.hpp"
 #include "common/json_fields.hpp"
 
@@ -424,6 +425,19 @@ bool ArchitectureOptions::IsValid(std::string* why) const {
   if (activation != "tanh" && activation != "relu") return fail("network.activation must be tanh or relu");
   for (int h : hidden) {
     if (h < 1) return fail("network.hidden sizes must be >= 1");
+  }
+  if (kind == "mlp") {
+    // Parameters of one MLP (inputs and outputs are a few numbers, taken as 16), each held
+    // as float64 and float32, with its gradient and Adam's two moments, for actor, critic
+    // and SAC's second critic and targets: ~6 networks x 40 bytes per parameter. Refused
+    // up front instead of std::bad_alloc inside the trainer.
+    double params = 0.0, in = 16.0;
+    for (int h : hidden) {
+      params += in * h + h;
+      in = h;
+    }
+    params += in * 16.0 + 16.0;
+    if (const std::string m = memory_shortfall("network.hidden", params * 6.0 * 40.0); !m.empty()) return fail(m);
   }
   if (goal_dim < 1) return fail("network.goal_dim must be >= 1");
   if (precision != "float32" && precision != "float64") {

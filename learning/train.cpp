@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "common/checkpoint.hpp"
+#include "common/checks.hpp"
 #include "common/error.hpp"
 #include "common/folder_lock.hpp"
 #include "common/io.hpp"
@@ -335,6 +336,18 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
     ppo = PpoOptions::FromJson(config.options, config.env == "pendulum" ? PpoOptions::Pendulum() : PpoOptions{});
   } else {
     sac = SacOptions::FromJson(config.options, config.env == "pendulum" ? SacOptions::Pendulum() : SacOptions{});
+  }
+  {
+    // The rollout (PPO: n_steps x envs transitions) or replay buffer (SAC) is allocated at
+    // once: refused up front, before anything is written, when it cannot fit.
+    const double obs = config.env == "fizzy" ? kObsDim : 3, per_transition = 8.0 * (2 * obs + 8);
+    const int envs = config.envs > 0 ? config.envs : 16;
+    if (config.algorithm == "ppo") {
+      check_fits_in_memory("the PPO rollout (n_steps x envs)",
+                           static_cast<double>(ppo.n_steps) * envs * per_transition);
+    } else {
+      check_fits_in_memory("the SAC replay buffer (buffer_size)", static_cast<double>(sac.buffer_size) * per_transition);
+    }
   }
   if (config.env == "fizzy") {
     const ArchitectureOptions& net = config.algorithm == "ppo" ? ppo.network : sac.network;

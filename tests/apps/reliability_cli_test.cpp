@@ -61,13 +61,20 @@ TEST_CASE("reliability: hostile inputs to every subcommand are one line, the pro
     s.write("deep.json", deep);
   }
   s.write("dup.json", R"({"n_steps": 64, "n_steps": 128})");
+  // Sizes that cannot fit in memory (std::bad_alloc or a run that swaps before): refused up front.
+  s.write("wide.json", R"({"network": {"kind": "mlp", "hidden": [1000000, 1000000]}})");
+  s.write("long_rollout.json", R"({"n_steps": 100000000})");
+  s.write("huge_replay.json", R"({"buffer_size": 1000000000})");
   s.write("policy_unknown.json", R"({"format": "fizzy-policy", "version": 1, "surprise": 1})");
-  const std::vector<std::string> fixtures = {"case.json", "afile", "adir", "deep.json", "dup.json",
+  const std::vector<std::string> fixtures = {"case.json", "afile", "adir", "deep.json", "dup.json", "wide.json", "long_rollout.json", "huge_replay.json",
                                              "policy_unknown.json"};
   const std::vector<Row> rows = {
       // One JSON reader, one depth and size policy.
       {"train --algorithm ppo --env pendulum --steps 1000 --options {D}/deep.json --out {D}/t1", 2, "deeper than 64"},
       {"train --algorithm ppo --env pendulum --steps 1000 --options {D}/dup.json --out {D}/t2", 2, "repeats the key"},
+      {"train --algorithm ppo --env pendulum --steps 1000 --options {D}/wide.json --out {D}/t6", 2, "network.hidden needs about"},
+      {"train --algorithm ppo --env fizzy --steps 1000 --options {D}/long_rollout.json --out {D}/t7", 2, "PPO rollout"},
+      {"train --algorithm sac --env pendulum --steps 1000 --options {D}/huge_replay.json --out {D}/t8", 2, "replay buffer"},
       {"simulate --case {D}/deep.json", 2, "deeper than 64"},
       {"evaluate --design {D}/deep.json --trials 1", 2, "deeper than 64"},
       {"simulate --case {D}/adir", 2, "it is a folder"},
