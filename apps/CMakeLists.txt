@@ -11,6 +11,7 @@ add_executable(fizzy
   cmd_bench.cpp
   cmd_view.cpp
   cmd_study.cpp
+  cmd_codesign.cpp
 )
 target_link_libraries(fizzy PRIVATE fizzy_dynamics fizzy_controllers CLI11::CLI11 fizzy_warnings)
 target_link_libraries(fizzy PRIVATE fizzy_optimize)

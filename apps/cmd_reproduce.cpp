@@ -1,4 +1,5 @@
-// fizzy reproduce --budget quick|paper --seed S --out DIR [size overrides] [--json]
+// fizzy reproduce --budget quick|paper --seed S --out DIR [size overrides] [--with-study]
+//                 [--with-learner] [--json]
 //
 // The paper's pipeline end to end (issue 7): VMC on `original` -> CMA-ES body search with
 // the VMC proxy -> PPO and SAC trained on `original` and on the found design -> 500-trial
@@ -25,7 +26,7 @@ void add_reproduce_command(CLI::App& app) {
     std::string budget = "quick", out;
     std::uint64_t seed = 0;
     int threads = 0;
-    bool json = false, skip_validation = false;
+    bool json = false, skip_validation = false, with_study = false, with_learner = false;
     std::optional<int> eval_trials, population, generations, design_trials, validation_trials;
     std::optional<long> ppo_steps, sac_steps;
   };
@@ -45,6 +46,10 @@ void add_reproduce_command(CLI::App& app) {
   cmd->add_option("--validation-trials", a->validation_trials, "MuJoCo-vs-analytic VMC trials per design")
       ->check(CLI::Range(10, 1000000));
   cmd->add_flag("--skip-validation", a->skip_validation, "Leave out the MuJoCo validation summary");
+  cmd->add_flag("--with-study", a->with_study,
+                "Also run the proxy-fidelity study (fizzy study proxy-fidelity; ~30 min at the quick sizes)");
+  cmd->add_flag("--with-learner", a->with_learner,
+                "Also run co-design with the learner in the loop (fizzy codesign --route learner; ~30 min quick)");
   cmd->add_flag("--json", a->json, "Print report.json");
   cmd->callback([a] {
     // Every option is checked before any work starts.
@@ -63,6 +68,8 @@ void add_reproduce_command(CLI::App& app) {
       throw InputError("--skip-validation conflicts with --validation-trials");
     }
     if (a->skip_validation) b.validation_trials = 0;
+    o.study = a->with_study;
+    o.learner = a->with_learner;
     o.seed = a->seed;
     o.threads = a->threads;
     o.out = a->out;

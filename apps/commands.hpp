@@ -16,5 +16,6 @@ void add_train_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
 void add_view_command(CLI::App& app);
 void add_study_command(CLI::App& app);
+void add_codesign_command(CLI::App& app);
 
 }  // namespace fizzy::apps

@@ -16,6 +16,7 @@ add_library(fizzy_experiments
   design_search_run.cpp
   rank_stats.cpp
   proxy_fidelity.cpp
+  codesign.cpp
 )
 target_include_directories(fizzy_experiments PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
                                                     $<INSTALL_INTERFACE:include/fizzy>)

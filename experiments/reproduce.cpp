@@ -65,6 +65,8 @@ bool ReproduceBudget::IsValid(std::string* why) const {
   if (ppo_steps < 1 || sac_steps < 1) return fail("ppo_steps and sac_steps must be >= 1");
   if (fig2_per_goal < 1 || fig5_per_goal < 1) return fail("fig2_per_goal and fig5_per_goal must be >= 1");
   if (validation_trials < 0) return fail("validation_trials must be >= 0 (0: skip)");
+  if (study_designs < 3) return fail("study_designs must be >= 3");
+  if (study_ppo_steps < 1) return fail("study_ppo_steps must be >= 1");
   return true;
 }
 
@@ -199,6 +201,32 @@ ReproduceSummary run_reproduce(const ReproduceOptions& o, std::ostream& log) {
               "--threads", threads, "--out", "{dir}", "--json"};
     s.json_stdout = true;
     s.weight = 0.13 * b.validation_trials;
+    p.add(s);
+  }
+
+  if (o.study) {
+    // Not resumable through the engine (the study keeps study.json, not checkpoint.json): a
+    // killed study stage reruns, and its own cache is in the cleared folder. At the quick
+    // sizes it is ~30 min.
+    Stage s;
+    s.name = "study";
+    s.args = {"study", "proxy-fidelity", "--designs", std::to_string(b.study_designs), "--ppo-steps",
+              std::to_string(b.study_ppo_steps), "--seed", seed, "--threads", train_threads, "--out", "{dir}",
+              "--json"};
+    s.json_stdout = true;
+    s.outputs = {"result.json"};
+    s.weight = (b.study_designs + 8.0) * b.study_ppo_steps / 33000.0;
+    p.add(s);
+  }
+  if (o.learner) {
+    // The co-design run keeps its settings in checkpoint.json: a killed stage resumes.
+    Stage s;
+    s.name = "codesign_learner";
+    s.args = {"codesign", "--route", "learner", "--budget", o.budget_name == "quick" ? "quick" : "full",
+              "--seed", seed, "--threads", train_threads, "--out", "{dir}", "--json"};
+    s.resumable = true;
+    s.json_stdout = true;
+    s.weight = o.budget_name == "quick" ? 3.0e6 / 33000.0 : 15.0e6 / 33000.0;
     p.add(s);
   }
 
@@ -338,6 +366,34 @@ ReproduceSummary run_reproduce(const ReproduceOptions& o, std::ostream& log) {
     }
     md << "## Validation: analytic model vs MuJoCo (VMC, " << b.validation_trials << " paired trials per design)\n\n"
        << tv.str() << "\nPaired comparison and every setting: `report.json` (`validation`).\n\n";
+  }
+  if (o.study) {
+    const json st = p.result("study");
+    report["study"] = st;
+    auto ci = [](const json& i) {
+      auto f = [](const json& x) { return x.is_null() ? std::string("n/a") : fixed(x, 2); };
+      return f(i.at("estimate")) + " [" + f(i.at("ci95").at(0)) + ", " + f(i.at("ci95").at(1)) + "]";
+    };
+    md << "## Optional: is the VMC proxy faithful to PPO? (`fizzy study proxy-fidelity`)\n\n"
+       << st.at("designs").get<long>() << " designs, PPO " << b.study_ppo_steps
+       << " steps each. Rank agreement of the VMC proxy with the PPO score: Spearman rho "
+       << ci(st.at("spearman_proxy_ppo")) << ", Kendall tau_b " << ci(st.at("kendall_proxy_ppo"))
+       << "; regret of the proxy's best design " << fixed(st.at("regret_s"), 2)
+       << " s (docs/proxy_fidelity.md).\n\n";
+  }
+  if (o.learner) {
+    const json c = p.result("codesign_learner");
+    report["codesign_learner"] = c;
+    MarkdownTable tc({"controller on the learner route's design", "success", "time to target / s", "mean / s"});
+    for (const auto& [name, r] : c.at("rows").items()) {
+      tc.row({name, percent(r.at("success_rate")),
+              fixed(r.at("median_time_s")) + " [" + fixed(r.at("p05_time_s")) + ", " + fixed(r.at("p95_time_s")) + "]",
+              fixed(r.at("score"))});
+    }
+    md << "## Optional: co-design with the learner in the loop (`fizzy codesign --route learner`)\n\n"
+       << "One design-conditioned PPO, its design distribution's mode as the body, then a fresh PPO\n"
+          "on that body (docs/codesign.md); " << c.at("rows").at("fresh_ppo").at("trials").get<long>()
+       << " trials per row.\n\n" << tc.str() << "\n";
   }
   MarkdownTable tt({"stage", "seconds"});
   double total = 0.0;

@@ -5,8 +5,11 @@
 // -> a MuJoCo validation summary -> the time each stage took, in OUT/REPORT.md and
 // OUT/report.json.
 //
+// Optional (ReproduceOptions::study, ::learner): the proxy-fidelity study and the learner route
+// of co-design, each one more stage whose summary joins the report.
+//
 // Every stage is one run of the `fizzy` executable's own subcommand (evaluate, optimize,
-// train, validate) in OUT/stages/<name>/, run by the stage engine (stage_engine.hpp): cached
+// train, validate, study, codesign) in OUT/stages/<name>/, run by the stage engine (stage_engine.hpp): cached
 // by key, resumed after a kill, a changed setting reruns only the stages that depend on it.
 #include <cstdint>
 #include <filesystem>
@@ -28,6 +31,9 @@ struct ReproduceBudget {
   int fig2_per_goal = 20;       // Fig. 2: 4 goals x 20 starts
   int fig5_per_goal = 50;       // Fig. 5: 8 goals x 50 starts
   int validation_trials = 500;  // MuJoCo vs analytic VMC statistics (0: skip)
+  // Optional stages (issue 12), off unless ReproduceOptions asks for them:
+  int study_designs = 24;       // proxy-fidelity study: Latin-hypercube designs
+  long study_ppo_steps = 1'000'000;  // and PPO steps per design
 
   bool IsValid(std::string* why = nullptr) const;
 };
@@ -44,6 +50,10 @@ struct ReproduceOptions {
   std::filesystem::path out;          // REPORT.md, report.json, figures/, stages/
   std::string exe;                    // the fizzy executable that runs the stages
   std::string version;                // enters every stage key (a new build reruns)
+  // Optional stages, off by default (each is ~30 min at the quick sizes on 2 cores):
+  bool study = false;    // `fizzy study proxy-fidelity` (docs/proxy_fidelity.md) -> stages/study/
+  bool learner = false;  // `fizzy codesign --route learner` (docs/codesign.md) -> stages/codesign_learner/;
+                         // budget quick for --budget quick, full for paper
 
   bool IsValid(std::string* why = nullptr) const;
 };

@@ -13,6 +13,8 @@ add_library(fizzy_learning
   pendulum_eval.cpp
   policy_controller.cpp
   design_training.cpp
+  design_distribution.cpp
+  design_env.cpp
 )
 target_link_libraries(fizzy_learning
   PUBLIC fizzy_common fizzy_controllers Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads

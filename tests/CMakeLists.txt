@@ -38,7 +38,8 @@ fizzy_test(controllers_tests
 fizzy_test(learning_tests
   SOURCES learning/network_test.cpp learning/normalizer_test.cpp learning/ppo_sac_test.cpp
           learning/env_test.cpp learning/policy_train_test.cpp
-          learning/design_training_test.cpp
+          learning/design_training_test.cpp learning/design_distribution_test.cpp
+          learning/design_env_test.cpp
   LIBS fizzy_learning)
 
 fizzy_test(optimize_tests
@@ -66,7 +67,7 @@ fizzy_test(experiments_tests
   SOURCES experiments/stage_engine_test.cpp experiments/process_test.cpp experiments/report_test.cpp
           experiments/figures_test.cpp
           experiments/rank_stats_test.cpp experiments/job_pool_test.cpp experiments/design_search_run_test.cpp
-          experiments/cli_test.cpp
+          experiments/cli_test.cpp experiments/codesign_test.cpp
   LIBS fizzy_experiments)
 target_compile_definitions(experiments_tests PRIVATE FIZZY_EXE="$<TARGET_FILE:fizzy>")
 if(FIZZY_HAVE_MPI)

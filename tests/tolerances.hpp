@@ -86,6 +86,11 @@ inline constexpr double kPriorRel = 1e-3;
 // A float32 pass against the float64 one on the paper's network (fan-in ≤ 256, O(1)
 // activations): each layer adds ~sqrt(fan-in) * 6e-8 relative error, six layers.
 inline constexpr double kFloat32PassRel = 1e-5;
+// Design distribution (learning/design_distribution.hpp): the natural-gradient mean step on
+// 20,000 samples of a linear return against its exact direction. The Monte-Carlo error of
+// mean(A ε) per coordinate is ~1/sqrt(20000) ≈ 0.007 against components of order 0.3, so
+// the cosine is 1 − O(1e-3); 0.99 leaves a tenfold margin.
+inline constexpr double kLinearStepCosineMin = 0.99;
 
 inline bool near_quaternion(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b,
                             double tol) {
