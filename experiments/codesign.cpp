@@ -191,8 +191,10 @@ ConditionedTrainingResult train_design_conditioned(const ConditionedTrainingOpti
   settings["seed"] = seed;
   const Design start = o.start;
   const double clearance = o.clearance;
-  const learning::DesignBody body = [start, clearance](const DesignParams& z) {
-    return optimize::admissible_design(start, optimize::denormalize_design(z), clearance);
+  const learning::DesignBody body = [start, clearance](const DesignParams& z) -> std::optional<Design> {
+    const std::optional<Model> m = optimize::admissible_model(start, optimize::denormalize_design(z), clearance);
+    if (!m) return std::nullopt;
+    return m->design();
   };
   const DesignParams z0 = optimize::normalize_design(design_params(start));
   if (!body(z0)) throw InputError("conditioned training: the start design is penalized by the clearance rule");
@@ -410,7 +412,7 @@ json run_codesign(const CodesignOptions& o, std::ostream& log) {
     so.generations = b.generations;
     so.seed = o.seed;
     so.stop_after = stop;
-    ProxyOptions proxy;
+    optimize::ProxyOptions proxy;
     proxy.n_trials = b.proxy_trials;
     so.objective_info = optimize::vmc_objective_info(proxy);
     const int threads = o.threads;
@@ -430,7 +432,7 @@ json run_codesign(const CodesignOptions& o, std::ostream& log) {
                 .finished = {},
                 .run = [so, proxy, threads, start, stopped](const fs::path& dir, bool resume) {
                   const optimize::DesignSearchResult r =
-                      optimize::run_design_search(so, optimize::vmc_proxy_objective(start, proxy, threads), dir, resume);
+                      optimize::run_design_search(so, optimize::vmc_proxy_objective(proxy, threads), dir, resume);
                   if (!r.finished) {
                     *stopped = true;
                     throw std::runtime_error("stopped");
