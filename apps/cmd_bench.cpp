@@ -9,6 +9,7 @@
 
 #include "apps/commands.hpp"
 #include "bench/bench_section.hpp"
+#include "bench/lanes_bench.hpp"
 #include "bench/learning_bench.hpp"
 #include "bench/dynamics_bench.hpp"
 #include "bench/hybrid_bench.hpp"
@@ -28,6 +29,7 @@ const std::vector<Section>& sections() {
       {"mujoco", bench::mujoco_section},
       {"learning", bench::learning_section},
       {"hybrid", bench::hybrid_section},
+      {"lanes", bench::lanes_section},
   };
   return kSections;
 }

@@ -1,6 +1,7 @@
 # Benchmark sections for `fizzy bench` (bench/bench_section.hpp): one library, one source
 # per area. Figures go to docs/performance.md; nothing here is a timed test.
-add_library(fizzy_bench dynamics_bench.cpp mujoco_bench.cpp learning_bench.cpp hybrid_bench.cpp)
+add_library(fizzy_bench dynamics_bench.cpp mujoco_bench.cpp learning_bench.cpp hybrid_bench.cpp
+                        lanes_bench.cpp)
 target_include_directories(fizzy_bench PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(fizzy_bench PUBLIC fizzy_dynamics nlohmann_json::nlohmann_json
                                   PRIVATE fizzy_warnings)
@@ -8,3 +9,5 @@ target_link_libraries(fizzy_bench PUBLIC fizzy_dynamics nlohmann_json::nlohmann_
 target_link_libraries(fizzy_bench PUBLIC fizzy_validation)
 # The learning section (bench/learning_bench.hpp) times PPO and SAC on Fizzy.
 target_link_libraries(fizzy_bench PUBLIC fizzy_learning)
+# The lanes section (bench/lanes_bench.hpp) times the design-search proxy.
+target_link_libraries(fizzy_bench PUBLIC fizzy_optimize)

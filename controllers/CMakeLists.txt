@@ -3,6 +3,7 @@ add_library(fizzy_controllers
   goal_task.cpp
   vmc.cpp
   evaluation.cpp
+  lanes.cpp
   singularity.cpp
   trajectories.cpp
 )

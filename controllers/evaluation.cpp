@@ -1,6 +1,7 @@
 #include "controllers/evaluation.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <mutex>
@@ -9,6 +10,7 @@
 #include "common/error.hpp"
 #include "common/parallel.hpp"
 #include "common/random.hpp"
+#include "controllers/lanes.hpp"
 #include "dynamics/hybrid_ball.hpp"
 
 namespace fizzy {
@@ -53,7 +55,42 @@ std::vector<TrialSpec> fixed_goal_trials(std::uint64_t seed, int n_goals, int pe
   return t;
 }
 
-bool EvaluationOptions::IsValid(std::string* why) const { return task.IsValid(why); }
+bool EvaluationOptions::IsValid(std::string* why) const {
+  if (lanes < 1 || lanes > 64) {
+    if (why) *why = "lanes must be in [1, 64]";
+    return false;
+  }
+  return task.IsValid(why);
+}
+
+namespace {
+// One trial's bookkeeping, shared by the one-lane loop and the lanes.
+void start_trial(GoalTask& task, Controller& ctrl, const Model& model, const TrialSpec& spec,
+                 const EvaluationOptions& options, TrialResult& r) {
+  TaskStart start = sample_task_start(model, options.task, spec.seed);
+  if (spec.target) start.target = *spec.target;
+  task.reset(start.x0, start.target);
+  ctrl.reset();
+  r.target = start.target;
+  r.group = spec.group;
+  if (options.record_paths) r.path.push_back(task.state().head<2>());
+}
+
+// After each tick; true once the trial is over (then r is complete).
+bool after_tick(long i, GoalTask& task, double u, const StepResult& step,
+                const EvaluationOptions& options, TrialResult& r) {
+  r.episode_return += step.reward;
+  if (options.record_paths) r.path.push_back(task.state().head<2>());
+  if (options.on_tick) options.on_tick(i, task, u);
+  if (!step.done) return false;
+  r.success = step.success;
+  r.time = step.success ? step.time : options.task.time_limit;
+  r.final_distance = step.distance;
+  r.final_position = task.state().head<2>();
+  record_contact(task.contact_events(), r);
+  return true;
+}
+}  // namespace
 
 std::vector<TrialResult> run_trials(const Model& model, const ControllerFactory& controllers,
                                     const SimulatorFactory& simulators,
@@ -64,11 +101,75 @@ std::vector<TrialResult> run_trials(const Model& model, const ControllerFactory&
   const long n = static_cast<long>(trials.size());
   std::vector<TrialResult> results(trials.size());
   const int nt = resolve_threads(options.threads);
+  std::mutex progress_mutex;
+  long done = 0;
+  auto report = [&] {
+    if (!options.progress) return;
+    std::lock_guard<std::mutex> lock(progress_mutex);
+    options.progress(++done, n);
+  };
+  // Lanes: each worker keeps `lanes` trials in flight and refills a lane with the next
+  // trial as soon as its trial ends. Only for the rolling RK4 integrator; any other
+  // backend (CVODE, hybrid contact, MuJoCo) runs one trial at a time. Either way trial i's
+  // result depends only on trial i.
+  if (options.lanes > 1) {
+    auto probe = std::make_unique<GoalTask>(model, options.task, simulators(model));
+    if (lane_capable(*probe)) {
+      std::atomic<long> next{0};
+      parallel_for(nt, nt, [&](long, int) {
+        struct Lane {
+          std::unique_ptr<GoalTask> task;
+          std::unique_ptr<Controller> ctrl;
+          long trial = -1;
+        };
+        std::vector<Lane> lanes(static_cast<std::size_t>(options.lanes));
+        auto refill = [&](Lane& l) {
+          l.trial = next.fetch_add(1);
+          if (l.trial >= n) {
+            l.trial = -1;
+            return;
+          }
+          if (!l.task) {
+            l.task = std::make_unique<GoalTask>(model, options.task, simulators(model));
+            l.ctrl = controllers();
+          }
+          start_trial(*l.task, *l.ctrl, model, trials[static_cast<std::size_t>(l.trial)],
+                      options, results[static_cast<std::size_t>(l.trial)]);
+        };
+        for (Lane& l : lanes) refill(l);
+        std::vector<GoalTask*> tasks;
+        std::vector<Lane*> live;
+        std::vector<double> u;
+        std::vector<StepResult> steps;
+        for (;;) {
+          tasks.clear();
+          live.clear();
+          u.clear();
+          for (Lane& l : lanes) {
+            if (l.trial < 0) continue;
+            live.push_back(&l);
+            tasks.push_back(l.task.get());
+            u.push_back(l.ctrl->command(*l.task));
+          }
+          if (live.empty()) return;
+          steps.resize(live.size());
+          step_lanes(tasks, u, steps);
+          for (std::size_t j = 0; j < live.size(); ++j) {
+            Lane& l = *live[j];
+            if (after_tick(l.trial, *l.task, u[j], steps[j], options,
+                           results[static_cast<std::size_t>(l.trial)])) {
+              report();
+              refill(l);
+            }
+          }
+        }
+      });
+      return results;
+    }
+  }
   // Per-worker task and controller, built lazily on the worker.
   std::vector<std::unique_ptr<GoalTask>> tasks(static_cast<std::size_t>(nt));
   std::vector<std::unique_ptr<Controller>> ctrls(static_cast<std::size_t>(nt));
-  std::mutex progress_mutex;
-  long done = 0;
   parallel_for(n, nt, [&](long i, int w) {
     if (!tasks[w]) {
       tasks[w] = std::make_unique<GoalTask>(model, options.task, simulators(model));
@@ -76,32 +177,13 @@ std::vector<TrialResult> run_trials(const Model& model, const ControllerFactory&
     }
     GoalTask& task = *tasks[w];
     Controller& ctrl = *ctrls[w];
-    const TrialSpec& spec = trials[static_cast<std::size_t>(i)];
-    TaskStart start = sample_task_start(model, options.task, spec.seed);
-    if (spec.target) start.target = *spec.target;
-    task.reset(start.x0, start.target);
-    ctrl.reset();
     TrialResult& r = results[static_cast<std::size_t>(i)];
-    r.target = start.target;
-    r.group = spec.group;
-    if (options.record_paths) r.path.push_back(task.state().head<2>());
-    StepResult step;
-    do {
+    start_trial(task, ctrl, model, trials[static_cast<std::size_t>(i)], options, r);
+    for (;;) {
       const double u = ctrl.command(task);
-      step = task.step(u);
-      r.episode_return += step.reward;
-      if (options.record_paths) r.path.push_back(task.state().head<2>());
-      if (options.on_tick) options.on_tick(i, task, u);
-    } while (!step.done);
-    r.success = step.success;
-    r.time = step.success ? step.time : options.task.time_limit;
-    r.final_distance = step.distance;
-    r.final_position = task.state().head<2>();
-    record_contact(task.contact_events(), r);
-    if (options.progress) {
-      std::lock_guard<std::mutex> lock(progress_mutex);
-      options.progress(++done, n);
+      if (after_tick(i, task, u, task.step(u), options, r)) break;
     }
+    report();
   });
   return results;
 }

@@ -14,6 +14,7 @@
 #include "controllers/goal_task.hpp"
 #include "controllers/vmc.hpp"
 #include "dynamics/integrator.hpp"
+#include "dynamics/lanes.hpp"
 
 namespace fizzy {
 
@@ -65,7 +66,11 @@ struct EvaluationOptions {
   bool record_paths = false;  // fill TrialResult::path
   // Called as trials complete (done, total), serialized; for progress output.
   std::function<void(long, long)> progress;
-  TickObserver on_tick;       // must be thread-safe if threads > 1
+  TickObserver on_tick;       // must be thread-safe if threads > 1; with lanes the ticks
+                              // of a worker's trials interleave (each trial's in order)
+  // Trials in flight per worker, their RK4 right-hand sides in SIMD lanes
+  // (controllers/lanes.hpp); 1: one trial at a time. Results are the same either way.
+  int lanes = kLaneWidth;
 
   bool IsValid(std::string* why = nullptr) const;
 };

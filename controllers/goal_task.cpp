@@ -1,5 +1,6 @@
 #include "controllers/goal_task.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -82,24 +83,33 @@ Observation GoalTask::observation() const {
 }
 
 StepResult GoalTask::step(double u) {
+  const Tick tick = begin_step(u);
+  return finish_step(sim_->advance(tick.t_end, tick.stop));
+}
+
+GoalTask::Tick GoalTask::begin_step(double u) {
   if (done_) throw std::logic_error("GoalTask::step after the episode ended; call reset()");
   u = std::clamp(u, -1.0, 1.0);
-  const double d0 = distance();
+  d0_ = distance();
   const double t1 = std::min(sim_->time() + options_.control_dt, options_.time_limit);
   sim_->set_control(u, t1);
   last_u_ = u;
   // Squared distance minus radius^2: smooth, and zero exactly on the success circle.
   const Vec2 target = target_;
   const double r2 = options_.success_radius * options_.success_radius;
-  const StopFunction arrive = [target, r2](const StateVector& x) {
+  arrive_ = [target, r2](const StateVector& x) {
     const double dx = x[kX] - target.x(), dy = x[kY] - target.y();
     return dx * dx + dy * dy - r2;
   };
+  return {t1, &arrive_};
+}
+
+StepResult GoalTask::finish_step(bool arrived) {
   StepResult res;
-  res.success = sim_->advance(t1, &arrive);
+  res.success = arrived;
   res.distance = distance();
   res.time = sim_->time();
-  res.reward = options_.progress_gain * (d0 - res.distance) - options_.time_penalty +
+  res.reward = options_.progress_gain * (d0_ - res.distance) - options_.time_penalty +
                (res.success ? options_.arrival_bonus : 0.0);
   res.truncated = !res.success && res.time >= options_.time_limit - 1e-9;
   res.done = res.success || res.truncated;

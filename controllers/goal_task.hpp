@@ -56,6 +56,18 @@ class GoalTask {
   // One control tick with command u (clipped to [-1, 1]).
   StepResult step(double u);
 
+  // The tick in two halves, for the SIMD lanes (controllers/lanes.hpp): begin_step()
+  // applies u and says how far the simulator must advance and with which stop function;
+  // finish_step() takes what that advance returned. step(u) is
+  // finish_step(simulator().advance(tick.t_end, tick.stop)) after tick = begin_step(u).
+  struct Tick {
+    double t_end = 0.0;
+    const StopFunction* stop = nullptr;
+  };
+  Tick begin_step(double u);
+  StepResult finish_step(bool arrived);
+  BallSimulator& simulator() { return *sim_; }
+
   const StateVector& state() const { return sim_->state(); }
   const Vec2& target() const { return target_; }
   double time() const { return sim_->time(); }
@@ -72,6 +84,8 @@ class GoalTask {
   std::unique_ptr<BallSimulator> sim_;
   Vec2 target_ = Vec2::Zero();
   double last_u_ = 0.0;
+  double d0_ = 0.0;        // distance at the start of the tick in progress
+  StopFunction arrive_;    // the tick's stop function (success circle)
   bool done_ = true;
 };
 

@@ -3,6 +3,8 @@ add_library(fizzy_dynamics
   design.cpp
   rolling_ball.cpp
   integrator.cpp
+  lanes.cpp
+  lanes_avx2.cpp
   simulation_case.cpp
   hybrid_ball.cpp
 )
@@ -11,3 +13,8 @@ target_link_libraries(fizzy_dynamics
   PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
           SUNDIALS::sunnonlinsolfixedpoint_shared SUNDIALS::sunlinsoldense_shared
           SUNDIALS::sunmatrixdense_shared fizzy_warnings)
+# The SIMD lanes (dynamics/lanes.hpp): the AVX2 kernel is built for AVX2 in its own file
+# and chosen at run time. No FMA anywhere in the right-hand side (-ffp-contract=off, no
+# -mfma), so the lanes reproduce the scalar path bit for bit (dynamics/rhs_kernel.hpp).
+set_source_files_properties(lanes_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-ffp-contract=off")
+set_source_files_properties(rolling_ball.cpp lanes.cpp integrator.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")

@@ -59,7 +59,10 @@ struct Integrator::Cvode {
   SUNNonlinearSolver nls = nullptr;
   SUNMatrix A = nullptr;
   SUNLinearSolver ls = nullptr;
+  N_Vector dky = nullptr;  // scratch for the interpolated derivative (root function)
   bool initialized = false;
+  int n_roots = -1;
+  bool stop_roots = false;             // a stop root function is among them                    // root functions CVODE currently knows (-1: none set)
   const StopFunction* stop = nullptr;  // active during advance_cvode()
 
   ~Cvode() {
@@ -67,6 +70,7 @@ struct Integrator::Cvode {
     if (nls) SUNNonlinSolFree(nls);
     if (ls) SUNLinSolFree(ls);
     if (A) SUNMatDestroy(A);
+    if (dky) N_VDestroy(dky);
     if (y) N_VDestroy(y);
     if (ctx) SUNContext_Free(&ctx);
   }
@@ -105,20 +109,34 @@ struct CvodeCallbacks {
     }
     return 0;
   }
-  // g0 = N (lift-off), g1 = mu N - |F_t| (friction), g2 = stop(x).
+  // With the monitor: g0 = N (lift-off), g1 = mu N - |F_t| (friction), then g2 = stop(x);
+  // without it only the stop function (and no root function at all without a stop).
+  //
+  // The contact force needs the accelerations at (t, y). Solving the mass matrix again
+  // here would cost a whole right-hand side per step (CVODE calls g at every step end and
+  // at the interpolated points of a root search), so the accelerations are read from the
+  // derivative of CVODE's own interpolating polynomial instead (CVodeGetDky, k = 1): it
+  // equals f(t, y) to the integration tolerance, which is as exact as the state itself.
+  // Where the interpolant is not available (a perturbed point just past the last step),
+  // the force is solved in full.
   static int roots(realtype t, N_Vector y, realtype* g, void* user) {
     auto* self = static_cast<Integrator*>(user);
+    Integrator::Cvode& c = *self->cv_;
     const Eigen::Map<const StateVector> x(NV_DATA_S(y));
+    int i = 0;
     if (self->options_.monitor_contact) {
-      const ContactForce cf = contact_force(self->model_, x, self->u_);
-      ++self->n_rhs_;
+      ContactForce cf;
+      if (CVodeGetDky(c.mem, t, 1, c.dky) == CV_SUCCESS) {
+        cf = contact_force_from_rates(self->model_, x, Eigen::Map<const StateVector>(NV_DATA_S(c.dky)));
+      } else {
+        cf = contact_force(self->model_, x, self->u_);
+        ++self->n_rhs_;
+      }
       self->record_contact(cf, t);
-      g[0] = cf.normal;
-      g[1] = self->model_.design().mu * cf.normal - cf.tangential;
-    } else {
-      g[0] = g[1] = 1.0;
+      g[i++] = cf.normal;
+      g[i++] = self->model_.design().mu * cf.normal - cf.tangential;
     }
-    g[2] = self->cv_->stop ? (*self->cv_->stop)(StateVector(x)) : 1.0;
+    if (c.stop) g[i] = (*c.stop)(StateVector(x));
     return 0;
   }
 };
@@ -158,9 +176,14 @@ Integrator::Integrator(const Model& model, const IntegratorOptions& options)
   cv_ = std::make_unique<Cvode>();
   check(SUNContext_Create(nullptr, &cv_->ctx), "SUNContext_Create");
   cv_->y = N_VNew_Serial(11, cv_->ctx);
+  cv_->dky = N_VNew_Serial(11, cv_->ctx);
+  // Fused vector operations: CVODE's per-step bookkeeping on 11 entries is dominated by
+  // the number of N_Vector calls, which fusing cuts (one linear combination instead of
+  // several axpys).
+  if (cv_->y) N_VEnableFusedOps_Serial(cv_->y, SUNTRUE);
   const bool adams = options_.method == IntegrationMethod::kCvodeAdams;
   cv_->mem = CVodeCreate(adams ? CV_ADAMS : CV_BDF, cv_->ctx);
-  if (!cv_->y || !cv_->mem) throw std::runtime_error("CVODE allocation failed");
+  if (!cv_->y || !cv_->dky || !cv_->mem) throw std::runtime_error("CVODE allocation failed");
   check(CVodeSetErrHandlerFn(cv_->mem, &silent_error_handler, nullptr), "CVodeSetErrHandlerFn");
 }
 
@@ -192,12 +215,45 @@ void Integrator::reset(const StateVector& x, double t) {
 
 void Integrator::set_control(double u, double t_hold) {
   if (!(t_hold >= t_)) throw std::invalid_argument("set_control: t_hold before current time");
+  // A tick that holds the same command continues CVODE's integration (its history is
+  // still valid: the right-hand side did not change); only the stop time moves. RK4 has
+  // no history and needs no restart either, but the restart bookkeeping (quaternion
+  // normalization, the monitor's check at the tick) stays the same for it.
+  bool same = options_.method != IntegrationMethod::kRk4 && u == u_ && !need_restart_;
+  if (same) {
+    // CVODE may already stand past t (it steps beyond an interior output time): a hold
+    // ending before its internal time needs the restart.
+    realtype t_internal = t_;
+    check(CVodeGetCurrentTime(cv_->mem, &t_internal), "CVodeGetCurrentTime");
+    same = t_hold > t_internal;
+  }
   u_ = u;
   t_hold_ = t_hold;
-  need_restart_ = true;
+  if (same) {
+    check(CVodeSetStopTime(cv_->mem, t_hold_), "CVodeSetStopTime");
+  } else {
+    need_restart_ = true;
+  }
 }
 
 bool Integrator::advance(double t_target, const StopFunction* stop) {
+  if (options_.method == IntegrationMethod::kRk4) {
+    // The lane protocol with the scalar right-hand side: the lanes run this same code.
+    begin_advance(t_target, stop);
+    StateVector k;
+    ContactForce cf;
+    bool with_contact = false;
+    while (const StateVector* xs = pending_stage(&with_contact)) {
+      state_derivative(model_, *xs, u_, k, with_contact ? &cf : nullptr);
+      feed_stage(k, with_contact ? &cf : nullptr);
+    }
+    return advance_result();
+  }
+  begin_checks(t_target);
+  return advance_cvode(t_target, stop);
+}
+
+void Integrator::begin_checks(double t_target) {
   if (t_target > t_hold_ + 1e-12) {
     throw std::invalid_argument("advance: target beyond the held command's interval");
   }
@@ -205,8 +261,6 @@ bool Integrator::advance(double t_target, const StopFunction* stop) {
     normalize_quaternion(x_);
     if (options_.monitor_contact) record_contact(contact_force(model_, x_, u_), t_);
   }
-  return options_.method == IntegrationMethod::kRk4 ? advance_rk4(t_target, stop)
-                                                     : advance_cvode(t_target, stop);
 }
 
 bool Integrator::advance_cvode(double t_target, const StopFunction* stop) {
@@ -226,15 +280,20 @@ bool Integrator::advance_cvode(double t_target, const StopFunction* stop) {
         c.ls = SUNLinSol_Dense(c.y, c.A, c.ctx);
         check(CVodeSetLinearSolver(c.mem, c.ls, c.A), "CVodeSetLinearSolver");
       }
-      check(CVodeRootInit(c.mem, 3, &CvodeCallbacks::roots), "CVodeRootInit");
-      int dirs[3] = {-1, -1, -1};
-      check(CVodeSetRootDirection(c.mem, dirs), "CVodeSetRootDirection");
       c.initialized = true;
     } else {
       check(CVodeReInit(c.mem, t_, c.y), "CVodeReInit");
     }
+    set_roots(stop);
     check(CVodeSetStopTime(c.mem, t_hold_), "CVodeSetStopTime");
     need_restart_ = false;
+  }
+  if ((stop != nullptr) != (c.stop_roots)) {
+    // The stop function came or went without a command change: restart with it.
+    Eigen::Map<StateVector>(NV_DATA_S(c.y)) = x_;
+    check(CVodeReInit(c.mem, t_, c.y), "CVodeReInit");
+    check(CVodeSetStopTime(c.mem, t_hold_), "CVodeSetStopTime");
+    set_roots(stop);
   }
   c.stop = stop;
   if (t_target <= t_) {
@@ -253,18 +312,19 @@ bool Integrator::advance_cvode(double t_target, const StopFunction* stop) {
     if (flag == CV_ROOT_RETURN) {
       int found[3] = {0, 0, 0};
       check(CVodeGetRootInfo(c.mem, found), "CVodeGetRootInfo");
+      const int i_stop = options_.monitor_contact ? 2 : 0;
       // The root is returned on the far side of the crossing, where the root function
       // has already recorded it; mark it here too so that a value landing exactly on
       // zero cannot hide the event.
-      if (found[0] != 0 && !contact_.lift_off) {
+      if (options_.monitor_contact && found[0] != 0 && !contact_.lift_off) {
         contact_.lift_off = true;
         contact_.lift_off_time = t_;
       }
-      if (found[1] != 0 && !contact_.friction_exceeded) {
+      if (options_.monitor_contact && found[1] != 0 && !contact_.friction_exceeded) {
         contact_.friction_exceeded = true;
         contact_.friction_time = t_;
       }
-      if (found[2] != 0 && stop) {
+      if (stop && found[i_stop] != 0) {
         c.stop = nullptr;
         // The integrator continues from the root only after a restart.
         need_restart_ = true;
@@ -272,69 +332,126 @@ bool Integrator::advance_cvode(double t_target, const StopFunction* stop) {
       }
       continue;  // contact event recorded by the root function; keep going
     }
-    if (flag == CV_TSTOP_RETURN) {
-      // Past t_hold CVODE would need a new stop time: restart at the next command.
-      need_restart_ = true;
-    }
+    // At CV_TSTOP_RETURN CVODE stands at t_hold; the next set_control either restarts
+    // (new command) or sets the next stop time and continues.
     t_ = t_target;  // CV_NORMAL returns exactly at t_target (interpolated)
     c.stop = nullptr;
     return false;
   }
 }
 
-bool Integrator::advance_rk4(double t_target, const StopFunction* stop) {
+// Root functions for this stretch: the monitor's two (if on) and the stop function (if
+// any). With neither CVODE does no root finding at all.
+void Integrator::set_roots(const StopFunction* stop) {
+  Cvode& c = *cv_;
+  const int n = (options_.monitor_contact ? 2 : 0) + (stop ? 1 : 0);
+  c.stop_roots = stop != nullptr;
+  if (n == c.n_roots) return;
+  check(CVodeRootInit(c.mem, n, n > 0 ? &CvodeCallbacks::roots : nullptr), "CVodeRootInit");
+  if (n > 0) {
+    int dirs[3] = {-1, -1, -1};
+    check(CVodeSetRootDirection(c.mem, dirs), "CVodeSetRootDirection");
+  }
+  c.n_roots = n;
+}
+
+void Integrator::begin_advance(double t_target, const StopFunction* stop) {
+  if (options_.method != IntegrationMethod::kRk4) {
+    throw std::logic_error("begin_advance: the lane protocol is for RK4 only");
+  }
+  begin_checks(t_target);
   need_restart_ = false;
+  Rk4Run& r = rk4_;
+  r = Rk4Run{};
   const double span = t_target - t_;
-  if (span <= 1e-14) return false;
+  if (span <= 1e-14) return;
   double h_max = options_.rk4_step;
   const double lambda = motor_rate_stiffness(model_, x_);
   if (lambda * h_max > options_.rk4_stiffness_limit) h_max = options_.rk4_stiffness_limit / lambda;
-  const int n = std::max(1, static_cast<int>(std::ceil(span / h_max - 1e-9)));
-  const double h = span / n;
-  StateVector k1, k2, k3, k4, x_new;
-  ContactForce cf;
-  double g_prev = stop ? (*stop)(x_) : 1.0;
-  for (int i = 0; i < n; ++i) {
-    const double t0 = t_;
-    state_derivative(model_, x_, u_, k1, options_.monitor_contact ? &cf : nullptr);
-    if (options_.monitor_contact) record_contact(cf, t0);
-    state_derivative(model_, x_ + 0.5 * h * k1, u_, k2);
-    state_derivative(model_, x_ + 0.5 * h * k2, u_, k3);
-    state_derivative(model_, x_ + h * k3, u_, k4);
-    n_rhs_ += 4;
-    x_new = x_ + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-    normalize_quaternion(x_new);
-    const double t1 = (i == n - 1) ? t_target : t0 + h;
-    if (stop) {
-      const double g_new = (*stop)(x_new);
-      if (g_prev > 0.0 && g_new <= 0.0) {
-        // Cubic Hermite interpolant on [t0, t1]; bisection for the crossing.
-        StateVector f1;
-        state_derivative(model_, x_new, u_, f1);
-        ++n_rhs_;
-        const double hh = t1 - t0;
-        auto interp = [&](double s) {
-          const double s2 = s * s, s3 = s2 * s;
-          StateVector xi = (2 * s3 - 3 * s2 + 1) * x_ + (s3 - 2 * s2 + s) * hh * k1 +
-                           (-2 * s3 + 3 * s2) * x_new + (s3 - s2) * hh * f1;
-          normalize_quaternion(xi);
-          return xi;
-        };
-        double lo = 0.0, hi = 1.0;
-        while ((hi - lo) * hh > options_.event_time_tol) {
-          const double mid = 0.5 * (lo + hi);
-          ((*stop)(interp(mid)) > 0.0 ? lo : hi) = mid;
-        }
-        x_ = interp(hi);
-        t_ = t0 + hi * hh;
-        return true;
-      }
-      g_prev = g_new;
-    }
-    x_ = x_new;
-    t_ = t1;
+  r.n = std::max(1, static_cast<int>(std::ceil(span / h_max - 1e-9)));
+  r.h = span / r.n;
+  r.t_target = t_target;
+  r.stop = stop;
+  r.g_prev = stop ? (*stop)(x_) : 1.0;
+  r.xs = x_;
+  r.active = true;
+}
+
+const StateVector* Integrator::pending_stage(bool* with_contact) const {
+  if (!rk4_.active) return nullptr;
+  if (with_contact) *with_contact = rk4_.stage == 0 && options_.monitor_contact;
+  return &rk4_.xs;
+}
+
+void Integrator::feed_stage(const StateVector& k, const ContactForce* cf) {
+  Rk4Run& r = rk4_;
+  const double h = r.h;
+  switch (r.stage) {
+    case 0:
+      r.k1 = k;
+      if (options_.monitor_contact && cf) record_contact(*cf, t_);
+      r.xs = x_ + 0.5 * h * r.k1;
+      r.stage = 1;
+      return;
+    case 1:
+      r.k2 = k;
+      r.xs = x_ + 0.5 * h * r.k2;
+      r.stage = 2;
+      return;
+    case 2:
+      r.k3 = k;
+      r.xs = x_ + h * r.k3;
+      r.stage = 3;
+      return;
+    default:
+      break;
   }
-  return false;
+  const StateVector& k1 = r.k1;
+  const StateVector& k2 = r.k2;
+  const StateVector& k3 = r.k3;
+  const StateVector& k4 = k;
+  n_rhs_ += 4;
+  StateVector x_new = x_ + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  normalize_quaternion(x_new);
+  const double t0 = t_;
+  const double t1 = (r.i == r.n - 1) ? r.t_target : t0 + h;
+  if (r.stop) {
+    const StopFunction& stop = *r.stop;
+    const double g_new = stop(x_new);
+    if (r.g_prev > 0.0 && g_new <= 0.0) {
+      // Cubic Hermite interpolant on [t0, t1]; bisection for the crossing.
+      StateVector f1;
+      state_derivative(model_, x_new, u_, f1);
+      ++n_rhs_;
+      const double hh = t1 - t0;
+      auto interp = [&](double s) {
+        const double s2 = s * s, s3 = s2 * s;
+        StateVector xi = (2 * s3 - 3 * s2 + 1) * x_ + (s3 - 2 * s2 + s) * hh * k1 +
+                         (-2 * s3 + 3 * s2) * x_new + (s3 - s2) * hh * f1;
+        normalize_quaternion(xi);
+        return xi;
+      };
+      double lo = 0.0, hi = 1.0;
+      while ((hi - lo) * hh > options_.event_time_tol) {
+        const double mid = 0.5 * (lo + hi);
+        (stop(interp(mid)) > 0.0 ? lo : hi) = mid;
+      }
+      x_ = interp(hi);
+      t_ = t0 + hi * hh;
+      r.hit = true;
+      r.active = false;
+      return;
+    }
+    r.g_prev = g_new;
+  }
+  x_ = x_new;
+  t_ = t1;
+  if (++r.i == r.n) {
+    r.active = false;
+  } else {
+    r.stage = 0;
+    r.xs = x_;
+  }
 }
 
 }  // namespace fizzy

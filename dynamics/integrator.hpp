@@ -4,7 +4,8 @@
 // Two paths behind one interface:
 //  - CVODE (SUNDIALS): variable-order Adams with fixed-point iteration (non-stiff), or BDF
 //    with Newton/dense LU, with root finding for a stop event (goal reached) and for the
-//    contact monitor (N = 0, |F_t| = mu N). Restarted (CVodeReInit) at every command change.
+//    contact monitor (N = 0, |F_t| = mu N). Restarted (CVodeReInit) at every command change (a tick holding the same command
+//    continues the integration).
 //  - Fixed-step classical RK4 for bulk rollouts (design search, training). Hand-written
 //    rather than ARKODE ERK: at 11 states the N_Vector and per-step bookkeeping of a
 //    general solver cost more than the right-hand side itself. A stop event is located
@@ -70,11 +71,32 @@ class Integrator final : public BallSimulator {
   const Model& model() const override { return model_; }
   const IntegratorOptions& options() const { return options_; }
 
+  // RK4's advance() in three parts, for the SIMD lanes (dynamics/lanes.hpp) that
+  // evaluate the right-hand sides of several integrators at once: begin_advance() starts
+  // it, pending_stage() is the state whose derivative is needed next (null once the
+  // advance is complete; *with_contact: also the contact force there), feed_stage() takes
+  // that derivative, advance_result() is what advance() would have returned. advance()
+  // itself is this loop with the scalar right-hand side, so both give the same bits.
+  void begin_advance(double t_target, const StopFunction* stop = nullptr);
+  const StateVector* pending_stage(bool* with_contact = nullptr) const;
+  void feed_stage(const StateVector& x_dot, const ContactForce* cf = nullptr);
+  bool advance_result() const { return rk4_.hit; }
+
  private:
   struct Cvode;  // SUNDIALS handles
-  bool advance_rk4(double t_target, const StopFunction* stop);
+  // One RK4 advance in progress (lane protocol above).
+  struct Rk4Run {
+    bool active = false, hit = false;
+    const StopFunction* stop = nullptr;
+    int n = 0, i = 0, stage = 0;  // steps, steps done, stage of the current step (0-3)
+    double h = 0.0, t_target = 0.0, g_prev = 1.0;
+    StateVector xs = StateVector::Zero(), k1 = StateVector::Zero(),
+                k2 = StateVector::Zero(), k3 = StateVector::Zero();
+  };
+  void begin_checks(double t_target);
   bool advance_cvode(double t_target, const StopFunction* stop);
   void record_contact(const ContactForce& cf, double t);
+  void set_roots(const StopFunction* stop);
 
   const Model& model_;
   IntegratorOptions options_;
@@ -83,6 +105,7 @@ class Integrator final : public BallSimulator {
   bool need_restart_ = true;
   ContactEvents contact_;
   long n_rhs_ = 0;
+  Rk4Run rk4_;
   std::unique_ptr<Cvode> cv_;
   friend struct CvodeCallbacks;
 };

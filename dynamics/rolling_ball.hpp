@@ -116,6 +116,13 @@ struct ContactForce {
   double friction_ratio = 0.0;
 };
 ContactForce contact_force(const Model& m, const StateVector& x, double u);
+// The same from given state rates x_dot (their w_dot and phi_ddot entries), without the
+// solve: for the CVODE root function, which has the rates of its interpolant.
+ContactForce contact_force_from_rates(const Model& m, const StateVector& x,
+                                      const StateVector& x_dot);
+
+// The monitor quantities from a total floor force F_C.
+ContactForce contact_from_force(const Model& m, const Vec3& F_C);
 
 // Accelerations of the block and the ball's centre (world) at this state and command.
 Vec3 block_acceleration(const Model& m, const StateVector& x, double u);

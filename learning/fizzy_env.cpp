@@ -1,6 +1,7 @@
 #include "learning/fizzy_env.hpp"
 
 #include "controllers/evaluation.hpp"
+#include "controllers/lanes.hpp"
 
 namespace fizzy::learning {
 
@@ -23,12 +24,24 @@ EnvStepInfo FizzyEnv::step(const Eigen::Ref<const Eigen::VectorXd>& action,
                            Eigen::Ref<Eigen::VectorXd> obs) {
   const StepResult r = task_.step(action[0]);
   obs = r.obs;
+  return info(r);
+}
+
+EnvStepInfo FizzyEnv::info(const StepResult& r) {
   EnvStepInfo info;
   info.reward = r.reward;
   info.terminated = r.success;
   info.truncated = r.done && !r.success;
   info.success = r.success;
   return info;
+}
+
+void FizzyEnv::step_lanes(std::span<FizzyEnv* const> envs, std::span<const double> u,
+                          std::span<StepResult> out) {
+  std::vector<GoalTask*> tasks;
+  tasks.reserve(envs.size());
+  for (FizzyEnv* e : envs) tasks.push_back(&e->task_);
+  fizzy::step_lanes(tasks, u, out);
 }
 
 }  // namespace fizzy::learning

@@ -5,6 +5,7 @@
 // truncation (learners bootstrap). The simulator is the bulk-rollout integrator of the
 // evaluation harness, so training and `fizzy evaluate` see the same dynamics.
 #include <memory>
+#include <span>
 
 #include "controllers/goal_task.hpp"
 #include "learning/env.hpp"
@@ -26,6 +27,14 @@ class FizzyEnv final : public Env {
   EnvStepInfo step(const Eigen::Ref<const Eigen::VectorXd>& action,
                    Eigen::Ref<Eigen::VectorXd> obs) override;
   const GoalTask& task() const { return task_; }
+  GoalTask& mutable_task() { return task_; }
+
+  // Steps envs[i] with command u[i] (unclipped action) for every i, the RK4 right-hand
+  // sides of the envs (each its own model: per-lane designs are fine) in SIMD lanes
+  // (controllers/lanes.hpp); out[i] and info(out[i]) are exactly what envs[i]->step gives.
+  static void step_lanes(std::span<FizzyEnv* const> envs, std::span<const double> u,
+                         std::span<StepResult> out);
+  static EnvStepInfo info(const StepResult& r);
 
  private:
   GoalTask task_;

@@ -1,6 +1,10 @@
 #include "learning/vec_env.hpp"
 
+#include <algorithm>
+#include <span>
 #include <stdexcept>
+
+#include "controllers/lanes.hpp"
 
 namespace fizzy::learning {
 
@@ -22,6 +26,14 @@ VecEnv::VecEnv(std::vector<std::unique_ptr<Env>> envs, std::uint64_t seed, Threa
   success_.assign(n, 0);
   ep_return_.assign(n, 0.0);
   ep_length_.assign(n, 0);
+  for (auto& e : envs_) {
+    auto* f = dynamic_cast<FizzyEnv*>(e.get());
+    if (!f || !lane_capable(f->mutable_task())) {
+      lane_envs_.clear();
+      break;
+    }
+    lane_envs_.push_back(f);
+  }
 }
 
 void VecEnv::reset() {
@@ -33,21 +45,42 @@ void VecEnv::reset() {
   }
 }
 
+void VecEnv::after_step(int i, const EnvStepInfo& info) {
+  rewards_[i] = info.reward;
+  terminated_[i] = info.terminated;
+  truncated_[i] = info.truncated && !info.terminated;
+  dones_[i] = info.terminated || info.truncated;
+  success_[i] = info.success;
+  ep_return_[i] += info.reward;
+  ep_length_[i] += 1;
+  if (dones_[i]) {
+    final_obs_.col(i) = obs_.col(i);
+    envs_[i]->reset(seeds_[i].next(), obs_.col(i));
+  }
+}
+
 void VecEnv::step(const Eigen::MatrixXd& actions) {
-  pool_.parallel_for(num_envs(), [&](int i) {
-    const EnvStepInfo info = envs_[i]->step(actions.col(i), obs_.col(i));
-    rewards_[i] = info.reward;
-    terminated_[i] = info.terminated;
-    truncated_[i] = info.truncated && !info.terminated;
-    dones_[i] = info.terminated || info.truncated;
-    success_[i] = info.success;
-    ep_return_[i] += info.reward;
-    ep_length_[i] += 1;
-    if (dones_[i]) {
-      final_obs_.col(i) = obs_.col(i);
-      envs_[i]->reset(seeds_[i].next(), obs_.col(i));
-    }
-  });
+  const int n = num_envs();
+  if (lanes_ && !lane_envs_.empty()) {
+    // Groups of kLaneWidth consecutive envs, one group per pool task.
+    const int groups = (n + kLaneWidth - 1) / kLaneWidth;
+    pool_.parallel_for(groups, [&](int g) {
+      const int b = g * kLaneWidth, m = std::min(kLaneWidth, n - b);
+      double u[kLaneWidth];
+      StepResult res[kLaneWidth];
+      for (int j = 0; j < m; ++j) u[j] = actions(0, b + j);
+      FizzyEnv::step_lanes(std::span<FizzyEnv* const>(lane_envs_.data() + b, m),
+                           std::span<const double>(u, m), std::span<StepResult>(res, m));
+      for (int j = 0; j < m; ++j) {
+        obs_.col(b + j) = res[j].obs;
+        after_step(b + j, FizzyEnv::info(res[j]));
+      }
+    });
+  } else {
+    pool_.parallel_for(n, [&](int i) {
+      after_step(i, envs_[i]->step(actions.col(i), obs_.col(i)));
+    });
+  }
   finished_.clear();
   for (int i = 0; i < num_envs(); ++i) {
     if (!dones_[i]) continue;

@@ -11,6 +11,7 @@
 
 #include "common/random.hpp"
 #include "learning/env.hpp"
+#include "learning/fizzy_env.hpp"
 #include "learning/thread_pool.hpp"
 
 namespace fizzy::learning {
@@ -48,6 +49,10 @@ class VecEnv {
   // Episodes that ended in the last step(), in env order.
   const std::vector<EpisodeRecord>& finished() const { return finished_; }
 
+  // SIMD lanes for FizzyEnvs (on by default); off: one env at a time. Same results.
+  void set_lanes(bool on) { lanes_ = on; }
+  bool lanes() const { return lanes_ && !lane_envs_.empty(); }
+
   // The pool the environments step on; learners run independent network passes on it
   // (actor beside critic, Q1 beside Q2) between steps.
   ThreadPool& pool() { return pool_; }
@@ -64,6 +69,11 @@ class VecEnv {
   std::vector<double> ep_return_;
   std::vector<int> ep_length_;
   std::vector<EpisodeRecord> finished_;
+  // Every env a FizzyEnv on the RK4 integrator: step() advances them kLaneWidth at a time
+  // in SIMD lanes (same results as one by one). Empty otherwise.
+  std::vector<FizzyEnv*> lane_envs_;
+  bool lanes_ = true;
+  void after_step(int i, const EnvStepInfo& info);
 };
 
 }  // namespace fizzy::learning

@@ -1,11 +1,13 @@
 #include "optimize/vmc_objective.hpp"
 
+#include <atomic>
 #include <memory>
 
 #include "common/error.hpp"
 #include "common/parallel.hpp"
 #include "controllers/goal_task.hpp"
 #include "dynamics/hybrid_ball.hpp"
+#include "controllers/lanes.hpp"
 #include "dynamics/integrator.hpp"
 
 namespace fizzy::optimize {
@@ -13,6 +15,10 @@ namespace fizzy::optimize {
 bool ProxyOptions::IsValid(std::string* why) const {
   if (n_trials <= 0) {
     if (why) *why = "n_trials must be > 0";
+    return false;
+  }
+  if (lanes < 1 || lanes > 64) {
+    if (why) *why = "lanes must be in [1, 64]";
     return false;
   }
   return vmc.IsValid(why) && task.IsValid(why) && integrator.IsValid(why);
@@ -29,18 +35,72 @@ std::vector<double> vmc_proxy_scores(const std::vector<Model>& models, std::uint
   const std::vector<TrialSpec> trials = random_trials(trial_seed, options.n_trials);
   std::vector<double> times(static_cast<std::size_t>(nd * nt), options.task.time_limit);
   VmcController vmc(options.vmc);  // stateless: shared read-only by all workers
-  parallel_for(nd * nt, threads, [&](long j, int) {
-    const long d = j / nt, i = j % nt;
-    const Model& model = models[static_cast<std::size_t>(d)];
-    GoalTask task(model, options.task, make_analytic_simulator(model, options.integrator));
-    const TaskStart start = sample_task_start(model, options.task, trials[i].seed);
-    task.reset(start.x0, start.target);
-    StepResult step;
-    do {
-      step = task.step(vmc.command(task));
-    } while (!step.done);
-    times[static_cast<std::size_t>(j)] = step.success ? step.time : options.task.time_limit;
-  });
+  auto start = [&](GoalTask& task, long j) {
+    const TaskStart st = sample_task_start(task.model(), options.task, trials[j % nt].seed);
+    task.reset(st.x0, st.target);
+  };
+  if (options.lanes > 1 && options.integrator.method == IntegrationMethod::kRk4 &&
+      options.integrator.contact == ContactModel::kRolling) {
+    // Each worker keeps options.lanes (model, trial) pairs in flight, one model per lane,
+    // and refills a lane as soon as its trial ends; pair j's time depends only on j.
+    std::atomic<long> next{0};
+    const long n_jobs = nd * nt;
+    const int workers = resolve_threads(threads);
+    parallel_for(workers, workers, [&](long, int) {
+      struct Lane {
+        std::unique_ptr<GoalTask> task;
+        long job = -1;
+      };
+      std::vector<Lane> slots(static_cast<std::size_t>(options.lanes));
+      auto refill = [&](Lane& l) {
+        l.job = next.fetch_add(1);
+        if (l.job >= n_jobs) {
+          l.job = -1;
+          l.task.reset();
+          return;
+        }
+        const Model& model = models[static_cast<std::size_t>(l.job / nt)];
+        l.task = std::make_unique<GoalTask>(model, options.task, make_analytic_simulator(model, options.integrator));
+        start(*l.task, l.job);
+      };
+      for (Lane& l : slots) refill(l);
+      std::vector<GoalTask*> tasks;
+      std::vector<Lane*> live;
+      std::vector<double> u;
+      std::vector<StepResult> steps;
+      for (;;) {
+        tasks.clear();
+        live.clear();
+        u.clear();
+        for (Lane& l : slots) {
+          if (l.job < 0) continue;
+          live.push_back(&l);
+          tasks.push_back(l.task.get());
+          u.push_back(vmc.command(*l.task));
+        }
+        if (live.empty()) return;
+        steps.resize(live.size());
+        step_lanes(tasks, u, steps);
+        for (std::size_t k = 0; k < live.size(); ++k) {
+          if (!steps[k].done) continue;
+          times[static_cast<std::size_t>(live[k]->job)] =
+              steps[k].success ? steps[k].time : options.task.time_limit;
+          refill(*live[k]);
+        }
+      }
+    });
+  } else {
+    parallel_for(nd * nt, threads, [&](long j, int) {
+      const Model& model = models[static_cast<std::size_t>(j / nt)];
+      GoalTask task(model, options.task, make_analytic_simulator(model, options.integrator));
+      start(task, j);
+      StepResult step;
+      do {
+        step = task.step(vmc.command(task));
+      } while (!step.done);
+      times[static_cast<std::size_t>(j)] = step.success ? step.time : options.task.time_limit;
+    });
+  }
   std::vector<double> scores(models.size());
   for (long d = 0; d < nd; ++d) {
     double sum = 0.0;

@@ -21,6 +21,9 @@ struct ProxyOptions {
   VmcOptions vmc;
   TaskOptions task;
   IntegratorOptions integrator = proxy_integrator();
+  // (model, trial) pairs in flight per worker, their RK4 right-hand sides in SIMD lanes
+  // (controllers/lanes.hpp); 1: one at a time. The scores are the same bits either way.
+  int lanes = kLaneWidth;
   bool IsValid(std::string* why = nullptr) const;
 };
 

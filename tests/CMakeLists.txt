@@ -21,6 +21,7 @@ set(FIZZY_EXE $<TARGET_FILE:fizzy>)
 
 fizzy_test(dynamics_tests
   SOURCES dynamics/design_test.cpp dynamics/rolling_ball_test.cpp dynamics/integrator_test.cpp
+          dynamics/lanes_test.cpp
           dynamics/simulation_case_test.cpp dynamics/cli_test.cpp dynamics/hybrid_ball_test.cpp
   LIBS fizzy_dynamics)
 target_compile_definitions(dynamics_tests PRIVATE FIZZY_EXE="${FIZZY_EXE}")
@@ -33,6 +34,7 @@ fizzy_test(validation_tests
 fizzy_test(controllers_tests
   SOURCES controllers/vmc_test.cpp controllers/goal_task_test.cpp controllers/evaluation_test.cpp
           controllers/trajectories_test.cpp controllers/singularity_test.cpp
+          controllers/lanes_test.cpp
   LIBS fizzy_controllers)
 
 fizzy_test(learning_tests

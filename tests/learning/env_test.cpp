@@ -99,3 +99,32 @@ TEST_CASE("Fizzy env adapter reproduces the goal task", "[learning][fizzy]") {
   }
   CHECK((env.action_low()[0] == -1.0 && env.action_high()[0] == 1.0));
 }
+
+TEST_CASE("Fizzy VecEnv in SIMD lanes equals one env at a time, per-lane designs allowed",
+          "[learning][fizzy][lanes]") {
+  // Two designs alternating over the envs (design-conditioned training), 7 envs: one full
+  // pack and a partial one.
+  const Model original(preset_design("original")), optimized(preset_design("optimized"));
+  auto run = [&](bool lanes, int threads) {
+    ThreadPool pool(threads);
+    std::vector<std::unique_ptr<Env>> envs;
+    for (int i = 0; i < 7; ++i) envs.push_back(std::make_unique<FizzyEnv>(i % 2 ? optimized : original));
+    VecEnv v(std::move(envs), 4, pool);
+    v.set_lanes(lanes);
+    REQUIRE(v.lanes() == lanes);
+    v.reset();
+    Rng rng(8);
+    Eigen::MatrixXd a(1, 7);
+    Eigen::MatrixXd trace(kObsDim + 1, 7 * 250);
+    for (int t = 0; t < 250; ++t) {  // past the 200-tick limit: auto-resets included
+      for (int i = 0; i < 7; ++i) a(0, i) = rng.uniform(-1.2, 1.2);
+      v.step(a);
+      trace.block(0, 7 * t, kObsDim, 7) = v.obs();
+      trace.block(kObsDim, 7 * t, 1, 7) = v.rewards().transpose();
+    }
+    return trace;
+  };
+  const Eigen::MatrixXd one_by_one = run(false, 1);
+  CHECK((run(true, 1) - one_by_one).cwiseAbs().maxCoeff() == 0.0);
+  CHECK((run(true, 2) - one_by_one).cwiseAbs().maxCoeff() == 0.0);
+}

@@ -7,6 +7,7 @@
 
 #include "common/error.hpp"
 #include "common/random.hpp"
+#include "dynamics/lanes.hpp"
 
 namespace fizzy::optimize {
 namespace {
@@ -88,6 +89,27 @@ TEST_CASE("the objective's checkpoint record reads back to the same options", "[
   broken = info;
   broken["trials"] = 0;
   CHECK_THROWS_WITH(proxy_options_from_info(broken), "VMC proxy settings: n_trials must be > 0");
+}
+
+TEST_CASE("proxy scores: SIMD lanes give the one-at-a-time bits on random designs", "[eval][lanes]") {
+  Rng rng(2026);
+  std::vector<Design> designs;
+  for (int i = 0; i < 7; ++i) {
+    DesignParams theta;
+    for (int k = 0; k < kNumDesignParams; ++k) theta[k] = rng.uniform(kDesignLower[k], kDesignUpper[k]);
+    designs.push_back(with_design_params(preset_design("original"), theta));  // some non-physical
+  }
+  ProxyOptions po;
+  po.n_trials = 5;
+  po.lanes = 1;
+  const auto scalar = vmc_proxy_design_scores(designs, 5, po, 1);
+  po.lanes = kLaneWidth;
+  CHECK(vmc_proxy_design_scores(designs, 5, po, 1) == scalar);
+  CHECK(vmc_proxy_design_scores(designs, 5, po, 2) == scalar);
+  po.lanes = 0;
+  std::string why;
+  CHECK_FALSE(po.IsValid(&why));
+  CHECK_THAT(why, Catch::Contains("lanes"));
 }
 
 }  // namespace

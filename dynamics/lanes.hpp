@@ -1,0 +1,33 @@
+#pragma once
+// SIMD lanes: the right-hand sides of several states (one model per lane allowed)
+// evaluated together, kLaneWidth doubles at a time (AVX2 where the CPU has it, chosen at
+// run time; otherwise the scalar right-hand side lane by lane), and RK4 integrators
+// advanced side by side through the lane protocol of dynamics/integrator.hpp.
+//
+// Every lane's result is bit-for-bit the scalar state_derivative() / Integrator::advance()
+// (dynamics/rhs_kernel.hpp says why that holds), so a trial gives the same result in any
+// lane, on either path and for any thread count.
+#include <span>
+
+#include "dynamics/integrator.hpp"
+
+namespace fizzy {
+
+inline constexpr int kLaneWidth = 4;  // doubles per AVX2 register
+
+// "avx2" or "scalar": the kernel state_derivative_lanes() runs on this CPU (the
+// FIZZY_LANES environment variable set to "scalar" forces the scalar one).
+const char* lane_kernel();
+
+// x_dot[i] = state_derivative(*models[i], *x[i], u[i]) for i < n <= kLaneWidth, and the
+// contact force into *cf[i] where cf[i] is not null.
+void state_derivative_lanes(int n, const Model* const* models, const StateVector* const* x,
+                            const double* u, StateVector* const* x_dot,
+                            ContactForce* const* cf);
+
+// Completes the advances begun on every integrator (Integrator::begin_advance, RK4),
+// evaluating the pending stages of up to kLaneWidth of them per kernel call. Integrators
+// finishing early drop out; the others go on.
+void run_lanes(std::span<Integrator* const> lanes);
+
+}  // namespace fizzy
