@@ -61,8 +61,8 @@ struct Integrator::Cvode {
   SUNLinearSolver ls = nullptr;
   N_Vector dky = nullptr;  // scratch for the interpolated derivative (root function)
   bool initialized = false;
-  int n_roots = -1;
-  bool stop_roots = false;             // a stop root function is among them                    // root functions CVODE currently knows (-1: none set)
+  int n_roots = -1;          // root functions CVODE currently knows (-1: none set)
+  bool stop_roots = false;   // the last of them is the stop slot
   const StopFunction* stop = nullptr;  // active during advance_cvode()
 
   ~Cvode() {
@@ -136,7 +136,8 @@ struct CvodeCallbacks {
       g[i++] = cf.normal;
       g[i++] = self->model_.design().mu * cf.normal - cf.tangential;
     }
-    if (c.stop) g[i] = (*c.stop)(StateVector(x));
+    // The stop slot stays after its stop function went (same hold, no restart): inert.
+    if (c.stop_roots) g[i] = c.stop ? (*c.stop)(StateVector(x)) : 1.0;
     return 0;
   }
 };
@@ -215,25 +216,14 @@ void Integrator::reset(const StateVector& x, double t) {
 
 void Integrator::set_control(double u, double t_hold) {
   if (!(t_hold >= t_)) throw std::invalid_argument("set_control: t_hold before current time");
-  // A tick that holds the same command continues CVODE's integration (its history is
-  // still valid: the right-hand side did not change); only the stop time moves. RK4 has
-  // no history and needs no restart either, but the restart bookkeeping (quaternion
-  // normalization, the monitor's check at the tick) stays the same for it.
-  bool same = options_.method != IntegrationMethod::kRk4 && u == u_ && !need_restart_;
-  if (same) {
-    // CVODE may already stand past t (it steps beyond an interior output time): a hold
-    // ending before its internal time needs the restart.
-    realtype t_internal = t_;
-    check(CVodeGetCurrentTime(cv_->mem, &t_internal), "CVodeGetCurrentTime");
-    same = t_hold > t_internal;
-  }
+  // Every command, changed or not, restarts CVODE (order 1, a small first step). Holding
+  // an unchanged command without a restart is cheaper but moves the step sequence: the
+  // convergence table of docs/validation.md then changes beyond its last digit (some rows
+  // worse), and across a non-smooth point inside the hold (the motor's current limit, a
+  // contact event) a long Adams step is less reliable than a fresh start (docs/performance.md).
   u_ = u;
   t_hold_ = t_hold;
-  if (same) {
-    check(CVodeSetStopTime(cv_->mem, t_hold_), "CVodeSetStopTime");
-  } else {
-    need_restart_ = true;
-  }
+  need_restart_ = true;
 }
 
 bool Integrator::advance(double t_target, const StopFunction* stop) {
@@ -288,8 +278,8 @@ bool Integrator::advance_cvode(double t_target, const StopFunction* stop) {
     check(CVodeSetStopTime(c.mem, t_hold_), "CVodeSetStopTime");
     need_restart_ = false;
   }
-  if ((stop != nullptr) != (c.stop_roots)) {
-    // The stop function came or went without a command change: restart with it.
+  if (stop != nullptr && !c.stop_roots) {
+    // A stop function came within a hold started without one: restart with its slot.
     Eigen::Map<StateVector>(NV_DATA_S(c.y)) = x_;
     check(CVodeReInit(c.mem, t_, c.y), "CVodeReInit");
     check(CVodeSetStopTime(c.mem, t_hold_), "CVodeSetStopTime");
@@ -332,8 +322,7 @@ bool Integrator::advance_cvode(double t_target, const StopFunction* stop) {
       }
       continue;  // contact event recorded by the root function; keep going
     }
-    // At CV_TSTOP_RETURN CVODE stands at t_hold; the next set_control either restarts
-    // (new command) or sets the next stop time and continues.
+    // At CV_TSTOP_RETURN CVODE stands at t_hold; the next set_control restarts it.
     t_ = t_target;  // CV_NORMAL returns exactly at t_target (interpolated)
     c.stop = nullptr;
     return false;
