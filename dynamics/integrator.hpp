@@ -4,8 +4,7 @@
 // Two paths behind one interface:
 //  - CVODE (SUNDIALS): variable-order Adams with fixed-point iteration (non-stiff), or BDF
 //    with Newton/dense LU, with root finding for a stop event (goal reached) and for the
-//    contact monitor (N = 0, |F_t| = mu N). Restarted (CVodeReInit) at every command change (a tick holding the same command
-//    continues the integration).
+//    contact monitor (N = 0, |F_t| = mu N). Restarted (CVodeReInit) at every command.
 //  - Fixed-step classical RK4 for bulk rollouts (design search, training). Hand-written
 //    rather than ARKODE ERK: at 11 states the N_Vector and per-step bookkeeping of a
 //    general solver cost more than the right-hand side itself. A stop event is located
