@@ -195,6 +195,14 @@ DesignSearchRunResult run_design_search_folder(const DesignSearchRunOptions& a, 
   };
 
   if (!a.resume) ensure_output_folder(dir, "--out");
+  // If a rank dies, the launcher stops rank 0 (job_pool.hpp): say how to finish the run.
+  const std::string stopped = "fizzy: the MPI run was stopped by its launcher (a rank died or the job was cancelled); ";
+  pool.set_stop_advice((dir / "checkpoint.json").string(),
+                       stopped + "the checkpoint in '" + dir.string() + "' is intact: continue with `fizzy optimize --resume " +
+                           dir.string() + "` under any number of ranks",
+                       stopped + "no generation had finished: rerun the same command" +
+                           (run.objective == "ppo" ? " (designs already trained in '" + dir.string() + "' are reused)"
+                                                   : std::string()));
   optimize::BatchObjective batch;
   if (run.objective == "vmc") {
     batch = pool.size() == 1 ? optimize::vmc_proxy_objective(run.proxy, a.threads)

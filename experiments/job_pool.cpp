@@ -1,8 +1,13 @@
 #include "experiments/job_pool.hpp"
 
+#include <algorithm>
+#include <csignal>
 #include <cstdlib>
+#include <cstring>
 #include <stdexcept>
 #include <string>
+
+#include <unistd.h>
 
 #include "common/error.hpp"
 
@@ -18,6 +23,46 @@ int env_int(const char* name, int fallback) {
   const char* v = std::getenv(name);
   if (!v || !*v) return fallback;
   return std::atoi(v);
+}
+
+// Rank 0's answer to the launcher's SIGTERM (see job_pool.hpp). Fixed buffers, access(),
+// write() and _exit() only: a signal handler may call nothing that allocates or locks.
+// Files being written at that moment are left as *.tmp beside the intact originals.
+struct StopAdvice {
+  char probe[4096] = {};
+  char if_present[2048] = {};
+  char if_absent[2048] = {};
+};
+StopAdvice g_advice;
+volatile std::sig_atomic_t g_advice_set = 0;
+constexpr char kStopDefault[] =
+    "fizzy: the MPI run was stopped by its launcher (a rank died or the job was cancelled)\n";
+
+void copy_bounded(char* to, std::size_t n, const std::string& from) {
+  const std::size_t k = std::min(n - 1, from.size());
+  std::memcpy(to, from.data(), k);
+  to[k] = '\0';
+}
+
+[[maybe_unused]] void on_launcher_stop(int) {
+  const char* msg = kStopDefault;
+  if (g_advice_set) msg = ::access(g_advice.probe, F_OK) == 0 ? g_advice.if_present : g_advice.if_absent;
+  const ssize_t ignored = ::write(STDERR_FILENO, msg, std::strlen(msg));
+  (void)ignored;
+  ::_exit(1);
+}
+
+// Test hook (docs/reliability.md, "Kills"): FIZZY_KILL_RANK_AT_JOB=R:N makes rank R (> 0)
+// send itself SIGKILL just before its N-th job (N >= 1, counted over the whole run): a rank
+// dying mid-generation, at a point a test can choose.
+[[maybe_unused]] void rank_kill_point(int rank, long job) {
+  const char* spec = std::getenv("FIZZY_KILL_RANK_AT_JOB");
+  if (spec == nullptr || *spec == '\0') return;
+  char* end = nullptr;
+  const long r = std::strtol(spec, &end, 10);
+  if (*end != ':') return;
+  const long n = std::strtol(end + 1, nullptr, 10);
+  if (r == rank && n == job) std::raise(SIGKILL);
 }
 
 nlohmann::json run_caught(const Work& work, const nlohmann::json& job) {
@@ -122,13 +167,24 @@ std::vector<nlohmann::json> JobPool::run(const std::vector<nlohmann::json>& jobs
 #endif
 }
 
+void JobPool::set_stop_advice(const std::string& probe, const std::string& if_present,
+                              const std::string& if_absent) {
+  g_advice_set = 0;
+  copy_bounded(g_advice.probe, sizeof g_advice.probe, probe);
+  copy_bounded(g_advice.if_present, sizeof g_advice.if_present, if_present + "\n");
+  copy_bounded(g_advice.if_absent, sizeof g_advice.if_absent, if_absent + "\n");
+  g_advice_set = 1;
+}
+
 void JobPool::serve() {
 #ifdef FIZZY_HAVE_MPI
+  long served = 0;
   for (;;) {
     std::string payload;
     if (broadcast(kStop, &payload) == kStop) return;
     const nlohmann::json jobs = nlohmann::json::parse(payload);
     for (std::size_t i = static_cast<std::size_t>(rank_); i < jobs.size(); i += static_cast<std::size_t>(size_)) {
+      rank_kill_point(rank_, ++served);
       const std::string text = run_caught(work_, jobs[i]).dump();
       check(MPI_Send(text.data(), static_cast<int>(text.size()), MPI_CHAR, 0, static_cast<int>(i),
                      MPI_COMM_WORLD), "send");
@@ -175,6 +231,12 @@ void run_with_ranks(const Work& work, const std::function<void(JobPool&)>& drive
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &size);
   JobPool pool(work, rank, size);
+  if (rank == 0 && size > 1) {
+    struct sigaction sa = {};
+    sa.sa_handler = on_launcher_stop;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGTERM, &sa, nullptr);
+  }
   if (rank != 0) {
     pool.serve();
     MPI_Finalize();

@@ -14,8 +14,10 @@
 //   rank 0 → all   MPI_Bcast  the batch, a JSON array of jobs
 //   rank r → 0     MPI_Send   tag i: job i's result, {"ok": result} or {"error": message}
 // Rank 0 stores each result as it arrives (on_result), so a run killed mid-batch loses only
-// the jobs in flight. A rank that dies ends the job (OpenMPI's default error handler); the
-// files rank 0 wrote are all atomic, so the checkpoint stays intact.
+// the jobs in flight. A rank that dies ends the job: the launcher (mpirun, srun) stops the
+// others with SIGTERM, and rank 0 answers it with one line saying what is left on disk and
+// how to continue (set_stop_advice). The files rank 0 wrote are all atomic, so the
+// checkpoint stays intact and a resume under any number of ranks finishes the run.
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -49,6 +51,11 @@ class JobPool {
   // result of the batch has been collected, so the ranks stay in step).
   std::vector<nlohmann::json> run(const std::vector<nlohmann::json>& jobs, const OnResult& on_result = {});
   const JobPoolStats& stats() const { return stats_; }
+
+  // What rank 0 prints (one line) if the launcher stops the run, e.g. because another rank
+  // died: `if_present` when the file `probe` exists by then (typically a checkpoint), else
+  // `if_absent`. Only MPI runs install the handler; elsewhere this only stores the text.
+  void set_stop_advice(const std::string& probe, const std::string& if_present, const std::string& if_absent);
 
   // The MPI side (jobs.cpp has none of it). Not for direct use: see run_with_ranks.
   JobPool(Work work, int rank, int size);

@@ -244,6 +244,11 @@ nlohmann::json run_proxy_fidelity(const ProxyFidelityOptions& o, const std::file
     fs::create_directories(dir);
     write_json_atomic(study_file, {{"format", kFormat}, {"version", kVersion}, {"settings", settings}});
   }
+  // If a rank dies, the launcher stops rank 0 (job_pool.hpp): say how to finish the study.
+  const std::string resume_hint = "fizzy: the MPI run was stopped by its launcher (a rank died or the job was cancelled); '" +
+                                  dir.string() + "' is intact: continue with the same command, `--resume " + dir.string() +
+                                  "` in place of `--out` (any number of ranks)";
+  pool.set_stop_advice(study_file.string(), resume_hint, resume_hint);
   const auto t0 = std::chrono::steady_clock::now();
   auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
 

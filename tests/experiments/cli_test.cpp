@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <sstream>
 #include <string>
+#include <vector>
+#include <cstdlib>
 
 #include <nlohmann/json.hpp>
 
@@ -103,6 +105,50 @@ TEST_CASE("VMC design search: identical results for K = 1, 2, 3 ranks, and resum
   CHECK(slurp(part / "best_design.json") == slurp(ref / "best_design.json"));
 }
 
+// Lines of `text` starting with "fizzy:" (the launcher adds its own report around them).
+std::vector<std::string> fizzy_lines(const std::string& text) {
+  std::istringstream in(text);
+  std::vector<std::string> out;
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("fizzy:", 0) == 0) out.push_back(line);
+  }
+  return out;
+}
+
+TEST_CASE("A rank that dies ends the run with one line saying how to continue; the run then finishes unchanged",
+          "[cli][experiments][mpi]") {
+  CliScratch s("codesign_rank_death");
+  const fs::path ref = s.path("ref");
+  REQUIRE(ranks(s, 0, kVmcSearch + " --out " + ref.string()).status == 0);
+  // Rank 1 killed at its 3rd job (generation 2): generation 1's checkpoint is on disk.
+  const fs::path late = s.path("late");
+  setenv("FIZZY_KILL_RANK_AT_JOB", "1:3", 1);
+  CliRun r = ranks(s, 2, kVmcSearch + " --out " + late.string());
+  unsetenv("FIZZY_KILL_RANK_AT_JOB");
+  INFO(r.err);
+  CHECK(r.status != 0);
+  std::vector<std::string> said = fizzy_lines(r.err);
+  REQUIRE(said.size() == 1);
+  CHECK(said[0].find("a rank died") != std::string::npos);
+  CHECK(said[0].find("--resume " + late.string()) != std::string::npos);
+  REQUIRE(ranks(s, 3, "optimize --resume " + late.string() + " --no-plot --threads 1").status == 0);
+  CHECK(history_without_wall(late) == history_without_wall(ref));
+  CHECK(slurp(late / "best_design.json") == slurp(ref / "best_design.json"));
+
+  // Killed at its first job: nothing to resume yet, the advice is to rerun the same command.
+  const fs::path early = s.path("early");
+  setenv("FIZZY_KILL_RANK_AT_JOB", "1:1", 1);
+  r = ranks(s, 2, kVmcSearch + " --out " + early.string());
+  unsetenv("FIZZY_KILL_RANK_AT_JOB");
+  CHECK(r.status != 0);
+  said = fizzy_lines(r.err);
+  REQUIRE(said.size() == 1);
+  CHECK(said[0].find("rerun the same command") != std::string::npos);
+  CHECK_FALSE(fs::exists(early / "checkpoint.json"));
+  REQUIRE(ranks(s, 2, kVmcSearch + " --out " + early.string()).status == 0);
+  CHECK(history_without_wall(early) == history_without_wall(ref));
+}
+
 TEST_CASE("PPO design search: identical for K = 1 and 2, resumed with the cache, conflicting resumes named",
           "[cli][experiments][mpi]") {
   CliScratch s("codesign_ppo_mpi");
@@ -151,6 +197,19 @@ TEST_CASE("Proxy-fidelity study: identical for K = 1 and 3, reruns reuse records
   REQUIRE(r3.status == 0);
   CHECK(slurp(three / "result.json") == slurp(ref / "result.json"));
   CHECK(slurp(three / "designs.csv") == slurp(ref / "designs.csv"));
+  // A rank killed mid-study: one line says to resume (the settings are on disk from the
+  // start); resumed under another K, the result is the uninterrupted one.
+  const fs::path study = s.path("study");
+  setenv("FIZZY_KILL_RANK_AT_JOB", "1:1", 1);
+  CliRun r = ranks(s, 2, kStudy + " --out " + study.string());
+  unsetenv("FIZZY_KILL_RANK_AT_JOB");
+  CHECK(r.status != 0);
+  const std::vector<std::string> said = fizzy_lines(r.err);
+  REQUIRE(said.size() == 1);
+  CHECK(said[0].find("--resume " + study.string()) != std::string::npos);
+  CHECK_FALSE(fs::exists(study / "result.json"));
+  REQUIRE(ranks(s, 1, kStudy + " --resume " + study.string()).status == 0);
+  CHECK(slurp(study / "result.json") == slurp(three / "result.json"));
   // A resume trains nothing again and writes the same result.
   fs::remove(ref / "result.json");
   const CliRun again = ranks(s, 0, kStudy + " --resume " + ref.string());
