@@ -8,13 +8,9 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
-#include <cvode/cvode.h>
-#include <nvector/nvector_serial.h>
-#include <sunlinsol/sunlinsol_dense.h>
-#include <sunmatrix/sunmatrix_dense.h>
-#include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
 #include "common/error.hpp"
+#include "dynamics/cvode_handle.hpp"
 
 namespace fizzy {
 
@@ -410,23 +406,11 @@ bool HybridOptions::IsValid(std::string* why) const {
 // ---------------------------------------------------------------------------------------
 // The simulator.
 
-struct HybridIntegrator::Cvode {
-  SUNContext ctx = nullptr;
-  N_Vector y = nullptr;
-  void* mem = nullptr;
-  SUNNonlinearSolver nls = nullptr;
-  SUNMatrix A = nullptr;
-  SUNLinearSolver ls = nullptr;
+// The SUNDIALS objects (dynamics/cvode_handle.hpp) and this simulator's use of them.
+struct HybridIntegrator::Cvode : CvodeHandle {
+  explicit Cvode(bool use_adams) : CvodeHandle(17, use_adams) {}
   bool initialized = false;
   const StopFunction* stop = nullptr;
-  ~Cvode() {
-    if (mem) CVodeFree(&mem);
-    if (nls) SUNNonlinSolFree(nls);
-    if (ls) SUNLinSolFree(ls);
-    if (A) SUNMatDestroy(A);
-    if (y) N_VDestroy(y);
-    if (ctx) SUNContext_Free(&ctx);
-  }
 };
 
 namespace {
@@ -481,12 +465,7 @@ HybridIntegrator::HybridIntegrator(const Model& model, const HybridOptions& opti
   std::string why;
   if (!options_.IsValid(&why)) throw InputError("hybrid options: " + why);
   if (options_.integrator.method == IntegrationMethod::kRk4) return;
-  cv_ = std::make_unique<Cvode>();
-  cv_check(SUNContext_Create(nullptr, &cv_->ctx), "SUNContext_Create");
-  cv_->y = N_VNew_Serial(17, cv_->ctx);
-  const bool adams = options_.integrator.method == IntegrationMethod::kCvodeAdams;
-  cv_->mem = CVodeCreate(adams ? CV_ADAMS : CV_BDF, cv_->ctx);
-  if (!cv_->y || !cv_->mem) throw std::runtime_error("CVODE allocation failed");
+  cv_ = std::make_unique<Cvode>(options_.integrator.method == IntegrationMethod::kCvodeAdams);
 }
 
 HybridIntegrator::~HybridIntegrator() = default;
@@ -749,14 +728,7 @@ bool HybridIntegrator::advance_cvode(double t_target, const StopFunction* stop) 
         cv_check(CVodeSetUserData(c.mem, this), "CVodeSetUserData");
         cv_check(CVodeWFtolerances(c.mem, &HybridCallbacks::error_weights), "CVodeWFtolerances");
         cv_check(CVodeSetMaxNumSteps(c.mem, options_.integrator.max_steps), "CVodeSetMaxNumSteps");
-        if (options_.integrator.method == IntegrationMethod::kCvodeAdams) {
-          c.nls = SUNNonlinSol_FixedPoint(c.y, 0, c.ctx);
-          cv_check(CVodeSetNonlinearSolver(c.mem, c.nls), "CVodeSetNonlinearSolver");
-        } else {
-          c.A = SUNDenseMatrix(17, 17, c.ctx);
-          c.ls = SUNLinSol_Dense(c.y, c.A, c.ctx);
-          cv_check(CVodeSetLinearSolver(c.mem, c.ls, c.A), "CVodeSetLinearSolver");
-        }
+        cv_check(c.attach_solver(), "CVodeSetNonlinearSolver/CVodeSetLinearSolver");
         cv_check(CVodeRootInit(c.mem, kNumEvents, &HybridCallbacks::roots), "CVodeRootInit");
         int dirs[kNumEvents] = {-1, -1, -1, -1};
         cv_check(CVodeSetRootDirection(c.mem, dirs), "CVodeSetRootDirection");

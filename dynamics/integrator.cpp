@@ -5,13 +5,8 @@
 #include <limits>
 #include <stdexcept>
 
-#include <cvode/cvode.h>
-#include <nvector/nvector_serial.h>
-#include <sunlinsol/sunlinsol_dense.h>
-#include <sunmatrix/sunmatrix_dense.h>
-#include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
-
 #include "common/error.hpp"
+#include "dynamics/cvode_handle.hpp"
 
 namespace fizzy {
 
@@ -52,28 +47,17 @@ bool IntegratorOptions::IsValid(std::string* why) const {
 // ---------------------------------------------------------------------------------------
 // CVODE state and callbacks.
 
-struct Integrator::Cvode {
-  SUNContext ctx = nullptr;
-  N_Vector y = nullptr;
-  void* mem = nullptr;
-  SUNNonlinearSolver nls = nullptr;
-  SUNMatrix A = nullptr;
-  SUNLinearSolver ls = nullptr;
+struct Integrator::Cvode : CvodeHandle {
+  explicit Cvode(bool use_adams) : CvodeHandle(11, use_adams) {
+    dky = N_VClone(y);
+    if (!dky) throw std::runtime_error("CVODE allocation failed");
+  }
+  ~Cvode() { N_VDestroy(dky); }
   N_Vector dky = nullptr;  // scratch for the interpolated derivative (root function)
   bool initialized = false;
   int n_roots = -1;          // root functions CVODE currently knows (-1: none set)
   bool stop_roots = false;   // the last of them is the stop slot
   const StopFunction* stop = nullptr;  // active during advance_cvode()
-
-  ~Cvode() {
-    if (mem) CVodeFree(&mem);
-    if (nls) SUNNonlinSolFree(nls);
-    if (ls) SUNLinSolFree(ls);
-    if (A) SUNMatDestroy(A);
-    if (dky) N_VDestroy(dky);
-    if (y) N_VDestroy(y);
-    if (ctx) SUNContext_Free(&ctx);
-  }
 };
 
 struct CvodeCallbacks {
@@ -174,17 +158,9 @@ Integrator::Integrator(const Model& model, const IntegratorOptions& options)
   std::string why;
   if (!options_.IsValid(&why)) throw InputError("integrator options: " + why);
   if (options_.method == IntegrationMethod::kRk4) return;
-  cv_ = std::make_unique<Cvode>();
-  check(SUNContext_Create(nullptr, &cv_->ctx), "SUNContext_Create");
-  cv_->y = N_VNew_Serial(11, cv_->ctx);
-  cv_->dky = N_VNew_Serial(11, cv_->ctx);
-  // Fused vector operations: CVODE's per-step bookkeeping on 11 entries is dominated by
-  // the number of N_Vector calls, which fusing cuts (one linear combination instead of
-  // several axpys).
-  if (cv_->y) N_VEnableFusedOps_Serial(cv_->y, SUNTRUE);
-  const bool adams = options_.method == IntegrationMethod::kCvodeAdams;
-  cv_->mem = CVodeCreate(adams ? CV_ADAMS : CV_BDF, cv_->ctx);
-  if (!cv_->y || !cv_->dky || !cv_->mem) throw std::runtime_error("CVODE allocation failed");
+  // The state vector's operations are the optimized, bit-identical ones of
+  // dynamics/cvode_handle.hpp, fused (one linear combination instead of several axpys).
+  cv_ = std::make_unique<Cvode>(options_.method == IntegrationMethod::kCvodeAdams);
   check(CVodeSetErrHandlerFn(cv_->mem, &silent_error_handler, nullptr), "CVodeSetErrHandlerFn");
 }
 
@@ -262,14 +238,7 @@ bool Integrator::advance_cvode(double t_target, const StopFunction* stop) {
       check(CVodeSetUserData(c.mem, this), "CVodeSetUserData");
       check(CVodeWFtolerances(c.mem, &CvodeCallbacks::error_weights), "CVodeWFtolerances");
       check(CVodeSetMaxNumSteps(c.mem, options_.max_steps), "CVodeSetMaxNumSteps");
-      if (options_.method == IntegrationMethod::kCvodeAdams) {
-        c.nls = SUNNonlinSol_FixedPoint(c.y, 0, c.ctx);
-        check(CVodeSetNonlinearSolver(c.mem, c.nls), "CVodeSetNonlinearSolver");
-      } else {
-        c.A = SUNDenseMatrix(11, 11, c.ctx);
-        c.ls = SUNLinSol_Dense(c.y, c.A, c.ctx);
-        check(CVodeSetLinearSolver(c.mem, c.ls, c.A), "CVodeSetLinearSolver");
-      }
+      check(c.attach_solver(), "CVodeSetNonlinearSolver/CVodeSetLinearSolver");
       c.initialized = true;
     } else {
       check(CVodeReInit(c.mem, t_, c.y), "CVodeReInit");
