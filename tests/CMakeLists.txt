@@ -21,7 +21,7 @@ set(FIZZY_EXE $<TARGET_FILE:fizzy>)
 
 fizzy_test(dynamics_tests
   SOURCES dynamics/design_test.cpp dynamics/rolling_ball_test.cpp dynamics/integrator_test.cpp
-          dynamics/lanes_test.cpp
+          dynamics/lanes_test.cpp dynamics/cvode_handle_test.cpp
           dynamics/simulation_case_test.cpp dynamics/cli_test.cpp dynamics/hybrid_ball_test.cpp
   LIBS fizzy_dynamics)
 target_compile_definitions(dynamics_tests PRIVATE FIZZY_EXE="${FIZZY_EXE}")
