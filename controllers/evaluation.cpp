@@ -1,7 +1,6 @@
 #include "controllers/evaluation.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <mutex>
@@ -115,55 +114,31 @@ std::vector<TrialResult> run_trials(const Model& model, const ControllerFactory&
   if (options.lanes > 1) {
     auto probe = std::make_unique<GoalTask>(model, options.task, simulators(model));
     if (lane_capable(*probe)) {
-      std::atomic<long> next{0};
-      parallel_for(nt, nt, [&](long, int) {
-        struct Lane {
-          std::unique_ptr<GoalTask> task;
-          std::unique_ptr<Controller> ctrl;
-          long trial = -1;
-        };
-        std::vector<Lane> lanes(static_cast<std::size_t>(options.lanes));
-        auto refill = [&](Lane& l) {
-          l.trial = next.fetch_add(1);
-          if (l.trial >= n) {
-            l.trial = -1;
-            return;
-          }
-          if (!l.task) {
-            l.task = std::make_unique<GoalTask>(model, options.task, simulators(model));
-            l.ctrl = controllers();
-          }
-          start_trial(*l.task, *l.ctrl, model, trials[static_cast<std::size_t>(l.trial)],
-                      options, results[static_cast<std::size_t>(l.trial)]);
-        };
-        for (Lane& l : lanes) refill(l);
-        std::vector<GoalTask*> tasks;
-        std::vector<Lane*> live;
-        std::vector<double> u;
-        std::vector<StepResult> steps;
-        for (;;) {
-          tasks.clear();
-          live.clear();
-          u.clear();
-          for (Lane& l : lanes) {
-            if (l.trial < 0) continue;
-            live.push_back(&l);
-            tasks.push_back(l.task.get());
-            u.push_back(l.ctrl->command(*l.task));
-          }
-          if (live.empty()) return;
-          steps.resize(live.size());
-          step_lanes(tasks, u, steps);
-          for (std::size_t j = 0; j < live.size(); ++j) {
-            Lane& l = *live[j];
-            if (after_tick(l.trial, *l.task, u[j], steps[j], options,
-                           results[static_cast<std::size_t>(l.trial)])) {
-              report();
-              refill(l);
-            }
-          }
+      struct Lane {
+        std::unique_ptr<GoalTask> task;
+        std::unique_ptr<Controller> ctrl;
+      };
+      std::vector<Lane> lanes(static_cast<std::size_t>(nt * options.lanes));
+      LaneJobs jobs;
+      jobs.start = [&](long i, int lane) -> GoalTask& {
+        Lane& l = lanes[static_cast<std::size_t>(lane)];
+        if (!l.task) {
+          l.task = std::make_unique<GoalTask>(model, options.task, simulators(model));
+          l.ctrl = controllers();
         }
-      });
+        start_trial(*l.task, *l.ctrl, model, trials[static_cast<std::size_t>(i)], options,
+                    results[static_cast<std::size_t>(i)]);
+        return *l.task;
+      };
+      jobs.command = [&](long, int lane, GoalTask& task) {
+        return lanes[static_cast<std::size_t>(lane)].ctrl->command(task);
+      };
+      jobs.after = [&](long i, int, GoalTask& task, double u, const StepResult& step) {
+        if (!after_tick(i, task, u, step, options, results[static_cast<std::size_t>(i)])) return false;
+        report();
+        return true;
+      };
+      run_in_lanes(n, nt, options.lanes, jobs);
       return results;
     }
   }

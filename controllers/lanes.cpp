@@ -1,5 +1,8 @@
 #include "controllers/lanes.hpp"
 
+#include "common/parallel.hpp"
+
+#include <atomic>
 #include <stdexcept>
 #include <vector>
 
@@ -30,6 +33,55 @@ void step_lanes(std::span<GoalTask* const> tasks, std::span<const double> u,
   for (std::size_t i = 0; i < tasks.size(); ++i) {
     out[i] = tasks[i]->finish_step(lanes[i]->advance_result());
   }
+}
+
+void run_in_lanes(long n_jobs, int threads, int lanes, const LaneJobs& jobs) {
+  if (lanes < 1) throw std::invalid_argument("run_in_lanes: lanes must be >= 1");
+  std::atomic<long> next{0};
+  const int workers = resolve_threads(threads);
+  parallel_for(workers, workers, [&](long worker, int) {
+    struct Slot {
+      GoalTask* task = nullptr;
+      long job = -1;
+      int lane = 0;
+    };
+    std::vector<Slot> slots(static_cast<std::size_t>(lanes));
+    auto refill = [&](Slot& s) {
+      s.job = next.fetch_add(1);
+      if (s.job >= n_jobs) {
+        s.job = -1;
+        s.task = nullptr;
+        return;
+      }
+      s.task = &jobs.start(s.job, s.lane);
+    };
+    for (int l = 0; l < lanes; ++l) {
+      slots[static_cast<std::size_t>(l)].lane = static_cast<int>(worker) * lanes + l;
+      refill(slots[static_cast<std::size_t>(l)]);
+    }
+    std::vector<GoalTask*> tasks;
+    std::vector<Slot*> live;
+    std::vector<double> u;
+    std::vector<StepResult> steps;
+    for (;;) {
+      tasks.clear();
+      live.clear();
+      u.clear();
+      for (Slot& s : slots) {
+        if (s.job < 0) continue;
+        live.push_back(&s);
+        tasks.push_back(s.task);
+        u.push_back(jobs.command(s.job, s.lane, *s.task));
+      }
+      if (live.empty()) return;
+      steps.resize(live.size());
+      step_lanes(tasks, u, steps);
+      for (std::size_t j = 0; j < live.size(); ++j) {
+        Slot& s = *live[j];
+        if (jobs.after(s.job, s.lane, *s.task, u[j], steps[j])) refill(s);
+      }
+    }
+  });
 }
 
 }  // namespace fizzy

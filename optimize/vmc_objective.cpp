@@ -1,6 +1,5 @@
 #include "optimize/vmc_objective.hpp"
 
-#include <atomic>
 #include <memory>
 
 #include "common/error.hpp"
@@ -43,52 +42,23 @@ std::vector<double> vmc_proxy_scores(const std::vector<Model>& models, std::uint
       options.integrator.contact == ContactModel::kRolling) {
     // Each worker keeps options.lanes (model, trial) pairs in flight, one model per lane,
     // and refills a lane as soon as its trial ends; pair j's time depends only on j.
-    std::atomic<long> next{0};
-    const long n_jobs = nd * nt;
     const int workers = resolve_threads(threads);
-    parallel_for(workers, workers, [&](long, int) {
-      struct Lane {
-        std::unique_ptr<GoalTask> task;
-        long job = -1;
-      };
-      std::vector<Lane> slots(static_cast<std::size_t>(options.lanes));
-      auto refill = [&](Lane& l) {
-        l.job = next.fetch_add(1);
-        if (l.job >= n_jobs) {
-          l.job = -1;
-          l.task.reset();
-          return;
-        }
-        const Model& model = models[static_cast<std::size_t>(l.job / nt)];
-        l.task = std::make_unique<GoalTask>(model, options.task, make_analytic_simulator(model, options.integrator));
-        start(*l.task, l.job);
-      };
-      for (Lane& l : slots) refill(l);
-      std::vector<GoalTask*> tasks;
-      std::vector<Lane*> live;
-      std::vector<double> u;
-      std::vector<StepResult> steps;
-      for (;;) {
-        tasks.clear();
-        live.clear();
-        u.clear();
-        for (Lane& l : slots) {
-          if (l.job < 0) continue;
-          live.push_back(&l);
-          tasks.push_back(l.task.get());
-          u.push_back(vmc.command(*l.task));
-        }
-        if (live.empty()) return;
-        steps.resize(live.size());
-        step_lanes(tasks, u, steps);
-        for (std::size_t k = 0; k < live.size(); ++k) {
-          if (!steps[k].done) continue;
-          times[static_cast<std::size_t>(live[k]->job)] =
-              steps[k].success ? steps[k].time : options.task.time_limit;
-          refill(*live[k]);
-        }
-      }
-    });
+    std::vector<std::unique_ptr<GoalTask>> lane_tasks(static_cast<std::size_t>(workers * options.lanes));
+    LaneJobs jobs;
+    jobs.start = [&](long j, int lane) -> GoalTask& {
+      const Model& model = models[static_cast<std::size_t>(j / nt)];
+      auto& task = lane_tasks[static_cast<std::size_t>(lane)];
+      task = std::make_unique<GoalTask>(model, options.task, make_analytic_simulator(model, options.integrator));
+      start(*task, j);
+      return *task;
+    };
+    jobs.command = [&](long, int, GoalTask& task) { return vmc.command(task); };
+    jobs.after = [&](long j, int, GoalTask&, double, const StepResult& step) {
+      if (!step.done) return false;
+      times[static_cast<std::size_t>(j)] = step.success ? step.time : options.task.time_limit;
+      return true;
+    };
+    run_in_lanes(nd * nt, workers, options.lanes, jobs);
   } else {
     parallel_for(nd * nt, threads, [&](long j, int) {
       const Model& model = models[static_cast<std::size_t>(j / nt)];
