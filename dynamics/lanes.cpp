@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <cstring>
+#include <vector>
 
 #include "dynamics/rhs_kernel.hpp"
 
@@ -35,17 +36,12 @@ static_assert(sizeof(kernel::Consts<double>) == 16 * sizeof(double));
 
 const char* lane_kernel() { return use_avx2() ? "avx2" : "scalar"; }
 
-void state_derivative_lanes(int n, const Model* const* models, const StateVector* const* x,
-                            const double* u, StateVector* const* x_dot,
-                            ContactForce* const* cf) {
-  bool packable = use_avx2() && n > 1;
-  for (int i = 0; i < n && packable; ++i) packable = !models[i]->design().motor_locked;
-  if (!packable) {
-    for (int i = 0; i < n; ++i) state_derivative(*models[i], *x[i], u[i], *x_dot[i], cf[i]);
-    return;
-  }
-  // Unused lanes repeat lane 0 (their results are dropped).
-  kernel::Consts<double> c[kLaneWidth];
+namespace {
+// One kernel call on n <= kLaneWidth states whose lane constants are already gathered
+// (c[i], packable: AVX2 and no braked motor among them). Unused lanes repeat lane 0.
+void rhs_batch(int n, const kernel::Consts<double>* const* c, const Model* const* models,
+               const StateVector* const* x, const double* u, StateVector* const* x_dot,
+               ContactForce* const* cf) {
   const double* cp[kLaneWidth];
   const double* xp[kLaneWidth];
   double uc[kLaneWidth];
@@ -54,8 +50,7 @@ void state_derivative_lanes(int n, const Model* const* models, const StateVector
   bool any_cf = false;
   for (int i = 0; i < kLaneWidth; ++i) {
     const int j = i < n ? i : 0;
-    c[i] = kernel::constants_of(*models[j]);
-    cp[i] = reinterpret_cast<const double*>(&c[i]);
+    cp[i] = reinterpret_cast<const double*>(c[j]);
     xp[i] = x[j]->data();
     uc[i] = std::clamp(u[j], -1.0, 1.0);
     xdp[i] = i < n ? x_dot[i]->data() : spare[i].data();
@@ -68,36 +63,79 @@ void state_derivative_lanes(int n, const Model* const* models, const StateVector
     if (cf[i]) *cf[i] = contact_from_force(*models[i], Vec3(F[3 * i], F[3 * i + 1], F[3 * i + 2]));
   }
 }
+}  // namespace
+
+void state_derivative_lanes(int n, const Model* const* models, const StateVector* const* x,
+                            const double* u, StateVector* const* x_dot,
+                            ContactForce* const* cf) {
+  bool packable = use_avx2() && n > 1;
+  for (int i = 0; i < n && packable; ++i) packable = !models[i]->design().motor_locked;
+  if (!packable) {
+    for (int i = 0; i < n; ++i) state_derivative(*models[i], *x[i], u[i], *x_dot[i], cf[i]);
+    return;
+  }
+  kernel::Consts<double> c[kLaneWidth];
+  const kernel::Consts<double>* cp[kLaneWidth];
+  for (int i = 0; i < n; ++i) {
+    c[i] = kernel::constants_of(*models[i]);
+    cp[i] = &c[i];
+  }
+  rhs_batch(n, cp, models, x, u, x_dot, cf);
+}
 
 void run_lanes(std::span<Integrator* const> lanes) {
-  std::vector<Integrator*> live(lanes.begin(), lanes.end());
-  std::vector<Integrator*> next;
+  // The lanes' constants are gathered once per call (one tick), not at every stage, and
+  // the work lists live on the thread: a tick allocates nothing.
+  struct Lane {
+    Integrator* in;
+    const Model* model;
+    bool packable;
+    kernel::Consts<double> c;
+  };
+  thread_local std::vector<Lane> all;
+  thread_local std::vector<const Lane*> live, next;
+  all.clear();
+  const bool avx2 = use_avx2();
+  for (Integrator* in : lanes) {
+    const Model& m = in->model();
+    all.push_back({in, &m, avx2 && !m.design().motor_locked, kernel::constants_of(m)});
+  }
+  live.clear();
+  for (const Lane& l : all) live.push_back(&l);
   StateVector k[kLaneWidth];
   ContactForce cfs[kLaneWidth];
   for (;;) {
     next.clear();
-    for (Integrator* in : live) {
-      if (in->pending_stage()) next.push_back(in);
+    for (const Lane* l : live) {
+      if (l->in->pending_stage()) next.push_back(l);
     }
     if (next.empty()) return;
     for (std::size_t b = 0; b < next.size(); b += kLaneWidth) {
       const int n = static_cast<int>(std::min<std::size_t>(kLaneWidth, next.size() - b));
       const Model* models[kLaneWidth];
+      const kernel::Consts<double>* cp[kLaneWidth];
       const StateVector* xs[kLaneWidth];
       double u[kLaneWidth];
       StateVector* kd[kLaneWidth];
       ContactForce* cf[kLaneWidth];
+      bool packable = n > 1;
       for (int i = 0; i < n; ++i) {
-        Integrator& in = *next[b + i];
+        const Lane& l = *next[b + i];
         bool with_contact = false;
-        xs[i] = in.pending_stage(&with_contact);
-        models[i] = &in.model();
-        u[i] = in.control();
+        xs[i] = l.in->pending_stage(&with_contact);
+        models[i] = l.model;
+        cp[i] = &l.c;
+        u[i] = l.in->control();
         kd[i] = &k[i];
         cf[i] = with_contact ? &cfs[i] : nullptr;
+        packable = packable && l.packable;
       }
-      state_derivative_lanes(n, models, xs, u, kd, cf);
-      for (int i = 0; i < n; ++i) next[b + i]->feed_stage(k[i], cf[i]);
+      if (packable) {
+        rhs_batch(n, cp, models, xs, u, kd, cf);
+      } else {
+        for (int i = 0; i < n; ++i) state_derivative(*models[i], *xs[i], u[i], *kd[i], cf[i]);
+      }
+      for (int i = 0; i < n; ++i) next[b + i]->in->feed_stage(k[i], cf[i]);
     }
     live.swap(next);
   }
