@@ -103,6 +103,33 @@ struct CvodeCallbacks {
   // equals f(t, y) to the integration tolerance, which is as exact as the state itself.
   // Where the interpolant is not available (a perturbed point just past the last step),
   // the force is solved in full.
+  //
+  // Most calls come at the end of a step, t = t_n, where the derivative of the
+  // interpolant is z_1 / h (z_1 = h y' in CVODE's Nordsieck array, h the step just taken):
+  // CVodeGetDky forms it as sum_j c_j z_j with c_1 = 1 and c_j = j s^(j-1) = 0 for j > 1
+  // (s = 0), then scales by 1/h. Adding those zeros changes no entry of z_1 unless the
+  // entry is -0 (then -0 + +0 = +0), so with no -0 in z_1 the product z_1 (1/h) has
+  // CVodeGetDky's bits and the library's general combination (compiled without
+  // optimization in Debian, ~800 instructions a call) is skipped. Right after a (re)start
+  // CVODE's last step is 0 and the library is asked.
+  static bool dky_at_step_end(Integrator::Cvode& c, realtype t) {
+    realtype tn = 0.0, gamma = 0.0, rl1 = 0.0, hu = 0.0;
+    N_Vector ypred = nullptr, yn = nullptr, fn = nullptr, zn1 = nullptr;
+    void* user = nullptr;
+    if (CVodeGetNonlinearSystemData(c.mem, &tn, &ypred, &yn, &fn, &gamma, &rl1, &zn1, &user) != CV_SUCCESS ||
+        t != tn || CVodeGetLastStep(c.mem, &hu) != CV_SUCCESS || hu == 0.0) {
+      return false;
+    }
+    const double* z = NV_DATA_S(zn1);
+    for (int i = 0; i < 11; ++i) {
+      if (z[i] == 0.0 && std::signbit(z[i])) return false;
+      if (!std::isfinite(z[i])) return false;
+    }
+    const double r = 1.0 / hu;  // SUNRpowerI(h, -1)
+    double* d = NV_DATA_S(c.dky);
+    for (int i = 0; i < 11; ++i) d[i] = z[i] * r;
+    return true;
+  }
   static int roots(realtype t, N_Vector y, realtype* g, void* user) {
     auto* self = static_cast<Integrator*>(user);
     Integrator::Cvode& c = *self->cv_;
@@ -110,7 +137,7 @@ struct CvodeCallbacks {
     int i = 0;
     if (self->options_.monitor_contact) {
       ContactForce cf;
-      if (CVodeGetDky(c.mem, t, 1, c.dky) == CV_SUCCESS) {
+      if (dky_at_step_end(c, t) || CVodeGetDky(c.mem, t, 1, c.dky) == CV_SUCCESS) {
         cf = contact_force_from_rates(self->model_, x, Eigen::Map<const StateVector>(NV_DATA_S(c.dky)));
       } else {
         cf = contact_force(self->model_, x, self->u_);
