@@ -4,6 +4,7 @@ add_library(fizzy_dynamics
   rolling_ball.cpp
   integrator.cpp
   cvode_handle.cpp
+  cvode_vector_avx2.cpp
   lanes.cpp
   lanes_avx2.cpp
   simulation_case.cpp
@@ -17,5 +18,5 @@ target_link_libraries(fizzy_dynamics
 # The SIMD lanes (dynamics/lanes.hpp): the AVX2 kernel is built for AVX2 in its own file
 # and chosen at run time. No FMA anywhere in the right-hand side (-ffp-contract=off, no
 # -mfma), so the lanes reproduce the scalar path bit for bit (dynamics/rhs_kernel.hpp).
-set_source_files_properties(lanes_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-ffp-contract=off")
+set_source_files_properties(lanes_avx2.cpp cvode_vector_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-ffp-contract=off")
 set_source_files_properties(rolling_ball.cpp lanes.cpp integrator.cpp cvode_handle.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")

@@ -8,7 +8,8 @@
 // (every local spilled to the stack), and on an 11-entry state CVODE's time is mostly these
 // vector calls (callgrind, docs/performance.md). The replacements are the same loops as
 // nvector_serial.c, case by case and in the same operation order (sums of the norm
-// included), compiled with optimization and without FMA contraction: every result has the
+// included; dynamics/cvode_vector_ops.hpp), compiled with optimization (AVX2 where the
+// CPU has it) and without FMA contraction: every result has the
 // same bits as the library's own, so CVODE's step sequence and output do not change.
 // Vectors CVODE clones from this one inherit the operations.
 #include <cvode/cvode.h>
@@ -19,8 +20,9 @@
 
 namespace fizzy {
 
-// A serial N_Vector of length n with the optimized operations above (null on failure).
-N_Vector new_cvode_vector(sunindextype n, SUNContext ctx);
+// A serial N_Vector of length n with the optimized operations above (null on failure):
+// the AVX2 build where the CPU has it and allow_avx2 (tests compare both builds).
+N_Vector new_cvode_vector(sunindextype n, SUNContext ctx, bool allow_avx2 = true);
 
 struct CvodeHandle {
   // Context, state vector y (length n), CVODE memory for Adams or BDF. Throws

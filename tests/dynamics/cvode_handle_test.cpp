@@ -15,7 +15,8 @@ using namespace fizzy;
 namespace {
 // A set of vectors of one length, the optimized ones and the library's side by side.
 struct Pair {
-  Pair(sunindextype n, SUNContext ctx) : fast(new_cvode_vector(n, ctx)), ref(N_VNew_Serial(n, ctx)) {
+  Pair(sunindextype n, SUNContext ctx, bool avx2)
+      : fast(new_cvode_vector(n, ctx, avx2)), ref(N_VNew_Serial(n, ctx)) {
     N_VEnableFusedOps_Serial(ref, SUNTRUE);
   }
   ~Pair() {
@@ -47,9 +48,10 @@ TEST_CASE("cvode vectors: the optimized operations give the serial library's bit
   REQUIRE(SUNContext_Create(nullptr, &ctx) == 0);
   Rng rng(16);
   const double coefs[] = {1.0, -1.0, 0.0, 2.5, -2.5, 0.3, 1.0 / 3.0};
+  for (const bool avx2 : {true, false}) {  // the AVX2 build (where the CPU has it), the baseline
   for (sunindextype n : {11, 17, 5}) {  // the two fixed lengths and the general loop
-    INFO("length " << n);
-    Pair x(n, ctx), y(n, ctx), z(n, ctx), w(n, ctx);
+    INFO("length " << n << (avx2 ? " (AVX2 allowed)" : " (baseline)"));
+    Pair x(n, ctx, avx2), y(n, ctx, avx2), z(n, ctx, avx2), w(n, ctx, avx2);
     auto refill = [&] {
       for (Pair* p : {&x, &y, &z, &w}) fill(*p, rng);
     };
@@ -89,7 +91,7 @@ TEST_CASE("cvode vectors: the optimized operations give the serial library's bit
         Pair* in[4] = {&x, &y, &w, &z};
         for (int out_is_x0 = 0; out_is_x0 < 2; ++out_is_x0) {
           refill();
-          Pair out(n, ctx);
+          Pair out(n, ctx, avx2);
           fill(out, rng);
           N_Vector Xf[4], Xr[4];
           for (int i = 0; i < nvec; ++i) {
@@ -103,7 +105,7 @@ TEST_CASE("cvode vectors: the optimized operations give the serial library's bit
         }
         // N_VScaleAddMulti, Z = Y (in place) and Z distinct; N_VScaleVectorArray likewise.
         refill();
-        Pair z1(n, ctx), z2(n, ctx), z3(n, ctx), z4(n, ctx);
+        Pair z1(n, ctx, avx2), z2(n, ctx, avx2), z3(n, ctx, avx2), z4(n, ctx, avx2);
         Pair* outs[4] = {&z1, &z2, &z3, &z4};
         N_Vector Yf[4], Yr[4], Zf[4], Zr[4];
         for (int i = 0; i < nvec; ++i) {
@@ -131,6 +133,7 @@ TEST_CASE("cvode vectors: the optimized operations give the serial library's bit
     CHECK(clone->ops->nvlinearsum == x.fast->ops->nvlinearsum);
     CHECK(clone->ops->nvlinearsum != x.ref->ops->nvlinearsum);
     N_VDestroy(clone);
+  }
   }
   SUNContext_Free(&ctx);
 }
