@@ -4,6 +4,7 @@
 // lists it once; the command prints the text reports or, with --json, one object
 // {"machine": ..., "<section>": {...}, ...}.
 #include <cstdint>
+#include <ctime>
 #include <fstream>
 #include <string>
 #include <thread>
@@ -33,7 +34,19 @@ inline nlohmann::json machine_info() {
       break;
     }
   }
-  return {{"cpu", model}, {"hardware_threads", std::thread::hardware_concurrency()}};
+  // The load when the section list starts (1, 5, 15 min): wall times on a shared machine
+  // are stretched by it, CPU times (cpu_time_ms) much less.
+  std::ifstream load("/proc/loadavg");
+  double l1 = -1, l5 = -1, l15 = -1;
+  load >> l1 >> l5 >> l15;
+  return {{"cpu", model},
+          {"hardware_threads", std::thread::hardware_concurrency()},
+          {"load_average", {l1, l5, l15}}};
 }
+
+// CPU time of the process so far, ms (all its threads, std::clock). Reported beside wall
+// times: on a loaded machine wall >> CPU means the process waited for a core, and the CPU
+// figure is the one to compare across runs.
+inline double cpu_time_ms() { return 1e3 * static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
 
 }  // namespace fizzy::bench

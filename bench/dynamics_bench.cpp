@@ -144,15 +144,19 @@ DynamicsBenchResult run_dynamics_bench(const BenchConfig& config) {
       rt.name = rt.command + " / " +
                 (sp.method == IntegrationMethod::kRk4 ? "rk4 h " + fmt("%g", sp.step * 1e3) + " ms"
                                                       : "adams rtol " + fmt("%g", sp.rtol));
-      std::vector<double> ms;
+      std::vector<double> ms, cpu;
       StateVector x;
       for (int r = 0; r < std::max(1, config.repeats); ++r) {
         auto t0 = Clock::now();
+        const double c0 = cpu_time_ms();
         x = rollout(m, o, u, span, &rt.rhs_evaluations);
         ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+        cpu.push_back(cpu_time_ms() - c0);
       }
       rt.ms_best = *std::min_element(ms.begin(), ms.end());
       rt.ms_median = median(ms);
+      rt.cpu_ms_best = *std::min_element(cpu.begin(), cpu.end());
+      rt.cpu_ms_median = median(cpu);
       rt.final_position_error = (x.head<2>() - ref.head<2>()).norm();
       res.rollouts.push_back(rt);
     }
@@ -168,6 +172,8 @@ nlohmann::json to_json(const DynamicsBenchResult& r) {
                         {"method", t.method},
                         {"ms_best", t.ms_best},
                         {"ms_median", t.ms_median},
+                        {"cpu_ms_best", t.cpu_ms_best},
+                        {"cpu_ms_median", t.cpu_ms_median},
                         {"rhs_evaluations", t.rhs_evaluations},
                         {"final_position_error_m", t.final_position_error}};
     if (t.method == "rk4") {
@@ -198,8 +204,8 @@ std::string to_text(const DynamicsBenchResult& r) {
   for (const RolloutTiming& t : r.rollouts) {
     char line[200];
     std::snprintf(line, sizeof line,
-                  "    %-30s %8.3f ms best, %8.3f median, %7ld RHS, end position error %.1e m\n",
-                  t.name.c_str(), t.ms_best, t.ms_median, t.rhs_evaluations,
+                  "    %-30s %8.3f ms best, %8.3f median (CPU %.3f best), %7ld RHS, end position error %.1e m\n",
+                  t.name.c_str(), t.ms_best, t.ms_median, t.cpu_ms_best, t.rhs_evaluations,
                   t.final_position_error);
     o << line;
   }

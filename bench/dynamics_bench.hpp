@@ -25,6 +25,7 @@ struct RolloutTiming {
   double rtol = 0;      // CVODE only
   double step = 0;      // RK4 requested step, s
   double ms_best = 0, ms_median = 0;  // wall time for the whole span
+  double cpu_ms_best = 0, cpu_ms_median = 0;  // process CPU time for the same
   long rhs_evaluations = 0;           // per rollout (includes contact monitoring)
   double final_position_error = 0;    // m, against the reference
 };

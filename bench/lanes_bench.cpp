@@ -20,16 +20,22 @@ namespace fizzy::bench {
 namespace {
 using Clock = std::chrono::steady_clock;
 
+// Best and median wall time of `repeats` runs, ms, and the best process CPU time.
+struct Timing {
+  double first = 0, second = 0, cpu = 0;  // best wall, median wall, best CPU
+};
 template <class F>
-std::pair<double, double> best_median_ms(int repeats, F&& f) {
-  std::vector<double> ms;
+Timing best_median_ms(int repeats, F&& f) {
+  std::vector<double> ms, cpu;
   for (int r = 0; r < std::max(1, repeats); ++r) {
     const auto t0 = Clock::now();
+    const double c0 = cpu_time_ms();
     f();
     ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    cpu.push_back(cpu_time_ms() - c0);
   }
   std::sort(ms.begin(), ms.end());
-  return {ms.front(), ms[ms.size() / 2]};
+  return {ms.front(), ms[ms.size() / 2], *std::min_element(cpu.begin(), cpu.end())};
 }
 
 // ns per state of the right-hand side, one lane vs kLaneWidth lanes, on random states.
@@ -62,16 +68,16 @@ std::pair<double, double> rhs_ns(const Model& m, int repeats, std::uint64_t seed
   return {one.first * 1e6 / kStates, lanes.first * 1e6 / kStates};
 }
 
-double proxy_ms(const Design& d, int trials, int lanes, int threads, int repeats,
+Timing proxy_ms(const Design& d, int trials, int lanes, int threads, int repeats,
                 std::uint64_t seed) {
   optimize::ProxyOptions po;
   po.n_trials = trials;
   po.lanes = lanes;
   const std::vector<Model> models = {Model(d)};
-  return best_median_ms(repeats, [&] { optimize::vmc_proxy_scores(models, seed, po, threads); }).first;
+  return best_median_ms(repeats, [&] { optimize::vmc_proxy_scores(models, seed, po, threads); });
 }
 
-double evaluate_ms(const Model& m, int trials, int lanes, int threads, int repeats,
+Timing evaluate_ms(const Model& m, int trials, int lanes, int threads, int repeats,
                    std::uint64_t seed) {
   EvaluationOptions eo;
   eo.lanes = lanes;
@@ -80,7 +86,7 @@ double evaluate_ms(const Model& m, int trials, int lanes, int threads, int repea
   return best_median_ms(repeats, [&] {
            run_trials(m, [] { return std::make_unique<VmcController>(); },
                       analytic_simulator(rollout_integrator()), specs, eo);
-         }).first;
+         });
 }
 
 // Environment steps per second of a 16-env Fizzy VecEnv under random actions.
@@ -118,20 +124,24 @@ BenchReport lanes_section(const BenchConfig& config) {
   t << buf;
   nlohmann::json proxy = nlohmann::json::array();
   for (int threads : {1, 2}) {
-    const double one = proxy_ms(original, 20, 1, threads, reps, config.seed);
-    const double lanes = proxy_ms(original, 20, kLaneWidth, threads, reps, config.seed);
-    proxy.push_back({{"threads", threads}, {"ms_one_lane", one}, {"ms_lanes", lanes}});
-    std::snprintf(buf, sizeof buf, "  20-trial VMC proxy, %d thread(s): %.2f ms one lane, %.2f ms in lanes (%.2fx)\n",
-                  threads, one, lanes, one / lanes);
+    const Timing t1 = proxy_ms(original, 20, 1, threads, reps, config.seed);
+    const Timing tW = proxy_ms(original, 20, kLaneWidth, threads, reps, config.seed);
+    const double one = t1.first, lanes = tW.first;
+    proxy.push_back({{"threads", threads}, {"ms_one_lane", one}, {"ms_lanes", lanes},
+                     {"cpu_ms_one_lane", t1.cpu}, {"cpu_ms_lanes", tW.cpu}});
+    std::snprintf(buf, sizeof buf, "  20-trial VMC proxy, %d thread(s): %.2f ms one lane, %.2f ms in lanes (%.2fx); CPU %.2f / %.2f ms\n",
+                  threads, one, lanes, one / lanes, t1.cpu, tW.cpu);
     t << buf;
   }
   nlohmann::json scaling = nlohmann::json::array();
   for (int trials : {20, 100, 500}) {
     for (int threads : {1, 2}) {
       const int r = trials >= 500 ? 1 : reps;
-      const double one = evaluate_ms(model, trials, 1, threads, r, config.seed);
-      const double lanes = evaluate_ms(model, trials, kLaneWidth, threads, r, config.seed);
-      scaling.push_back({{"trials", trials}, {"threads", threads}, {"ms_one_lane", one}, {"ms_lanes", lanes}});
+      const Timing t1 = evaluate_ms(model, trials, 1, threads, r, config.seed);
+      const Timing tW = evaluate_ms(model, trials, kLaneWidth, threads, r, config.seed);
+      const double one = t1.first, lanes = tW.first;
+      scaling.push_back({{"trials", trials}, {"threads", threads}, {"ms_one_lane", one}, {"ms_lanes", lanes},
+                         {"cpu_ms_one_lane", t1.cpu}, {"cpu_ms_lanes", tW.cpu}});
       std::snprintf(buf, sizeof buf, "  evaluate %3d trials, %d thread(s): %8.1f ms one lane, %8.1f ms in lanes (%.2fx)\n",
                     trials, threads, one, lanes, one / lanes);
       t << buf;
