@@ -3,6 +3,7 @@
 // non-finite numbers are InputErrors that name the field ("design.m_b") and the rule.
 #include <cmath>
 #include <initializer_list>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -60,8 +61,19 @@ inline double number(const json& j, const std::string& where, const char* key) {
 inline void optional_into(const json& j, const std::string& where, const char* key, double& x) {
   if (j.contains(key)) x = number(j, where, key);
 }
+// Integer fields: a whole number inside int's range (a cast of 1e10 or 2.5 would wrap or
+// truncate silently and then fail a range check with the wrong words).
 inline void optional_into(const json& j, const std::string& where, const char* key, int& x) {
-  if (j.contains(key)) x = static_cast<int>(number(j, where, key));
+  if (!j.contains(key)) return;
+  const std::string name = join(where, key);
+  const double v = number(j, where, key);
+  if (v != std::floor(v)) throw InputError("'" + name + "' must be a whole number");
+  constexpr double lo = std::numeric_limits<int>::min(), hi = std::numeric_limits<int>::max();
+  if (v < lo || v > hi) {
+    throw InputError("'" + name + "' is out of range (at most " + std::to_string(std::numeric_limits<int>::max()) +
+                     " in magnitude)");
+  }
+  x = static_cast<int>(v);
 }
 inline void optional_into(const json& j, const std::string& where, const char* key, bool& x) {
   if (!j.contains(key)) return;

@@ -5,6 +5,7 @@
 #include <thread>
 
 #include "common/error.hpp"
+#include "common/folder_lock.hpp"
 #include "common/io.hpp"
 #include "experiments/design_objectives.hpp"
 #include "experiments/figures.hpp"
@@ -195,6 +196,9 @@ DesignSearchRunResult run_design_search_folder(const DesignSearchRunOptions& a, 
   };
 
   if (!a.resume) ensure_output_folder(dir, "--out");
+  // One writer per run folder: a second optimize on the same --out/--resume is refused
+  // while this one lives (common/folder_lock.hpp; the kernel drops the lock however we die).
+  const FolderLock lock(dir, a.resume ? "--resume" : "--out");
   // If a rank dies, the launcher stops rank 0 (job_pool.hpp): say how to finish the run.
   const std::string stopped = "fizzy: the MPI run was stopped by its launcher (a rank died or the job was cancelled); ";
   pool.set_stop_advice((dir / "checkpoint.json").string(),

@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 
 #include "common/error.hpp"
+#include "common/folder_lock.hpp"
 #include "common/io.hpp"
 #include "common/random.hpp"
 #include "experiments/design_objectives.hpp"
@@ -220,8 +221,10 @@ nlohmann::json run_proxy_fidelity(const ProxyFidelityOptions& o, const std::file
   if (!o.IsValid(&why)) throw InputError(why);
   const nlohmann::json settings = o.settings();
   const fs::path study_file = dir / "study.json";
+  FolderLock lock;  // one writer per study folder, taken before anything is written
   if (resume) {
     if (!fs::exists(study_file)) throw InputError("--resume: '" + dir.string() + "' holds no study.json");
+    lock = FolderLock(dir, "--resume");
     nlohmann::json then;
     try {
       then = read_json_file(study_file);
@@ -242,6 +245,7 @@ nlohmann::json run_proxy_fidelity(const ProxyFidelityOptions& o, const std::file
       throw InputError("--out: parent folder of '" + dir.string() + "' does not exist");
     }
     fs::create_directories(dir);
+    lock = FolderLock(dir, "--out");
     write_json_atomic(study_file, {{"format", kFormat}, {"version", kVersion}, {"settings", settings}});
   }
   // If a rank dies, the launcher stops rank 0 (job_pool.hpp): say how to finish the study.

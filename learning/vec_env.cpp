@@ -1,5 +1,9 @@
 #include "learning/vec_env.hpp"
 
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
 #include <algorithm>
 #include <span>
 #include <stdexcept>
@@ -80,6 +84,15 @@ void VecEnv::step(const Eigen::MatrixXd& actions) {
     pool_.parallel_for(n, [&](int i) {
       after_step(i, envs_[i]->step(actions.col(i), obs_.col(i)));
     });
+  }
+  // A diverged simulation (RK4 blown up, e.g. an ideal torque source spinning the block
+  // without bound) must stop the run, not train the networks on NaN (issue 13).
+  for (int i = 0; i < n; ++i) {
+    if (std::isfinite(rewards_[i]) && obs_.col(i).allFinite() && (!dones_[i] || final_obs_.col(i).allFinite())) continue;
+    throw std::runtime_error("environment " + std::to_string(i) +
+                             " diverged (non-finite observation or reward): its simulation blew up; "
+                             "for a design without no_load_speed (an ideal torque source) give no_load_speed, "
+                             "which bounds the block's speed");
   }
   finished_.clear();
   for (int i = 0; i < num_envs(); ++i) {

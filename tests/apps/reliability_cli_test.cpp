@@ -66,8 +66,12 @@ TEST_CASE("reliability: hostile inputs to every subcommand are one line, the pro
   s.write("long_rollout.json", R"({"n_steps": 100000000})");
   s.write("huge_replay.json", R"({"buffer_size": 1000000000})");
   s.write("policy_unknown.json", R"({"format": "fizzy-policy", "version": 1, "surprise": 1})");
-  const std::vector<std::string> fixtures = {"case.json", "afile", "adir", "deep.json", "dup.json", "wide.json", "long_rollout.json", "huge_replay.json",
-                                             "policy_unknown.json"};
+  // Integer fields beyond int's range or not whole: used to wrap (1e10 -> "must be >= 1").
+  s.write("wrap_replay.json", R"({"buffer_size": 1e10})");
+  s.write("half_batch.json", R"({"batch_size": 2.5})");
+  const std::vector<std::string> fixtures = {"case.json", "afile", "adir", "deep.json", "dup.json", "wide.json",
+                                             "long_rollout.json", "huge_replay.json", "policy_unknown.json",
+                                             "wrap_replay.json", "half_batch.json"};
   const std::vector<Row> rows = {
       // One JSON reader, one depth and size policy.
       {"train --algorithm ppo --env pendulum --steps 1000 --options {D}/deep.json --out {D}/t1", 2, "deeper than 64"},
@@ -75,6 +79,10 @@ TEST_CASE("reliability: hostile inputs to every subcommand are one line, the pro
       {"train --algorithm ppo --env pendulum --steps 1000 --options {D}/wide.json --out {D}/t6", 2, "network.hidden needs about"},
       {"train --algorithm ppo --env fizzy --steps 1000 --options {D}/long_rollout.json --out {D}/t7", 2, "PPO rollout"},
       {"train --algorithm sac --env pendulum --steps 1000 --options {D}/huge_replay.json --out {D}/t8", 2, "replay buffer"},
+      {"train --algorithm sac --env pendulum --steps 1000 --options {D}/wrap_replay.json --out {D}/t9", 2,
+       "'sac.buffer_size' is out of range"},
+      {"train --algorithm sac --env pendulum --steps 1000 --options {D}/half_batch.json --out {D}/t10", 2,
+       "'sac.batch_size' must be a whole number"},
       {"simulate --case {D}/deep.json", 2, "deeper than 64"},
       {"evaluate --design {D}/deep.json --trials 1", 2, "deeper than 64"},
       {"simulate --case {D}/adir", 2, "it is a folder"},
@@ -158,6 +166,22 @@ TEST_CASE("reliability: a diverging RK4 run is an error, not a CSV of NaN", "[cl
   CHECK(r.err.find("non-finite") != std::string::npos);
   CHECK(!fs::exists(s.path("out.csv")));
   CHECK(!fs::exists(s.path("out.csv.tmp")));
+}
+
+TEST_CASE("reliability: training that diverges is an error, not a NaN policy", "[cli][reliability]") {
+  // The original body with an ideal torque source (no no_load_speed): PPO's exploration at
+  // full torque spins the block without bound and RK4 blows up within the first rollout.
+  CliScratch s("reliability_train_nan");
+  s.write("ideal.json", R"({"R": 0.1, "m_s": 0.15, "m_a": 0.027, "m_b": 0.15, "a": 0.0136,
+                            "r": 0.0316, "b": 0.0248, "tau_max": 0.2})");
+  const auto r = s.fizzy("train --algorithm ppo --env fizzy --design '" + s.path("ideal.json").string() +
+                         "' --steps 4096 --no-plot --out '" + s.path("run").string() + "'");
+  CHECK(r.status == 1);
+  CHECK(fizzy::test::count_lines(r.err) == 1);
+  CHECK(r.err.find("diverged") != std::string::npos);
+  CHECK(r.err.find("no_load_speed") != std::string::npos);
+  CHECK(!fs::exists(s.path("run/policy.json")));
+  CHECK(!fs::exists(s.path("run/checkpoint.json")));
 }
 
 TEST_CASE("reliability: a 1e5-entry torque profile costs n log n, not n^2", "[cli][reliability]") {

@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/folder_lock.hpp"
 #include "tests/cli_runner.hpp"
 
 namespace {
@@ -80,6 +81,27 @@ TEST_CASE("fizzy optimize and study reject bad new flags: exit 2, one line, noth
   const CliRun none = s.fizzy("study proxy-fidelity --designs 3");
   CHECK(none.status == 2);
   CHECK(count_lines(none.err) == 1);
+}
+
+TEST_CASE("fizzy optimize and study refuse a folder another fizzy is writing", "[cli][experiments][reliability]") {
+  // Held here as a running optimize would hold it (flock on DIR/.lock).
+  CliScratch s("codesign_locked");
+  const fs::path dir = s.path("busy");
+  fs::create_directories(dir);
+  {
+    const fizzy::FolderLock held(dir, "--out");
+    for (const std::string& cmd : {kVmcSearch + " --out " + dir.string(), kStudy + " --out " + dir.string()}) {
+      const CliRun r = s.fizzy(cmd);
+      INFO(cmd << ": " << r.err);
+      CHECK(r.status == 2);
+      CHECK(count_lines(r.err) == 1);
+      CHECK(r.err.find("in use by another fizzy process") != std::string::npos);
+      CHECK_FALSE(fs::exists(dir / "checkpoint.json"));
+      CHECK_FALSE(fs::exists(dir / "study.json"));
+    }
+  }
+  // Released (the writer ended): the same command runs.
+  CHECK(s.fizzy(kVmcSearch + " --out " + dir.string()).status == 0);
 }
 
 #ifdef FIZZY_TEST_MPI

@@ -128,3 +128,36 @@ TEST_CASE("Fizzy VecEnv in SIMD lanes equals one env at a time, per-lane designs
   CHECK((run(true, 1) - one_by_one).cwiseAbs().maxCoeff() == 0.0);
   CHECK((run(true, 2) - one_by_one).cwiseAbs().maxCoeff() == 0.0);
 }
+
+TEST_CASE("A diverging Fizzy VecEnv stops with a named error instead of returning NaN",
+          "[learning][fizzy][reliability]") {
+  // An ideal torque source (no no_load_speed) held at full torque spins the block without
+  // bound, and the RK4 rollout blows up within a few simulated seconds (issue 13: training
+  // on it used to write a NaN policy). Both stepping paths must refuse the NaN.
+  Design ideal = preset_design("original");
+  ideal.no_load_speed.reset();
+  const Model model(ideal);
+  for (bool lanes : {true, false}) {
+    ThreadPool pool(1);
+    std::vector<std::unique_ptr<Env>> envs;
+    for (int i = 0; i < 4; ++i) envs.push_back(std::make_unique<FizzyEnv>(model));
+    VecEnv v(std::move(envs), 3, pool);
+    v.set_lanes(lanes);
+    v.reset();
+    const Eigen::MatrixXd full = Eigen::MatrixXd::Ones(1, 4);
+    std::string error;
+    int steps = 0;
+    try {
+      for (; steps < 200; ++steps) {
+        v.step(full);
+        REQUIRE(v.obs().allFinite());
+        REQUIRE(v.rewards().allFinite());
+      }
+    } catch (const std::runtime_error& e) {
+      error = e.what();
+    }
+    INFO("lanes " << lanes << ", " << steps << " steps");
+    CHECK(error.find("diverged") != std::string::npos);
+    CHECK(error.find("no_load_speed") != std::string::npos);
+  }
+}
