@@ -47,17 +47,23 @@ void add_simulate_command(CLI::App& app) {
     }
     const SimulationCase c = simulation_case_from_json(read_json_file(args->case_file));
     SimulationResult r;
-    if (backend == Backend::kMujoco) {
-      const Model model(c.design);
-      MujocoBall ball(model, MujocoOptions{});
-      r = run_simulation_on(ball, c);
-    } else {
-      r = run_simulation(c, opts);
-    }
+    // The analytic backend streams its rows (constant memory for any row count); a failure
+    // midway removes the partial file (write_file_atomic). MuJoCo's rows are collected.
+    auto run = [&](std::ostream& o) {
+      if (backend == Backend::kMujoco) {
+        const Model model(c.design);
+        MujocoBall ball(model, MujocoOptions{});
+        r = run_simulation_on(ball, c);
+        write_simulation_csv(o, r);
+      } else {
+        o << simulation_csv_header() << "\n";
+        r = run_simulation(c, opts, [&o](const SampleRow& row) { write_simulation_csv_row(o, row); });
+      }
+    };
     if (args->output.empty()) {
-      write_simulation_csv(std::cout, r);
+      run(std::cout);
     } else {
-      write_file_atomic(args->output, [&](std::ostream& o) { write_simulation_csv(o, r); });
+      write_file_atomic(args->output, run);
     }
     if (opts.contact == ContactModel::kHybrid && backend == Backend::kAnalytic) {
       // The hybrid model does what the rolling one only flags: report the modes instead.

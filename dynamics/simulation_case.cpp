@@ -79,7 +79,7 @@ double profile_command(const std::vector<std::pair<double, double>>& profile, do
 }
 
 SimulationResult run_simulation(BallSimulator& sim, const SimulationCase& c,
-                                const ContactColumns& contact) {
+                                const ContactColumns& contact, const RowSink& sink) {
   const Model& model = sim.model();
   sim.reset(to_vector(c.state), 0.0);
   SimulationResult res;
@@ -112,7 +112,12 @@ SimulationResult run_simulation(BallSimulator& sim, const SimulationCase& c,
                                " s; use a smaller --step, --method adams, or smaller initial speeds");
     }
     const double e = hybrid ? hybrid_energy(model, hybrid->hybrid_state()) : energy(model, x);
-    res.rows.push_back({t, x, e, cf.normal, cf.friction_ratio, sim.centre_motion()});
+    const SampleRow row{t, x, e, cf.normal, cf.friction_ratio, sim.centre_motion()};
+    if (sink) {
+      sink(row);
+    } else {
+      res.rows.push_back(row);
+    }
   };
   constexpr double kTimeEps = 1e-12;
   hold_next(0.0);
@@ -136,10 +141,10 @@ SimulationResult run_simulation(BallSimulator& sim, const SimulationCase& c,
   return res;
 }
 
-SimulationResult run_simulation(const SimulationCase& c, const IntegratorOptions& opts) {
+SimulationResult run_simulation(const SimulationCase& c, const IntegratorOptions& opts, const RowSink& sink) {
   const Model model(c.design);
   const std::unique_ptr<BallSimulator> sim = make_analytic_simulator(model, opts);
-  SimulationResult res = run_simulation(*sim, c);
+  SimulationResult res = run_simulation(*sim, c, {}, sink);
   res.rhs_evaluations = analytic_rhs_evaluations(*sim);
   return res;
 }
@@ -148,19 +153,20 @@ std::string simulation_csv_header() {
   return "t,x,y,qw,qx,qy,qz,phi,wx,wy,wz,phidot,energy,normal_force,friction_ratio,mode,z,vx,vy,vz";
 }
 
+void write_simulation_csv_row(std::ostream& out, const SampleRow& row) {
+  out << std::setprecision(12) << row.t;
+  for (int i = 0; i < 11; ++i) out << "," << row.x[i];
+  out << "," << row.energy << "," << row.normal_force << ",";
+  if (std::isfinite(row.friction_ratio)) out << row.friction_ratio;
+  else out << "inf";
+  out << "," << to_string(row.centre.mode) << "," << row.centre.z;
+  for (int i = 0; i < 3; ++i) out << "," << row.centre.v[i];
+  out << "\n";
+}
+
 void write_simulation_csv(std::ostream& out, const SimulationResult& r) {
   out << simulation_csv_header() << "\n";
-  out << std::setprecision(12);
-  for (const SampleRow& row : r.rows) {
-    out << row.t;
-    for (int i = 0; i < 11; ++i) out << "," << row.x[i];
-    out << "," << row.energy << "," << row.normal_force << ",";
-    if (std::isfinite(row.friction_ratio)) out << row.friction_ratio;
-    else out << "inf";
-    out << "," << to_string(row.centre.mode) << "," << row.centre.z;
-    for (int i = 0; i < 3; ++i) out << "," << row.centre.v[i];
-    out << "\n";
-  }
+  for (const SampleRow& row : r.rows) write_simulation_csv_row(out, row);
 }
 
 }  // namespace fizzy

@@ -3,7 +3,11 @@
 // (2: one line on stderr naming the problem, nothing written; 1: one line for a runtime
 // failure), and a phrase of the message. Small and fast: every row is refused before any
 // long computation starts.
+#include <fcntl.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <string>
@@ -182,6 +186,35 @@ TEST_CASE("reliability: training that diverges is an error, not a NaN policy", "
   CHECK(r.err.find("no_load_speed") != std::string::npos);
   CHECK(!fs::exists(s.path("run/policy.json")));
   CHECK(!fs::exists(s.path("run/checkpoint.json")));
+}
+
+TEST_CASE("reliability: simulate streams its rows (memory does not grow with the row count)", "[cli][reliability]") {
+  // 150,000 rows: held in memory they took ~160 bytes each (24 MB) before the file was
+  // written; streamed, the process stays at its baseline (~10 MB on this machine). The
+  // child's peak resident set comes from wait4, so no other process's usage counts.
+  CliScratch s("reliability_stream");
+  std::string c = kCase;
+  c.replace(c.find("\"duration\": 0.05"), 16, "\"duration\": 1500");
+  s.write("long.json", c);
+  const std::string out = s.path("long.csv").string(), cs = s.path("long.json").string();
+  const pid_t pid = fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    const int null = ::open("/dev/null", O_WRONLY);
+    ::dup2(null, 2);
+    ::execl(FIZZY_EXE, FIZZY_EXE, "simulate", "--case", cs.c_str(), "--method", "rk4", "--step", "0.01",
+            "--output", out.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  int status = 0;
+  struct rusage usage = {};
+  REQUIRE(::wait4(pid, &status, 0, &usage) == pid);
+  REQUIRE(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 0);
+  CHECK(fizzy::test::count_lines(fizzy::test::slurp(s.path("long.csv"))) == 150002);  // header + t = 0..1500
+  const double peak_mb = usage.ru_maxrss / 1024.0;  // ru_maxrss is in KiB on Linux
+  INFO("peak resident set " << peak_mb << " MB");
+  CHECK(peak_mb < 20.0);
 }
 
 TEST_CASE("reliability: a 1e5-entry torque profile costs n log n, not n^2", "[cli][reliability]") {

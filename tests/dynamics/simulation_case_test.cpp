@@ -110,3 +110,25 @@ TEST_CASE("CSV has the SPEC header and one line per row", "[simulation_case]") {
   CHECK(lines == static_cast<int>(r.rows.size()));
   CHECK(lines == 5);  // 0, 0.25, ..., 1.0
 }
+
+TEST_CASE("A streaming run gives the rows of a collected run, in order, and keeps none", "[simulation_case]") {
+  SimulationCase c = simulation_case_from_json(valid_case_json());
+  c.duration = 2.0;
+  for (IntegrationMethod m : {IntegrationMethod::kCvodeAdams, IntegrationMethod::kRk4}) {
+    IntegratorOptions o;
+    o.method = m;
+    const SimulationResult collected = run_simulation(c, o);
+    std::ostringstream streamed, whole;
+    streamed << simulation_csv_header() << "\n";
+    long rows = 0;
+    const SimulationResult r = run_simulation(c, o, [&](const SampleRow& row) {
+      ++rows;
+      write_simulation_csv_row(streamed, row);
+    });
+    CHECK(r.rows.empty());
+    CHECK(rows == static_cast<long>(collected.rows.size()));
+    CHECK(r.rhs_evaluations == collected.rhs_evaluations);
+    write_simulation_csv(whole, collected);
+    CHECK(streamed.str() == whole.str());
+  }
+}
