@@ -217,6 +217,28 @@ TEST_CASE("reliability: simulate streams its rows (memory does not grow with the
   CHECK(peak_mb < 20.0);
 }
 
+TEST_CASE("reliability: the disk failing mid-write is one line, exit 1, no partial file", "[cli][reliability]") {
+  // A file-size limit (ulimit -f, SIGXFSZ ignored) makes write(2) fail with EFBIG partway,
+  // the same path a full disk (ENOSPC) or EIO takes, without mounting a small file system.
+  CliScratch s("reliability_disk");
+  std::string c = kCase;
+  c.replace(c.find("\"duration\": 0.05"), 16, "\"duration\": 20");
+  s.write("case.json", c);
+  const std::string out = s.path("out.csv").string();
+  const std::string cmd = "trap '' XFSZ; ulimit -f 8; exec '" + std::string(FIZZY_EXE) + "' simulate --case '" +
+                          s.path("case.json").string() + "' --output '" + out + "' 2>'" +
+                          s.path("stderr").string() + "'";
+  const int raw = std::system(("bash -c \"" + cmd + "\"").c_str());
+  REQUIRE(WIFEXITED(raw));
+  CHECK(WEXITSTATUS(raw) == 1);
+  const std::string err = fizzy::test::slurp(s.path("stderr"));
+  CHECK(fizzy::test::count_lines(err) == 1);
+  CHECK(err.find("cannot write '" + out + "'") != std::string::npos);
+  CHECK(err.find("File too large") != std::string::npos);
+  CHECK_FALSE(fs::exists(out));
+  CHECK_FALSE(fs::exists(out + ".tmp"));
+}
+
 TEST_CASE("reliability: a 1e5-entry torque profile costs n log n, not n^2", "[cli][reliability]") {
   // Not a timing test: the run must simply finish inside ctest's default timeout, which
   // the quadratic scan (1e5 x 1e5 / 2 comparisons per output row... ) did not for 1e6.
