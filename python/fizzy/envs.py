@@ -192,12 +192,13 @@ class VectorGoalEnv(_VectorEnvBase):
     the stream derive_seed(seed, i), exactly as the C++ learners' vector env (`fizzy
     train`), so results do not depend on `threads` (0: all cores). reset(seed=s) restarts
     every stream from s; reset() continues them. info holds arrays (one entry per env) of
-    success, distance, time, lift_off, friction_exceeded. Task options as for GoalEnv.
+    success, distance, time, lift_off, friction_exceeded. Task options as for GoalEnv;
+    contact: "rolling" or "hybrid" (the analytic contact model, `--contact`).
     """ + _SPACE_DOC
 
     metadata = {"autoreset_mode": _NEXT_STEP}
 
-    def __init__(self, num_envs, design="original", seed=0, threads=0, **task_options):
+    def __init__(self, num_envs, design="original", seed=0, threads=0, contact="rolling", **task_options):
         if isinstance(num_envs, bool) or not isinstance(num_envs, numbers.Integral) or num_envs < 1:
             raise ValueError(f"num_envs must be an int >= 1, got {num_envs!r}")
         self.num_envs = int(num_envs)
@@ -210,7 +211,8 @@ class VectorGoalEnv(_VectorEnvBase):
         self._seed = _check_seed(seed)
         if isinstance(threads, bool) or not isinstance(threads, numbers.Integral):
             raise TypeError("threads must be an int")
-        self._core = _fizzy.VectorEnvCore(self.designs, task_options, self._seed, int(threads))
+        self.contact = contact
+        self._core = _fizzy.VectorEnvCore(self.designs, task_options, self._seed, int(threads), contact)
         self.single_observation_space = Box(-np.inf, np.inf, shape=(OBS_DIM,), dtype=np.float32)
         self.single_action_space = Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
         self.observation_space = Box(-np.inf, np.inf, shape=(self.num_envs, OBS_DIM), dtype=np.float32)

@@ -296,8 +296,9 @@ class NextStepEnv final : public learning::Env {
 
 class VectorEnvCore {
  public:
-  VectorEnvCore(std::vector<Design> designs, const TaskOptions& task, std::uint64_t seed, int threads)
-      : task_(task), pool_(std::make_unique<learning::ThreadPool>(resolve_threads(threads))) {
+  VectorEnvCore(std::vector<Design> designs, const TaskOptions& task, std::uint64_t seed, int threads,
+                ContactModel contact)
+      : task_(task), contact_(contact), pool_(std::make_unique<learning::ThreadPool>(resolve_threads(threads))) {
     if (designs.empty()) throw py::value_error("num_envs must be >= 1");
     for (const Design& d : designs) models_.push_back(std::make_unique<Model>(d));
     build(seed);
@@ -361,7 +362,7 @@ class VectorEnvCore {
     std::vector<std::unique_ptr<learning::Env>> envs;
     envs_.clear();
     for (const auto& m : models_) {
-      auto e = std::make_unique<NextStepEnv>(std::make_unique<learning::FizzyEnv>(*m, task_));
+      auto e = std::make_unique<NextStepEnv>(std::make_unique<learning::FizzyEnv>(*m, task_, contact_));
       envs_.push_back(e.get());
       envs.push_back(std::move(e));
     }
@@ -401,6 +402,7 @@ class VectorEnvCore {
   }
 
   TaskOptions task_;
+  ContactModel contact_ = ContactModel::kRolling;
   std::unique_ptr<learning::ThreadPool> pool_;
   std::vector<std::unique_ptr<Model>> models_;
   std::vector<NextStepEnv*> envs_;  // owned by vec_
@@ -747,12 +749,12 @@ new validated ones. They compare with == (all fields exactly), hash, print and p
 
   py::class_<VectorEnvCore>(m, "VectorEnvCore")
       .def(py::init([](const std::vector<Design>& designs, const py::dict& task_kw, std::uint64_t seed,
-                       int threads) {
+                       int threads, const std::string& contact) {
              if (threads < 0) throw py::value_error("threads must be >= 0 (0: all cores)");
              return std::make_unique<VectorEnvCore>(designs, task_options_from(to_json(task_kw, "task")), seed,
-                                                    threads);
+                                                    threads, parse_contact_model(contact));
            }),
-           py::arg("designs"), py::arg("task"), py::arg("seed"), py::arg("threads"))
+           py::arg("designs"), py::arg("task"), py::arg("seed"), py::arg("threads"), py::arg("contact") = "rolling")
       .def("reset", &VectorEnvCore::reset, py::arg("seed") = py::none())
       .def("step", &VectorEnvCore::step, py::arg("actions"))
       .def("bench_cpp_loop", &VectorEnvCore::bench_cpp_loop, py::arg("ticks"), py::arg("w"), py::arg("bias"))

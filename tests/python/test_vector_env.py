@@ -101,6 +101,39 @@ def test_one_design_per_env_and_reseeding():
     assert np.array_equal(o1, o3) and not np.array_equal(o1, o2)
 
 
+def test_hybrid_contact_equals_hybrid_goal_envs():
+    """contact="hybrid" steps every env on the hybrid model: env i equals a hybrid GoalEnv
+    on env i's seed stream, and differs from the rolling vector env once the ball slips or
+    lifts off (full-range random commands on `original` do within a few seconds)."""
+    n, seed = 3, 4
+    hyb = fizzy.VectorGoalEnv(n, seed=seed, contact="hybrid")
+    rol = fizzy.VectorGoalEnv(n, seed=seed)
+    obs_h, _ = hyb.reset()
+    obs_r, _ = rol.reset()
+    streams = [fizzy.Rng(int(s)) for s in fizzy.trial_seeds(seed, n)]
+    envs = [fizzy.GoalEnv(contact="hybrid") for _ in range(n)]
+    for i in range(n):
+        o, _ = envs[i].reset(seed=streams[i].next())
+        assert np.array_equal(o, obs_h[i])
+    assert np.array_equal(obs_h, obs_r)  # same starts
+    rng = np.random.default_rng(1)
+    differs = False
+    for t in range(60):
+        a = rng.uniform(-1.0, 1.0, size=(n, 1))
+        obs_h, rew_h, term_h, trunc_h, _ = hyb.step(a)
+        obs_r, *_ = rol.step(a)
+        differs = differs or not np.array_equal(obs_h, obs_r)
+        for i in range(n):
+            o, r, te, tr, _ = envs[i].step(a[i])
+            assert np.array_equal(o, obs_h[i]) and r == rew_h[i]
+            assert te == term_h[i] and tr == trunc_h[i]
+        if term_h.any() or trunc_h.any():
+            break
+    assert differs
+    with pytest.raises(ValueError, match="contact"):
+        fizzy.VectorGoalEnv(2, contact="sticky")
+
+
 def test_bad_input():
     with pytest.raises(ValueError, match="num_envs"):
         fizzy.VectorGoalEnv(0)
