@@ -205,14 +205,16 @@ ReproduceSummary run_reproduce(const ReproduceOptions& o, std::ostream& log) {
   }
 
   if (o.study) {
-    // Not resumable through the engine (the study keeps study.json, not checkpoint.json): a
-    // killed study stage reruns, and its own cache is in the cleared folder. At the quick
-    // sizes it is ~30 min.
+    // Resumable: the study writes study.json (its settings) before any design, and a rerun
+    // with --resume reuses every design record already in the folder. ~30 min at the quick
+    // sizes, so a kill must not lose it.
     Stage s;
     s.name = "study";
     s.args = {"study", "proxy-fidelity", "--designs", std::to_string(b.study_designs), "--ppo-steps",
               std::to_string(b.study_ppo_steps), "--seed", seed, "--threads", train_threads, "--out", "{dir}",
               "--json"};
+    s.resumable = true;
+    s.resume_marker = "study.json";
     s.json_stdout = true;
     s.outputs = {"result.json"};
     s.weight = (b.study_designs + 8.0) * b.study_ppo_steps / 33000.0;

@@ -193,7 +193,7 @@ void StageEngine::run_stage(const Stage& s, std::size_t index, double* done_weig
     *done_weight += s.weight;
     return;
   }
-  const bool resume = s.resumable && same_key && !rec->complete && fs::exists(d / "checkpoint.json");
+  const bool resume = s.resumable && same_key && !rec->complete && fs::exists(d / s.resume_marker);
   if (!resume && fs::exists(d)) fs::remove_all(d);
   fs::create_directories(d);
   write_json_atomic(marker, {{"format", kRecordFormat}, {"version", kRecordVersion}, {"key", key},

@@ -13,7 +13,7 @@
 //   - a changed setting changes that stage's key and, through `deps`, the keys of every
 //     stage downstream, and only those rerun;
 //   - a killed stage resumes: a `resumable` stage whose record has the right key and whose
-//     folder holds checkpoint.json is rerun with `--resume DIR` (the run continues from its
+//     folder holds checkpoint.json (or its resume_marker) is rerun with `--resume DIR` (the run continues from its
 //     own checkpoint); a stage whose `finished` probe says its output is already complete
 //     (killed after its last checkpoint, before the record) is recorded done without running;
 //   - a record or output that cannot be read or does not match its hash (truncated,
@@ -47,7 +47,8 @@ struct Stage {
   std::vector<std::string> args;
   std::vector<std::string> deps;  // earlier stages whose outputs this one reads
   std::string inputs;             // anything else the result depends on (enters the key)
-  bool resumable = false;         // rerun with `--resume DIR` when DIR/checkpoint.json exists
+  bool resumable = false;         // rerun with `--resume DIR` when DIR/<resume_marker> exists
+  std::string resume_marker = "checkpoint.json";  // the file that makes a folder resumable
   bool json_stdout = false;       // the child's stdout is the stage's result.json
   // Output files (relative to the stage folder) hashed into the record and checked before
   // reuse; result.json is added for json_stdout stages.

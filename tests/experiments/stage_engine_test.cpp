@@ -207,6 +207,36 @@ TEST_CASE("stage engine: a killed resumable stage resumes; a finished one is rec
   CHECK(e5.outcome("train") == "cached");
 }
 
+TEST_CASE("stage engine: a resumable stage may name its own resume marker", "[experiments]") {
+  // The proxy-fidelity study keeps study.json, not checkpoint.json: with resume_marker set,
+  // a killed study stage is rerun with --resume DIR and keeps its folder (its design cache).
+  Scratch s;
+  const fs::path root = s.dir;
+  auto engine = [&](std::ostringstream& log) {
+    StageEngine e(EngineOptions{root, "/bin/sh", "t", "test", &log});
+    Stage st;
+    st.name = "study";
+    st.args = {"-c",
+               "d={dir}; if [ \"$1\" = --resume ]; then echo resumed >> $d/../../sessions; fi;"
+               " [ -e $d/study.json ] || echo '{}' > $d/study.json; echo record >> $d/designs;"
+               " if [ -e $d/../../kill ]; then rm $d/../../kill; exit 9; fi; echo done > $d/out.txt",
+               "sh"};
+    st.resumable = true;
+    st.resume_marker = "study.json";
+    st.outputs = {"out.txt"};
+    e.add(st);
+    return e;
+  };
+  std::ofstream(root / "kill");
+  std::ostringstream log1, log2;
+  CHECK_THROWS(engine(log1).run());
+  StageEngine e2 = engine(log2);
+  e2.run();
+  CHECK(e2.outcome("study") == "resumed");
+  CHECK(slurp(root / "sessions") == "resumed\n");
+  CHECK(slurp(root / "stages/study/designs") == "record\nrecord\n");  // the first session's record kept
+}
+
 TEST_CASE("stage engine: a second engine on the same folder is refused", "[experiments]") {
   Scratch s;
   ThreeStages p(s.dir);
