@@ -55,6 +55,9 @@ bool BenchmarkOptions::IsValid(std::string* why) const {
     return fail("--algorithm: unknown algorithm '" + algorithm + "'");
   }
   if (population != 0 && population < 2) return fail("--population must be >= 2");
+  if (algorithm == "cmaes") {
+    if (const std::string m = cmaes_memory_shortfall(dim, population); !m.empty()) return fail("--dim/--population: " + m);
+  }
   if (!(sigma0 > 0.0) || !std::isfinite(sigma0)) return fail("--sigma0 must be > 0");
   if (!std::isfinite(x0)) return fail("--x0 must be finite");
   if (lower.has_value() != upper.has_value()) return fail("give both --lower and --upper or neither");

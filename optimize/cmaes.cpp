@@ -21,6 +21,14 @@ constexpr int kCheckpointVersion = 1;
 
 }  // namespace
 
+std::string cmaes_memory_shortfall(int n, int population) {
+  const double nn = static_cast<double>(n);
+  const double lambda = population > 0 ? population : 4 + std::floor(3.0 * std::log(nn));
+  return memory_shortfall("CMA-ES with dimension " + std::to_string(n) + " and population " +
+                              std::to_string(static_cast<long>(lambda)),
+                          8.0 * (3.0 * nn * nn + 2.0 * lambda * nn));
+}
+
 bool CmaesOptions::IsValid(int n, std::string* why) const {
   auto fail = [&](const std::string& msg) {
     if (why) *why = msg;
@@ -28,19 +36,7 @@ bool CmaesOptions::IsValid(int n, std::string* why) const {
   };
   if (n < 1) return fail("dimension must be >= 1");
   if (population != 0 && population < 2) return fail("population must be >= 2 (or 0 for the default)");
-  {
-    // Memory up front (C, B and the eigen work matrix: 3 n x n; samples: 2 lambda x n),
-    // so a huge --dim or --population is refused with the limit named, not std::bad_alloc.
-    const double nn = static_cast<double>(n);
-    const double lambda = population > 0 ? population : 4 + std::floor(3.0 * std::log(nn));
-    const double bytes = 8.0 * (3.0 * nn * nn + 2.0 * lambda * nn);
-    const double limit = 0.5 * physical_memory_bytes();
-    if (limit > 0 && bytes > limit) {
-      return fail("dimension " + std::to_string(n) + " with population " + std::to_string(static_cast<long>(lambda)) +
-                  " needs about " + std::to_string(static_cast<long>(bytes / (1 << 30)) + 1) + " GiB, more than the " +
-                  std::to_string(static_cast<long>(limit / (1 << 30))) + " GiB (half of this machine's memory) a run may take");
-    }
-  }
+  if (const std::string m = cmaes_memory_shortfall(n, population); !m.empty()) return fail(m);
   if (!(sigma0 > 0.0) || !std::isfinite(sigma0)) return fail("sigma0 must be a positive finite number");
   if (eigen_interval < 0) return fail("eigen_interval must be >= 0");
   if (max_resamples < 0) return fail("max_resamples must be >= 0");

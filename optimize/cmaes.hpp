@@ -31,6 +31,12 @@ struct CmaesOptions {
   bool IsValid(int n, std::string* why = nullptr) const;
 };
 
+// "" when a CMA-ES run of dimension n and population λ (0: the default) fits in memory
+// (C, B and the eigen work matrix: 3 n x n doubles; samples: 2 λ x n), else the reason with
+// the limit named. IsValid uses it; so do the option checks of the runs that own a CMA-ES
+// (benchmarks, design search), so a huge --dim or --population is bad input (exit 2).
+std::string cmaes_memory_shortfall(int n, int population);
+
 // Strategy constants, derived once from n, λ and `active` (tutorial Table 1 and eq. (49)-(53)).
 struct CmaesParameters {
   int n = 0;                     // dimension

@@ -369,6 +369,9 @@ bool DesignSearchOptions::IsValid(std::string* why) const {
     return fail("--algorithm: unknown algorithm '" + algorithm + "' (cmaes or an NLopt name)");
   }
   if (population < 2) return fail("--population must be >= 2 (got " + std::to_string(population) + ")");
+  if (const std::string m = cmaes_memory_shortfall(kNumDesignParams, population); !m.empty()) {
+    return fail("--population: " + m);
+  }
   if (generations < 1) return fail("--generations must be >= 1 (got " + std::to_string(generations) + ")");
   if (!(sigma0 > 0.0 && sigma0 <= 1.0)) return fail("--sigma0 must be in (0, 1] (normalized box units)");
   if (!(clearance >= 0.0) || !std::isfinite(clearance)) return fail("--clearance must be >= 0");

@@ -87,6 +87,8 @@ TEST_CASE("reliability: hostile inputs to every subcommand are one line, the pro
        "'sac.buffer_size' is out of range"},
       {"train --algorithm sac --env pendulum --steps 1000 --options {D}/half_batch.json --out {D}/t10", 2,
        "'sac.batch_size' must be a whole number"},
+      {"optimize --benchmark sphere --dim 100000000 --target 1", 2, "--dim/--population: CMA-ES with dimension"},
+      {"optimize --population 1000000000 --generations 1 --out {D}/o2", 2, "--population: CMA-ES"},
       {"simulate --case {D}/deep.json", 2, "deeper than 64"},
       {"evaluate --design {D}/deep.json --trials 1", 2, "deeper than 64"},
       {"simulate --case {D}/adir", 2, "it is a folder"},
