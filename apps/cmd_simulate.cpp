@@ -53,7 +53,7 @@ void add_simulate_command(CLI::App& app) {
       if (backend == Backend::kMujoco) {
         const Model model(c.design);
         MujocoBall ball(model, MujocoOptions{});
-        r = run_simulation_on(ball, c);
+        r = run_simulation(ball, c);
         write_simulation_csv(o, r);
       } else {
         o << simulation_csv_header() << "\n";

@@ -29,7 +29,7 @@ struct Run {
 class Counted final : public BallSimulator {
  public:
   Counted(std::unique_ptr<BallSimulator> s, long* total) : s_(std::move(s)), total_(total) {}
-  ~Counted() override { *total_ += analytic_rhs_evaluations(*s_); }
+  ~Counted() override { *total_ += s_->rhs_evaluations(); }
   void reset(const StateVector& x, double t) override { s_->reset(x, t); }
   void set_control(double u, double t_hold) override { s_->set_control(u, t_hold); }
   bool advance(double t, const StopFunction* stop) override { return s_->advance(t, stop); }

@@ -10,7 +10,7 @@ namespace fizzy {
 
 namespace {
 Integrator* rk4_of(GoalTask& task) {
-  auto* in = dynamic_cast<Integrator*>(&task.simulator());
+  Integrator* in = task.simulator().lane_integrator();
   return in && in->options().method == IntegrationMethod::kRk4 ? in : nullptr;
 }
 }  // namespace

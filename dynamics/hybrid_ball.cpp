@@ -690,6 +690,18 @@ HybridContact HybridIntegrator::contact() const {
   return c;
 }
 
+ContactForce HybridIntegrator::floor_force() const {
+  const HybridContact hc = contact();
+  ContactForce cf;
+  cf.F_C = hc.F_C;
+  cf.normal = hc.normal;
+  cf.tangential = hc.tangential;
+  cf.friction_ratio = hc.friction_ratio;
+  return cf;
+}
+
+double HybridIntegrator::model_energy() const { return hybrid_energy(model_, x_); }
+
 bool HybridIntegrator::advance(double t_target, const StopFunction* stop) {
   if (t_target > t_hold_ + 1e-12) {
     throw std::invalid_argument("advance: target beyond the held command's interval");
@@ -898,12 +910,6 @@ std::unique_ptr<BallSimulator> make_analytic_simulator(const Model& model,
   HybridOptions ho;
   ho.integrator = options;
   return std::make_unique<HybridIntegrator>(model, ho);
-}
-
-long analytic_rhs_evaluations(const BallSimulator& sim) {
-  if (const auto* i = dynamic_cast<const Integrator*>(&sim)) return i->rhs_evaluations();
-  if (const auto* h = dynamic_cast<const HybridIntegrator*>(&sim)) return h->rhs_evaluations();
-  return 0;
 }
 
 }  // namespace fizzy

@@ -149,12 +149,14 @@ class HybridIntegrator final : public BallSimulator {
   const Model& model() const override { return model_; }
 
   CentreMotion centre_motion() const override;
+  ContactForce floor_force() const override;  // contact() of the current mode
+  double model_energy() const override;       // hybrid_energy of hybrid_state()
 
   const HybridVector& hybrid_state() const { return x_; }
   ContactMode mode() const { return mode_; }
   // The contact quantities of the current mode at the current state.
   HybridContact contact() const;
-  long rhs_evaluations() const { return n_rhs_; }
+  long rhs_evaluations() const override { return n_rhs_; }
   const HybridOptions& options() const { return options_; }
 
  private:
@@ -190,7 +192,5 @@ class HybridIntegrator final : public BallSimulator {
 // (dynamics/lanes.hpp) take only the rolling Integrator; a hybrid one runs scalar.
 std::unique_ptr<BallSimulator> make_analytic_simulator(const Model& model,
                                                        const IntegratorOptions& options);
-// Right-hand-side evaluations of an analytic simulator (0 for another backend).
-long analytic_rhs_evaluations(const BallSimulator& sim);
 
 }  // namespace fizzy

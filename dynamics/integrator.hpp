@@ -66,7 +66,8 @@ class Integrator final : public BallSimulator {
   double time() const override { return t_; }
   double control() const override { return u_; }
   const ContactEvents& contact_events() const override { return contact_; }
-  long rhs_evaluations() const { return n_rhs_; }
+  long rhs_evaluations() const override { return n_rhs_; }
+  Integrator* lane_integrator() override { return this; }
   const Model& model() const override { return model_; }
   const IntegratorOptions& options() const { return options_; }
 

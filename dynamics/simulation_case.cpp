@@ -78,10 +78,9 @@ double profile_command(const std::vector<std::pair<double, double>>& profile, do
   return after == profile.begin() ? 0.0 : std::prev(after)->second;
 }
 
-SimulationResult run_simulation(BallSimulator& sim, const SimulationCase& c,
-                                const ContactColumns& contact, const RowSink& sink) {
-  const Model& model = sim.model();
+SimulationResult run_simulation(BallSimulator& sim, const SimulationCase& c, const RowSink& sink) {
   sim.reset(to_vector(c.state), 0.0);
+  const long rhs_before = sim.rhs_evaluations();
   SimulationResult res;
   // Command switch times inside (0, duration), then the end: each is a restart point.
   std::vector<double> switches;
@@ -93,26 +92,15 @@ SimulationResult run_simulation(BallSimulator& sim, const SimulationCase& c,
   auto hold_next = [&](double t_now) {
     sim.set_control(profile_command(c.torque_profile, t_now), switches[k]);
   };
-  const auto* hybrid = dynamic_cast<const HybridIntegrator*>(&sim);
   auto sample = [&](double t) {
     const StateVector& x = sim.state();
-    ContactForce cf;
-    if (contact) {
-      cf = contact(sim);
-    } else if (hybrid) {
-      const HybridContact hc = hybrid->contact();
-      cf.normal = hc.normal;
-      cf.friction_ratio = hc.friction_ratio;
-    } else {
-      cf = contact_force(model, x, sim.control());
-    }
+    const ContactForce cf = sim.floor_force();
     // A non-finite state is a failed run, never a result (RK4 blows up silently).
     if (!x.allFinite()) {
       throw std::runtime_error("the simulation diverged (non-finite state) before t = " + std::to_string(t) +
                                " s; use a smaller --step, --method adams, or smaller initial speeds");
     }
-    const double e = hybrid ? hybrid_energy(model, hybrid->hybrid_state()) : energy(model, x);
-    const SampleRow row{t, x, e, cf.normal, cf.friction_ratio, sim.centre_motion()};
+    const SampleRow row{t, x, sim.model_energy(), cf.normal, cf.friction_ratio, sim.centre_motion()};
     if (sink) {
       sink(row);
     } else {
@@ -138,15 +126,14 @@ SimulationResult run_simulation(BallSimulator& sim, const SimulationCase& c,
     }
   }
   res.contact = sim.contact_events();
+  res.rhs_evaluations = sim.rhs_evaluations() - rhs_before;
   return res;
 }
 
 SimulationResult run_simulation(const SimulationCase& c, const IntegratorOptions& opts, const RowSink& sink) {
   const Model model(c.design);
   const std::unique_ptr<BallSimulator> sim = make_analytic_simulator(model, opts);
-  SimulationResult res = run_simulation(*sim, c, {}, sink);
-  res.rhs_evaluations = analytic_rhs_evaluations(*sim);
-  return res;
+  return run_simulation(*sim, c, sink);
 }
 
 std::string simulation_csv_header() {

@@ -58,16 +58,15 @@ double profile_command(const std::vector<std::pair<double, double>>& profile, do
 SimulationResult run_simulation(const SimulationCase& c, const IntegratorOptions& opts, const RowSink& sink = {});
 
 // The case on any backend (starting from c.state, the profile held between its switch
-// times, a row at every multiple of dt_out). The contact columns come from
-// `contact(sim)`; by default the hybrid simulator's own floor force, or the reduced
-// model's contact_force at the sim's state. Energy is the hybrid energy (height and
-// velocity of O included) for the hybrid simulator, the reduced model's otherwise.
+// times, a row at every multiple of dt_out). The contact columns are the backend's
+// floor_force() (the hybrid model's own, MuJoCo's measured one, the reduced model's
+// contact_force otherwise); energy its model_energy() (the hybrid energy, height and
+// velocity of O included, for the hybrid simulator; the reduced model's otherwise).
+// rhs_evaluations counts those of this run.
 // With a `sink`, each row goes to it as soon as it is sampled and `rows` stays empty, so a
 // 1e7-row case runs in constant memory (fizzy simulate streams its CSV this way). A row
 // reaches the sink only after its state was checked finite.
-using ContactColumns = std::function<ContactForce(const BallSimulator&)>;
-SimulationResult run_simulation(BallSimulator& sim, const SimulationCase& c,
-                                const ContactColumns& contact = {}, const RowSink& sink = {});
+SimulationResult run_simulation(BallSimulator& sim, const SimulationCase& c, const RowSink& sink = {});
 
 // CSV header and rows: t,x,y,qw,qx,qy,qz,phi,wx,wy,wz,phidot,energy,normal_force,friction_ratio,
 // mode,z,vx,vy,vz (mode: rolling, sliding or flight).

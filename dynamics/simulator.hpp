@@ -5,6 +5,7 @@
 // dynamics/rolling_ball.hpp, whatever the backend stores internally.
 #include <functional>
 #include <limits>
+#include <optional>
 #include <string>
 
 #include "dynamics/model.hpp"
@@ -58,6 +59,27 @@ struct ContactEvents {
 // (from positive to non-positive), e.g. distance-to-goal minus radius.
 using StopFunction = std::function<double(const StateVector&)>;
 
+// What a backend with contact physics of its own (MuJoCo's soft contact) measured since
+// reset(), beyond the reduced state: the quantities the rolling constraint rules out.
+struct ContactStats {
+  long steps = 0;
+  double max_slip_speed = 0.0;     // m/s, horizontal speed of the shell point at the contact
+  double slip_distance = 0.0;      // m, integral of that speed over time
+  double max_hop = 0.0;            // m, max of z_O - R over time (> 0: above rolling height)
+  double airborne_time = 0.0;      // s with no active contact or N <= 0
+  double max_depth = 0.0;          // m, max of R - z_O (soft-contact sink)
+};
+
+// Such a backend's measurement at its current data (BallSimulator::measured_contact).
+struct MeasuredContact {
+  double slip_speed = 0.0;  // m/s, contact-point slip speed now
+  double hop = 0.0;         // m, z_O - R now
+  double energy = 0.0;      // J, the backend's own energy (its own height and velocity of O)
+  ContactStats stats;       // since reset()
+};
+
+class Integrator;  // dynamics/integrator.hpp
+
 class BallSimulator {
  public:
   virtual ~BallSimulator() = default;
@@ -83,6 +105,23 @@ class BallSimulator {
     c.v = Vec3(R * x[kWy], -R * x[kWx], 0.0);
     return c;
   }
+  // The floor force at the contact now (its normal and friction_ratio feed the contact
+  // columns of `fizzy simulate`): by default the reduced model's contact_force (D5) at
+  // state() under control(); the hybrid model's of its current mode; MuJoCo's measured one.
+  virtual ContactForce floor_force() const { return contact_force(model(), state(), control()); }
+  // Energy of the analytic model at the current state: the reduced model's energy() by
+  // default (MuJoCo too: of its projected state), the hybrid model's (height and velocity
+  // of O included) for the hybrid simulator. MuJoCo's own is in measured_contact().
+  virtual double model_energy() const { return energy(model(), state()); }
+  // What a backend with contact physics of its own measured (MuJoCo); none by default, the
+  // analytic models keep or resolve the contact themselves.
+  virtual std::optional<MeasuredContact> measured_contact() const { return std::nullopt; }
+  // Right-hand-side evaluations since construction; 0 for a backend that does not count
+  // them (MuJoCo).
+  virtual long rhs_evaluations() const { return 0; }
+  // The rolling analytic Integrator itself, whose RK4 steps controllers/lanes.hpp batches
+  // in SIMD lanes; nullptr for every other backend (hybrid, MuJoCo).
+  virtual Integrator* lane_integrator() { return nullptr; }
 };
 
 }  // namespace fizzy

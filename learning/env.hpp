@@ -10,6 +10,10 @@
 
 #include <Eigen/Core>
 
+namespace fizzy {
+class GoalTask;  // controllers/goal_task.hpp
+}
+
 namespace fizzy::learning {
 
 struct EnvStepInfo {
@@ -33,6 +37,10 @@ class Env {
   // One step; writes the next observation (the final one if the episode ended).
   virtual EnvStepInfo step(const Eigen::Ref<const Eigen::VectorXd>& action,
                            Eigen::Ref<Eigen::VectorXd> obs) = 0;
+  // The goal task this env is exactly (FizzyEnv: its observation the task's, its step the
+  // task's step under FizzyEnv::info), or nullptr. VecEnv steps envs that all have one
+  // together in SIMD lanes (controllers/lanes.hpp).
+  virtual GoalTask* lane_task() { return nullptr; }
 };
 
 using EnvFactory = std::function<std::unique_ptr<Env>()>;

@@ -1,7 +1,6 @@
 #include "learning/fizzy_env.hpp"
 
 #include "controllers/evaluation.hpp"
-#include "controllers/lanes.hpp"
 
 namespace fizzy::learning {
 
@@ -34,14 +33,6 @@ EnvStepInfo FizzyEnv::info(const StepResult& r) {
   info.truncated = r.done && !r.success;
   info.success = r.success;
   return info;
-}
-
-void FizzyEnv::step_lanes(std::span<FizzyEnv* const> envs, std::span<const double> u,
-                          std::span<StepResult> out) {
-  std::vector<GoalTask*> tasks;
-  tasks.reserve(envs.size());
-  for (FizzyEnv* e : envs) tasks.push_back(&e->task_);
-  fizzy::step_lanes(tasks, u, out);
 }
 
 }  // namespace fizzy::learning

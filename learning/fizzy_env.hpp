@@ -5,7 +5,6 @@
 // truncation (learners bootstrap). The simulator is the bulk-rollout integrator of the
 // evaluation harness, so training and `fizzy evaluate` see the same dynamics.
 #include <memory>
-#include <span>
 
 #include "controllers/goal_task.hpp"
 #include "learning/env.hpp"
@@ -28,12 +27,10 @@ class FizzyEnv final : public Env {
                    Eigen::Ref<Eigen::VectorXd> obs) override;
   const GoalTask& task() const { return task_; }
   GoalTask& mutable_task() { return task_; }
+  GoalTask* lane_task() override { return &task_; }
 
-  // Steps envs[i] with command u[i] (unclipped action) for every i, the RK4 right-hand
-  // sides of the envs (each its own model: per-lane designs are fine) in SIMD lanes
-  // (controllers/lanes.hpp); out[i] and info(out[i]) are exactly what envs[i]->step gives.
-  static void step_lanes(std::span<FizzyEnv* const> envs, std::span<const double> u,
-                         std::span<StepResult> out);
+  // The EnvStepInfo of a task step: step() is info(task().step(action[0])), and so are the
+  // lanes VecEnv steps (controllers/lanes.hpp step_lanes over the envs' lane_task()s).
   static EnvStepInfo info(const StepResult& r);
 
  private:

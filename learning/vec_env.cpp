@@ -31,12 +31,12 @@ VecEnv::VecEnv(std::vector<std::unique_ptr<Env>> envs, std::uint64_t seed, Threa
   ep_return_.assign(n, 0.0);
   ep_length_.assign(n, 0);
   for (auto& e : envs_) {
-    auto* f = dynamic_cast<FizzyEnv*>(e.get());
-    if (!f || !lane_capable(f->mutable_task())) {
-      lane_envs_.clear();
+    GoalTask* task = e->lane_task();
+    if (!task || !lane_capable(*task)) {
+      lane_tasks_.clear();
       break;
     }
-    lane_envs_.push_back(f);
+    lane_tasks_.push_back(task);
   }
 }
 
@@ -65,7 +65,7 @@ void VecEnv::after_step(int i, const EnvStepInfo& info) {
 
 void VecEnv::step(const Eigen::MatrixXd& actions) {
   const int n = num_envs();
-  if (lanes_ && !lane_envs_.empty()) {
+  if (lanes_ && !lane_tasks_.empty()) {
     // Groups of kLaneWidth consecutive envs, one group per pool task.
     const int groups = (n + kLaneWidth - 1) / kLaneWidth;
     pool_.parallel_for(groups, [&](int g) {
@@ -73,8 +73,8 @@ void VecEnv::step(const Eigen::MatrixXd& actions) {
       double u[kLaneWidth];
       StepResult res[kLaneWidth];
       for (int j = 0; j < m; ++j) u[j] = actions(0, b + j);
-      FizzyEnv::step_lanes(std::span<FizzyEnv* const>(lane_envs_.data() + b, m),
-                           std::span<const double>(u, m), std::span<StepResult>(res, m));
+      step_lanes(std::span<GoalTask* const>(lane_tasks_.data() + b, m),
+                 std::span<const double>(u, m), std::span<StepResult>(res, m));
       for (int j = 0; j < m; ++j) {
         obs_.col(b + j) = res[j].obs;
         after_step(b + j, FizzyEnv::info(res[j]));

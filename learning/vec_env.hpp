@@ -51,7 +51,7 @@ class VecEnv {
 
   // SIMD lanes for FizzyEnvs (on by default); off: one env at a time. Same results.
   void set_lanes(bool on) { lanes_ = on; }
-  bool lanes() const { return lanes_ && !lane_envs_.empty(); }
+  bool lanes() const { return lanes_ && !lane_tasks_.empty(); }
 
   // The pool the environments step on; learners run independent network passes on it
   // (actor beside critic, Q1 beside Q2) between steps.
@@ -69,9 +69,10 @@ class VecEnv {
   std::vector<double> ep_return_;
   std::vector<int> ep_length_;
   std::vector<EpisodeRecord> finished_;
-  // Every env a FizzyEnv on the RK4 integrator: step() advances them kLaneWidth at a time
-  // in SIMD lanes (same results as one by one). Empty otherwise.
-  std::vector<FizzyEnv*> lane_envs_;
+  // The envs' lane_task()s when every env has one on the RK4 integrator: step()
+  // advances them kLaneWidth at a time in SIMD lanes (same results as one by one, each
+  // result mapped by FizzyEnv::info). Empty otherwise.
+  std::vector<GoalTask*> lane_tasks_;
   bool lanes_ = true;
   void after_step(int i, const EnvStepInfo& info);
 };

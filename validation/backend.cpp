@@ -36,16 +36,4 @@ SimulatorFactory simulator_factory(const SimulatorOptions& options) {
   return [options](const Model& model) { return make_simulator(model, options); };
 }
 
-SimulationResult run_simulation_on(BallSimulator& sim, const SimulationCase& c) {
-  // MuJoCo reports its own contact force; the analytic backend's comes from the model.
-  auto* mj = dynamic_cast<MujocoBall*>(&sim);
-  if (!mj) return run_simulation(sim, c);
-  return run_simulation(sim, c, [mj](const BallSimulator&) {
-    ContactForce cf;
-    cf.normal = mj->normal_force();
-    cf.friction_ratio = mj->friction_ratio();
-    return cf;
-  });
-}
-
 }  // namespace fizzy

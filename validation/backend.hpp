@@ -31,10 +31,4 @@ std::unique_ptr<BallSimulator> make_simulator(const Model& model, const Simulato
 // The same as a factory for run_trials (one simulator per worker).
 SimulatorFactory simulator_factory(const SimulatorOptions& options);
 
-// `fizzy simulate` on any backend: the sampling of dynamics' run_simulation() (same rows,
-// same zero-order-hold switch points) over a BallSimulator. The contact columns are the
-// analytic constraint force for the analytic backend and MuJoCo's measured floor force
-// for MuJoCo; energy is the reduced model's energy of the (projected) state.
-SimulationResult run_simulation_on(BallSimulator& sim, const SimulationCase& c);
-
 }  // namespace fizzy

@@ -129,14 +129,14 @@ std::vector<ValidationCase> flagged_cases(const Design& design, std::uint64_t se
 
 Trajectory run_case(BallSimulator& sim, const ValidationCase& c) {
   Trajectory tr;
-  auto* mj = dynamic_cast<MujocoBall*>(&sim);
-  const Model& model = sim.model();
+  std::optional<MeasuredContact> measured;  // at the last record, so its stats are final
   auto record = [&] {
     tr.t.push_back(sim.time());
     tr.x.push_back(sim.state());
-    tr.energy.push_back(mj ? mj->energy() : energy(model, sim.state()));
-    tr.slip.push_back(mj ? mj->slip_speed() : 0.0);
-    tr.hop.push_back(mj ? mj->height() - model.design().R : 0.0);
+    measured = sim.measured_contact();
+    tr.energy.push_back(measured ? measured->energy : sim.model_energy());
+    tr.slip.push_back(measured ? measured->slip_speed : 0.0);
+    tr.hop.push_back(measured ? measured->hop : 0.0);
   };
   const auto t0 = std::chrono::steady_clock::now();
   sim.reset(c.x0, 0.0);
@@ -153,7 +153,7 @@ Trajectory run_case(BallSimulator& sim, const ValidationCase& c) {
   }
   tr.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   tr.events = sim.contact_events();
-  if (mj) tr.mj_stats = mj->contact_stats();
+  if (measured) tr.mj_stats = measured->stats;
   return tr;
 }
 

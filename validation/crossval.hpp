@@ -41,11 +41,11 @@ std::vector<ValidationCase> flagged_cases(const Design& design, std::uint64_t se
 struct Trajectory {
   std::vector<double> t;
   std::vector<StateVector> x;
-  std::vector<double> energy;      // analytic energy(), or MuJoCo's own for MujocoBall
+  std::vector<double> energy;      // MuJoCo's own (measured_contact()), else model_energy()
   std::vector<double> slip;        // contact-point slip speed (MuJoCo), else 0
   std::vector<double> hop;         // z_O - R (MuJoCo), else 0
   ContactEvents events;
-  MujocoContactStats mj_stats;     // MuJoCo only
+  ContactStats mj_stats;           // MuJoCo only (measured_contact()), else zeros
   double wall_seconds = 0.0;
 };
 

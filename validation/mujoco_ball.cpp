@@ -103,7 +103,7 @@ void MujocoBall::reset(const StateVector& x, double t) {
   t_ = t_int_ = t_hold_ = t;
   u_ = 0.0;
   events_ = ContactEvents{};
-  stats_ = MujocoContactStats{};
+  stats_ = ContactStats{};
   record_contact(t);
 }
 
@@ -142,6 +142,22 @@ double MujocoBall::slip_speed() const {
 double MujocoBall::energy() const {
   mj_forward(m_, d_);  // refreshes d_->energy for the current qpos/qvel; state unchanged
   return d_->energy[0] + d_->energy[1];
+}
+
+ContactForce MujocoBall::floor_force() const {
+  ContactForce cf;
+  cf.normal = normal_;
+  cf.friction_ratio = friction_ratio_;
+  return cf;
+}
+
+std::optional<MeasuredContact> MujocoBall::measured_contact() const {
+  MeasuredContact m;
+  m.slip_speed = slip_speed();
+  m.hop = height() - model_.design().R;
+  m.energy = energy();
+  m.stats = stats_;
+  return m;
 }
 
 void MujocoBall::record_contact(double t) {

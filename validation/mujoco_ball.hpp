@@ -29,16 +29,6 @@ struct MjState {
 MjState reduced_to_mujoco(const Model& model, const StateVector& x, double z_O);
 StateVector mujoco_to_reduced(const double* qpos, const double* qvel);
 
-// What the reduced model cannot express: measured on every MuJoCo step since reset().
-struct MujocoContactStats {
-  long steps = 0;
-  double max_slip_speed = 0.0;     // m/s, horizontal speed of the shell point at the contact
-  double slip_distance = 0.0;      // m, integral of that speed over time
-  double max_hop = 0.0;            // m, max of z_O - R over time (> 0: above rolling height)
-  double airborne_time = 0.0;      // s with no active contact or N <= 0
-  double max_depth = 0.0;          // m, max of R - z_O (soft-contact sink)
-};
-
 class MujocoBall final : public BallSimulator {
  public:
   // Builds and compiles the MJCF of model's design. `model` must outlive the ball.
@@ -64,9 +54,14 @@ class MujocoBall final : public BallSimulator {
   // Flight without an active contact (N = 0), sliding while the contact point slips
   // faster than skid_speed, rolling otherwise; z and v of O are MuJoCo's own.
   CentreMotion centre_motion() const override;
+  // normal_force() and friction_ratio() (F_C and tangential are not kept).
+  ContactForce floor_force() const override;
+  // slip_speed(), height() - R, energy() and contact_stats().
+  std::optional<MeasuredContact> measured_contact() const override;
 
   const MujocoOptions& options() const { return options_; }
-  const MujocoContactStats& contact_stats() const { return stats_; }
+  // Measured on every MuJoCo step since reset().
+  const ContactStats& contact_stats() const { return stats_; }
   double height() const;            // z_O, m
   Vec3 centre_velocity() const;     // v_WO, m/s
   double slip_speed() const;        // current contact-point slip speed, m/s
@@ -93,7 +88,7 @@ class MujocoBall final : public BallSimulator {
   double t_int_ = 0.0;    // time of the MuJoCo data
   double u_ = 0.0, t_hold_ = 0.0, depth_ = 0.0, normal_ = 0.0, friction_ratio_ = 0.0;
   ContactEvents events_;
-  MujocoContactStats stats_;
+  ContactStats stats_;
 };
 
 }  // namespace fizzy

@@ -118,7 +118,7 @@ py::dict simulate(const py::object& case_arg, double rtol, double atol, const st
     if (backend == Backend::kMujoco) {
       const Model model(c.design);
       MujocoBall ball(model, MujocoOptions{});
-      r = run_simulation_on(ball, c);
+      r = run_simulation(ball, c);
     } else {
       r = run_simulation(c, opts);
     }
