@@ -64,7 +64,7 @@ void add_train_command(CLI::App& app) {
     c.resume = a->resume;
     if (!a->options_file.empty()) c.options = read_json_file(a->options_file);
     if (!a->lr_schedule.empty()) {
-      if (c.algorithm != "ppo") throw InputError("--lr-schedule applies to --algorithm ppo only");
+      if (learning::algorithm_named(c.algorithm) != learning::Algorithm::kPpo) throw InputError("--lr-schedule applies to --algorithm ppo only");
       if (!c.options.is_null() && !c.options.is_object()) {
         throw InputError("--options: '" + a->options_file + "' must hold a JSON object");
       }

@@ -6,6 +6,7 @@
 #include <iomanip>
 #include <ostream>
 #include <sstream>
+#include <variant>
 
 #include "common/checkpoint.hpp"
 #include "common/checks.hpp"
@@ -72,6 +73,42 @@ class LearnerOf final : public Learner {
   std::int64_t iteration_;
 };
 
+// The learner's options, read once from the configuration: the alternative held is the
+// algorithm, and what differs between PPO and SAC below is an overload on it.
+using LearnerOptions = std::variant<PpoOptions, SacOptions>;
+
+LearnerOptions learner_options(Algorithm a, const nlohmann::json& overrides, bool pendulum) {
+  if (a == Algorithm::kPpo) {
+    return PpoOptions::FromJson(overrides, pendulum ? PpoOptions::Pendulum() : PpoOptions{});
+  }
+  return SacOptions::FromJson(overrides, pendulum ? SacOptions::Pendulum() : SacOptions{});
+}
+
+// Pendulum envs for --envs 0 (SB3's: PPO 4, SAC 1; fizzy is always 16).
+int pendulum_envs(const PpoOptions&) { return 4; }
+int pendulum_envs(const SacOptions&) { return 1; }
+
+// The rollout (PPO: n_steps x envs transitions) or replay buffer (SAC) is allocated at
+// once: refused up front, before anything is written, when it cannot fit.
+void check_memory(const PpoOptions& o, int envs, double per_transition) {
+  check_fits_in_memory("the PPO rollout (n_steps x envs)", static_cast<double>(o.n_steps) * envs * per_transition);
+}
+void check_memory(const SacOptions& o, int, double per_transition) {
+  check_fits_in_memory("the SAC replay buffer (buffer_size)", static_cast<double>(o.buffer_size) * per_transition);
+}
+
+// PPO iterates over n_steps x envs steps, its learning-rate schedule spans the budget;
+// SAC iterates one vector step.
+std::unique_ptr<Learner> make_learner(const PpoOptions& o, VecEnv& venv, const TrainConfig& c) {
+  auto l = std::make_unique<LearnerOf<PpoTrainer, PpoOptions>>(o, venv, c.seed,
+                                                               static_cast<std::int64_t>(o.n_steps) * c.envs);
+  l->trainer().set_schedule_horizon(c.steps);
+  return l;
+}
+std::unique_ptr<Learner> make_learner(const SacOptions& o, VecEnv& venv, const TrainConfig& c) {
+  return std::make_unique<LearnerOf<SacTrainer, SacOptions>>(o, venv, c.seed, c.envs);
+}
+
 struct Window {
   std::deque<EpisodeRecord> eps;
   long total = 0;
@@ -137,12 +174,18 @@ std::string csv_number(double x) {
 
 }  // namespace
 
+std::optional<Algorithm> algorithm_named(const std::string& name) {
+  if (name == "ppo") return Algorithm::kPpo;
+  if (name == "sac") return Algorithm::kSac;
+  return std::nullopt;
+}
+
 bool TrainConfig::IsValid(std::string* why) const {
   auto fail = [&](const std::string& m) {
     if (why) *why = m;
     return false;
   };
-  if (algorithm != "ppo" && algorithm != "sac") return fail("--algorithm must be ppo or sac");
+  if (!algorithm_named(algorithm)) return fail("--algorithm must be ppo or sac");
   if (env != "pendulum" && env != "fizzy") return fail("--env must be pendulum or fizzy");
   if (steps < 1) return fail("--steps must be >= 1");
   if (envs < 0 || envs > 4096) return fail("--envs must be in [1, 4096] (0: default)");
@@ -249,6 +292,7 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
   std::string csv_prefix;
   double wall_before = 0.0;
   long episodes_before = 0;
+  std::int64_t steps_before = 0;  // the checkpoint's trainer.steps
   if (!config.resume.empty()) {
     checkpoint = checkpoint::read_checkpoint(config.resume / "checkpoint.json", kCheckpointFormat,
                                              {"config", "wall_seconds_total", "episodes_total", "trainer"});
@@ -276,8 +320,8 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
       wall_before = checkpoint.at("wall_seconds_total").get<double>();
       episodes_before = checkpoint.at("episodes_total").get<long>();
       if (!checkpoint.at("trainer").is_object()) throw InputError("--resume: checkpoint field 'trainer' must be an object");
-      const std::int64_t done = checkpoint.at("trainer").at("steps").get<std::int64_t>();
-      if (done < 0) throw InputError("--resume: checkpoint field 'trainer.steps' must be >= 0");
+      steps_before = checkpoint.at("trainer").at("steps").get<std::int64_t>();
+      if (steps_before < 0) throw InputError("--resume: checkpoint field 'trainer.steps' must be >= 0");
     } catch (const nlohmann::json::exception& e) {
       throw InputError(std::string("--resume: malformed checkpoint: ") + e.what());
     }
@@ -303,14 +347,11 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
       throw InputError("--resume: checkpoint field 'files.progress.csv' is not a progress file");
     }
   }
-  if (config.envs == 0) {
-    config.envs = config.env == "fizzy" ? 16 : (config.algorithm == "ppo" ? 4 : 1);
-  }
   // Killed after the final checkpoint (the commit point) but before every file was in place:
   // the run is complete, so its files are restored from the checkpoint and nothing is
   // retrained (a rerun must finish the run, not refuse "--steps N is not beyond N").
   if (!checkpoint.is_null() && checkpoint.value("complete", false) &&
-      checkpoint.at("trainer").at("steps").get<std::int64_t>() == config.steps &&
+      steps_before == config.steps &&
       !checkpoint::companion_text(checkpoint, "summary.json").empty()) {
     ensure_output_folder(config.out, "--out");
     const FolderLock out_lock(config.out, "--out");
@@ -329,33 +370,19 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
   }
 
   // Options first, so that a bad option fails before anything is built or written.
-  std::unique_ptr<Learner> learner;
-  PpoOptions ppo;
-  SacOptions sac;
-  if (config.algorithm == "ppo") {
-    ppo = PpoOptions::FromJson(config.options, config.env == "pendulum" ? PpoOptions::Pendulum() : PpoOptions{});
-  } else {
-    sac = SacOptions::FromJson(config.options, config.env == "pendulum" ? SacOptions::Pendulum() : SacOptions{});
+  const LearnerOptions options =
+      learner_options(*algorithm_named(config.algorithm), config.options, config.env == "pendulum");
+  if (config.envs == 0) {
+    config.envs = config.env == "fizzy" ? 16 : std::visit([](const auto& o) { return pendulum_envs(o); }, options);
   }
-  {
-    // The rollout (PPO: n_steps x envs transitions) or replay buffer (SAC) is allocated at
-    // once: refused up front, before anything is written, when it cannot fit.
-    const double obs = config.env == "fizzy" ? kObsDim : 3, per_transition = 8.0 * (2 * obs + 8);
-    const int envs = config.envs > 0 ? config.envs : 16;
-    if (config.algorithm == "ppo") {
-      check_fits_in_memory("the PPO rollout (n_steps x envs)",
-                           static_cast<double>(ppo.n_steps) * envs * per_transition);
-    } else {
-      check_fits_in_memory("the SAC replay buffer (buffer_size)", static_cast<double>(sac.buffer_size) * per_transition);
-    }
+  const double obs = config.env == "fizzy" ? kObsDim : 3, per_transition = 8.0 * (2 * obs + 8);
+  std::visit([&](const auto& o) { check_memory(o, config.envs, per_transition); }, options);
+  const ArchitectureOptions& net =
+      std::visit([](const auto& o) -> const ArchitectureOptions& { return o.network; }, options);
+  if (config.env == "fizzy" && net.kind == "two_branch" && net.goal_dim != 2) {
+    throw InputError("network.goal_dim must be 2 for fizzy (the goal vector)");
   }
-  if (config.env == "fizzy") {
-    const ArchitectureOptions& net = config.algorithm == "ppo" ? ppo.network : sac.network;
-    if (net.kind == "two_branch" && net.goal_dim != 2) {
-      throw InputError("network.goal_dim must be 2 for fizzy (the goal vector)");
-    }
-  }
-  if (config.env == "pendulum" && (config.algorithm == "ppo" ? ppo.network.kind : sac.network.kind) == "two_branch") {
+  if (config.env == "pendulum" && net.kind == "two_branch") {
     throw InputError("network.kind two_branch needs a goal vector; use mlp for pendulum");
   }
   // One const model shared by all envs and the evaluation (const model, mutable data).
@@ -372,21 +399,14 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
   std::vector<std::unique_ptr<Env>> envs;
   for (int i = 0; i < config.envs; ++i) envs.push_back(factory());
   ThreadPool pool(config.threads);
-  const std::int64_t start_steps = checkpoint.is_null() ? 0 : checkpoint.at("trainer").at("steps").get<std::int64_t>();
   // A resumed run draws fresh episode seeds from (seed, steps done).
-  const std::uint64_t env_seed = start_steps == 0
+  const std::uint64_t env_seed = steps_before == 0
                                      ? derive_seed(config.seed, kEnvStream)
                                      : derive_seed(derive_seed(config.seed, kEnvStream),
-                                                   static_cast<std::uint64_t>(start_steps));
+                                                   static_cast<std::uint64_t>(steps_before));
   VecEnv venv(std::move(envs), env_seed, pool);
-  if (config.algorithm == "ppo") {
-    auto ppo_learner = std::make_unique<LearnerOf<PpoTrainer, PpoOptions>>(
-        ppo, venv, config.seed, static_cast<std::int64_t>(ppo.n_steps) * config.envs);
-    ppo_learner->trainer().set_schedule_horizon(config.steps);
-    learner = std::move(ppo_learner);
-  } else {
-    learner = std::make_unique<LearnerOf<SacTrainer, SacOptions>>(sac, venv, config.seed, config.envs);
-  }
+  const std::unique_ptr<Learner> learner =
+      std::visit([&](const auto& o) { return make_learner(o, venv, config); }, options);
   if (!checkpoint.is_null()) learner->LoadState(checkpoint.at("trainer"));
   if (learner->steps() >= config.steps) {
     throw InputError("--steps " + std::to_string(config.steps) + " is not beyond the checkpoint's " +

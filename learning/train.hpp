@@ -13,6 +13,7 @@
 #include <functional>
 #include <iosfwd>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -26,6 +27,11 @@ class Model;
 }
 
 namespace fizzy::learning {
+
+// The learners TrainConfig::algorithm names.
+enum class Algorithm { kPpo, kSac };
+// "ppo" | "sac"; nullopt for any other name.
+std::optional<Algorithm> algorithm_named(const std::string& name);
 
 struct TrainConfig {
   std::string algorithm = "ppo";   // ppo | sac
