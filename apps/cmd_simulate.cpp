@@ -47,17 +47,17 @@ void add_simulate_command(CLI::App& app) {
     }
     const SimulationCase c = simulation_case_from_json(read_json_file(args->case_file));
     SimulationResult r;
-    // The analytic backend streams its rows (constant memory for any row count); a failure
-    // midway removes the partial file (write_file_atomic). MuJoCo's rows are collected.
+    // Rows are streamed (constant memory for any row count); a failure midway removes the
+    // partial file (write_file_atomic).
     auto run = [&](std::ostream& o) {
+      o << simulation_csv_header() << "\n";
+      const RowSink sink = [&o](const SampleRow& row) { write_simulation_csv_row(o, row); };
       if (backend == Backend::kMujoco) {
         const Model model(c.design);
         MujocoBall ball(model, MujocoOptions{});
-        r = run_simulation(ball, c);
-        write_simulation_csv(o, r);
+        r = run_simulation(ball, c, sink);
       } else {
-        o << simulation_csv_header() << "\n";
-        r = run_simulation(c, opts, [&o](const SampleRow& row) { write_simulation_csv_row(o, row); });
+        r = run_simulation(c, opts, sink);
       }
     };
     if (args->output.empty()) {
