@@ -28,22 +28,11 @@ bool DesignDistributionOptions::IsValid(std::string* why) const {
   return true;
 }
 
-nlohmann::json DesignDistributionOptions::ToJson() const {
-  return {{"sigma0", sigma0},         {"sigma_min", sigma_min},   {"sigma_max", sigma_max},
-          {"mean_rate", mean_rate},   {"sigma_rate", sigma_rate}, {"batch_episodes", batch_episodes}};
-}
+nlohmann::json DesignDistributionOptions::ToJson() const { return json_fields::fields_to_json(*this); }
 
 DesignDistributionOptions DesignDistributionOptions::FromJson(const nlohmann::json& j) {
-  using namespace json_fields;
-  const std::string w = "design distribution";
-  check_keys(j, w, {"sigma0", "sigma_min", "sigma_max", "mean_rate", "sigma_rate", "batch_episodes"});
   DesignDistributionOptions o;
-  optional_into(j, w, "sigma0", o.sigma0);
-  optional_into(j, w, "sigma_min", o.sigma_min);
-  optional_into(j, w, "sigma_max", o.sigma_max);
-  optional_into(j, w, "mean_rate", o.mean_rate);
-  optional_into(j, w, "sigma_rate", o.sigma_rate);
-  optional_into(j, w, "batch_episodes", o.batch_episodes);
+  json_fields::fields_from_json(j, "design distribution", o);
   std::string why;
   if (!o.IsValid(&why)) throw InputError(why);
   return o;

@@ -31,6 +31,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/field_list.hpp"
 #include "common/random.hpp"
 #include "dynamics/design.hpp"
 
@@ -45,6 +46,14 @@ struct DesignDistributionOptions {
   int batch_episodes = 64;   // finished episodes per update
 
   bool IsValid(std::string* why = nullptr) const;
+  // The JSON fields, once (common/field_list.hpp).
+  static constexpr auto Fields() {
+    using F = DesignDistributionOptions;
+    using json_fields::field;
+    return std::tuple{field("sigma0", &F::sigma0),       field("sigma_min", &F::sigma_min),
+                      field("sigma_max", &F::sigma_max), field("mean_rate", &F::mean_rate),
+                      field("sigma_rate", &F::sigma_rate), field("batch_episodes", &F::batch_episodes)};
+  }
   nlohmann::json ToJson() const;
   static DesignDistributionOptions FromJson(const nlohmann::json& j);  // InputError naming the field
 };

@@ -58,50 +58,10 @@ bool PpoOptions::IsValid(std::string* why) const {
   return network.IsValid(why);
 }
 
-nlohmann::json PpoOptions::ToJson() const {
-  return {{"n_steps", n_steps},
-          {"batch_size", batch_size},
-          {"n_epochs", n_epochs},
-          {"learning_rate", learning_rate},
-          {"lr_schedule", lr_schedule},
-          {"gamma", gamma},
-          {"gae_lambda", gae_lambda},
-          {"clip_range", clip_range},
-          {"ent_coef", ent_coef},
-          {"vf_coef", vf_coef},
-          {"max_grad_norm", max_grad_norm},
-          {"log_std_init", log_std_init},
-          {"adam_epsilon", adam_epsilon},
-          {"normalize_advantage", normalize_advantage},
-          {"normalize_obs", normalize_obs},
-          {"normalize_reward", normalize_reward},
-          {"network", network.ToJson()}};
-}
+nlohmann::json PpoOptions::ToJson() const { return json_fields::fields_to_json(*this); }
 
 PpoOptions PpoOptions::FromJson(const nlohmann::json& j, PpoOptions o) {
-  using namespace json_fields;
-  const std::string w = "ppo";
-  check_keys(j, w, {"n_steps", "batch_size", "n_epochs", "learning_rate", "lr_schedule", "gamma", "gae_lambda",
-                    "clip_range", "ent_coef", "vf_coef", "max_grad_norm", "log_std_init",
-                    "adam_epsilon", "normalize_advantage", "normalize_obs", "normalize_reward",
-                    "network"});
-  optional_into(j, w, "n_steps", o.n_steps);
-  optional_into(j, w, "batch_size", o.batch_size);
-  optional_into(j, w, "n_epochs", o.n_epochs);
-  optional_into(j, w, "learning_rate", o.learning_rate);
-  if (j.contains("lr_schedule")) o.lr_schedule = string(j, w, "lr_schedule");
-  optional_into(j, w, "gamma", o.gamma);
-  optional_into(j, w, "gae_lambda", o.gae_lambda);
-  optional_into(j, w, "clip_range", o.clip_range);
-  optional_into(j, w, "ent_coef", o.ent_coef);
-  optional_into(j, w, "vf_coef", o.vf_coef);
-  optional_into(j, w, "max_grad_norm", o.max_grad_norm);
-  optional_into(j, w, "log_std_init", o.log_std_init);
-  optional_into(j, w, "adam_epsilon", o.adam_epsilon);
-  optional_into(j, w, "normalize_advantage", o.normalize_advantage);
-  optional_into(j, w, "normalize_obs", o.normalize_obs);
-  optional_into(j, w, "normalize_reward", o.normalize_reward);
-  if (j.contains("network")) o.network = ArchitectureOptions::FromJson(j.at("network"), "ppo.network");
+  json_fields::fields_from_json(j, "ppo", o);
   std::string why;
   if (!o.IsValid(&why)) throw InputError("ppo options: " + why);
   return o;

@@ -21,6 +21,7 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
+#include "common/field_list.hpp"
 #include "learning/network.hpp"
 #include "learning/normalizer.hpp"
 #include "learning/optim.hpp"
@@ -57,6 +58,21 @@ struct PpoOptions {
   // 10 epochs, batch 64), lr 3e-4 instead of 1e-3, MLP 64-64 tanh.
   static PpoOptions Pendulum();
   bool IsValid(std::string* why = nullptr) const;
+  // The JSON fields, once (common/field_list.hpp): ToJson writes them, FromJson reads them.
+  static constexpr auto Fields() {
+    using F = PpoOptions;
+    using json_fields::field;
+    return std::tuple{field("n_steps", &F::n_steps), field("batch_size", &F::batch_size),
+                      field("n_epochs", &F::n_epochs), field("learning_rate", &F::learning_rate),
+                      field("lr_schedule", &F::lr_schedule), field("gamma", &F::gamma),
+                      field("gae_lambda", &F::gae_lambda), field("clip_range", &F::clip_range),
+                      field("ent_coef", &F::ent_coef), field("vf_coef", &F::vf_coef),
+                      field("max_grad_norm", &F::max_grad_norm), field("log_std_init", &F::log_std_init),
+                      field("adam_epsilon", &F::adam_epsilon),
+                      field("normalize_advantage", &F::normalize_advantage),
+                      field("normalize_obs", &F::normalize_obs),
+                      field("normalize_reward", &F::normalize_reward), field("network", &F::network)};
+  }
   nlohmann::json ToJson() const;
   // Fields of `j` override `base`; unknown fields are InputErrors.
   static PpoOptions FromJson(const nlohmann::json& j, PpoOptions base);

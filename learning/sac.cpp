@@ -51,45 +51,10 @@ bool SacOptions::IsValid(std::string* why) const {
   return network.IsValid(why);
 }
 
-nlohmann::json SacOptions::ToJson() const {
-  nlohmann::json j = {{"learning_rate", learning_rate},
-                      {"buffer_size", buffer_size},
-                      {"batch_size", batch_size},
-                      {"tau", tau},
-                      {"gamma", gamma},
-                      {"learning_starts", learning_starts},
-                      {"gradient_steps", gradient_steps},
-                      {"init_entropy_coef", init_entropy_coef},
-                      {"auto_entropy", auto_entropy},
-                      {"normalize_obs", normalize_obs},
-                      {"normalize_reward", normalize_reward},
-                      {"network", network.ToJson()}};
-  j["target_entropy"] = std::isnan(target_entropy) ? nlohmann::json(nullptr) : nlohmann::json(target_entropy);
-  return j;
-}
+nlohmann::json SacOptions::ToJson() const { return json_fields::fields_to_json(*this); }
 
 SacOptions SacOptions::FromJson(const nlohmann::json& j, SacOptions o) {
-  using namespace json_fields;
-  const std::string w = "sac";
-  check_keys(j, w, {"learning_rate", "buffer_size", "batch_size", "tau", "gamma", "learning_starts",
-                    "gradient_steps", "init_entropy_coef", "auto_entropy", "target_entropy",
-                    "normalize_obs", "normalize_reward", "network"});
-  optional_into(j, w, "learning_rate", o.learning_rate);
-  optional_into(j, w, "buffer_size", o.buffer_size);
-  optional_into(j, w, "batch_size", o.batch_size);
-  optional_into(j, w, "tau", o.tau);
-  optional_into(j, w, "gamma", o.gamma);
-  optional_into(j, w, "learning_starts", o.learning_starts);
-  optional_into(j, w, "gradient_steps", o.gradient_steps);
-  optional_into(j, w, "init_entropy_coef", o.init_entropy_coef);
-  optional_into(j, w, "auto_entropy", o.auto_entropy);
-  if (j.contains("target_entropy")) {
-    o.target_entropy = j.at("target_entropy").is_null() ? std::numeric_limits<double>::quiet_NaN()
-                                                        : number(j, w, "target_entropy");
-  }
-  optional_into(j, w, "normalize_obs", o.normalize_obs);
-  optional_into(j, w, "normalize_reward", o.normalize_reward);
-  if (j.contains("network")) o.network = ArchitectureOptions::FromJson(j.at("network"), "sac.network");
+  json_fields::fields_from_json(j, "sac", o);
   std::string why;
   if (!o.IsValid(&why)) throw InputError("sac options: " + why);
   return o;

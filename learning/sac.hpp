@@ -23,6 +23,7 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
+#include "common/field_list.hpp"
 #include "learning/network.hpp"
 #include "learning/normalizer.hpp"
 #include "learning/optim.hpp"
@@ -54,6 +55,20 @@ struct SacOptions {
   // normalization; MLP (64, 64) ReLU (SB3's default is (256, 256): 16x the compute).
   static SacOptions Pendulum();
   bool IsValid(std::string* why = nullptr) const;
+  // The JSON fields, once (common/field_list.hpp); target_entropy NaN is null.
+  static constexpr auto Fields() {
+    using F = SacOptions;
+    using json_fields::field;
+    return std::tuple{field("learning_rate", &F::learning_rate), field("buffer_size", &F::buffer_size),
+                      field("batch_size", &F::batch_size), field("tau", &F::tau), field("gamma", &F::gamma),
+                      field("learning_starts", &F::learning_starts),
+                      field("gradient_steps", &F::gradient_steps),
+                      field("init_entropy_coef", &F::init_entropy_coef),
+                      field("auto_entropy", &F::auto_entropy),
+                      json_fields::nullable_number("target_entropy", &F::target_entropy),
+                      field("normalize_obs", &F::normalize_obs),
+                      field("normalize_reward", &F::normalize_reward), field("network", &F::network)};
+  }
   nlohmann::json ToJson() const;
   static SacOptions FromJson(const nlohmann::json& j, SacOptions base);
 };

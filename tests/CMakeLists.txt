@@ -61,8 +61,8 @@ target_compile_definitions(apps_tests PRIVATE FIZZY_EXE="$<TARGET_FILE:fizzy>"
 add_dependencies(apps_tests fizzy)
 
 fizzy_test(common_tests
-  SOURCES common/checkpoint_test.cpp common/folder_lock_test.cpp common/json_reader_test.cpp
-          common/run_clock_test.cpp
+  SOURCES common/checkpoint_test.cpp common/field_list_test.cpp common/folder_lock_test.cpp
+          common/json_reader_test.cpp common/run_clock_test.cpp
   LIBS fizzy_common)
 
 fizzy_test(experiments_tests

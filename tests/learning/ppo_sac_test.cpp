@@ -197,3 +197,44 @@ TEST_CASE("Options validity and JSON overrides", "[learning][options]") {
   CHECK(SacOptions::FromJson(s.ToJson(), SacOptions{}).ToJson() == s.ToJson());
   CHECK_THROWS_AS(SacOptions::FromJson({{"tau", 2.0}}, SacOptions{}), InputError);
 }
+
+TEST_CASE("Options as checkpoints of earlier sessions wrote them still load; unknown keys refused",
+          "[learning][options]") {
+  // The "options" of a fizzy-checkpoint v1 trainer record as PpoOptions/SacOptions::ToJson
+  // wrote them before the field lists (every key, target_entropy null when not set).
+  const auto ppo = nlohmann::json::parse(R"({"adam_epsilon": 1e-05, "batch_size": 64, "clip_range": 0.2,
+      "ent_coef": 0.0, "gae_lambda": 0.95, "gamma": 0.9, "learning_rate": 0.0003, "log_std_init": 0.0,
+      "lr_schedule": "linear", "max_grad_norm": 0.5, "n_epochs": 10, "n_steps": 1024,
+      "network": {"activation": "tanh", "goal_dim": 2, "hidden": [64, 64], "kind": "mlp", "precision": "float64"},
+      "normalize_advantage": true, "normalize_obs": true, "normalize_reward": true, "vf_coef": 0.5})");
+  const PpoOptions p = PpoOptions::FromJson(ppo, PpoOptions{});
+  CHECK((p.n_steps == 1024 && p.batch_size == 64 && p.gamma == 0.9 && p.lr_schedule == "linear"));
+  CHECK(p.network.hidden == std::vector<int>{64, 64});
+  CHECK(p.ToJson() == ppo);
+  const auto sac = nlohmann::json::parse(R"({"auto_entropy": true, "batch_size": 256, "buffer_size": 1000000,
+      "gamma": 0.99, "gradient_steps": 1, "init_entropy_coef": 1.0, "learning_rate": 0.001,
+      "learning_starts": 100, "network": {"activation": "relu", "goal_dim": 2, "hidden": [64, 64],
+      "kind": "mlp", "precision": "float64"}, "normalize_obs": false, "normalize_reward": false,
+      "target_entropy": null, "tau": 0.005})");
+  const SacOptions s = SacOptions::FromJson(sac, SacOptions{});
+  CHECK(std::isnan(s.target_entropy));
+  CHECK((s.gradient_steps == 1 && s.learning_rate == 0.001 && !s.normalize_obs));
+  CHECK(s.ToJson() == sac);
+  auto refused = [](auto read, const nlohmann::json& j) {
+    try {
+      read(j);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  auto read_ppo = [](const nlohmann::json& j) { return PpoOptions::FromJson(j, PpoOptions{}); };
+  auto read_sac = [](const nlohmann::json& j) { return SacOptions::FromJson(j, SacOptions{}); };
+  CHECK(refused(read_ppo, {{"n_step", 7}}) ==
+        "unknown field 'ppo.n_step' (allowed: n_steps, batch_size, n_epochs, learning_rate, lr_schedule, "
+        "gamma, gae_lambda, clip_range, ent_coef, vf_coef, max_grad_norm, log_std_init, adam_epsilon, "
+        "normalize_advantage, normalize_obs, normalize_reward, network)");
+  CHECK(refused(read_sac, {{"network", {{"width", 3}}}}).rfind("unknown field 'sac.network.width'", 0) == 0);
+  CHECK(refused(read_sac, {{"tau", 2.0}}) == "sac options: tau must be in (0, 1]");
+  CHECK(refused(read_ppo, {{"lr_schedule", 1}}) == "'ppo.lr_schedule' must be a string");
+}
