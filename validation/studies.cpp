@@ -4,9 +4,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <iomanip>
 #include <limits>
 #include <sstream>
 
+#include "common/io.hpp"
 #include "common/paper.hpp"
 #include "common/random.hpp"
 #include "controllers/evaluation.hpp"
@@ -69,6 +71,56 @@ double mcnemar_exact_p(long n01, long n10) {
                      n * std::log(2.0));
   }
   return std::min(1.0, 2.0 * tail);
+}
+
+// ---- Settings sweep --------------------------------------------------------------------
+
+SweepStudy run_sweep_study(const SweepOptions& o) {
+  return {run_sweep(sweep_variants(), standard_cases(o.design, o.seed, o.duration))};
+}
+
+nlohmann::json to_json(const SweepStudy& s) {
+  nlohmann::json j = nlohmann::json::array();
+  for (const SweepRow& r : s.rows) j.push_back(to_json(r));
+  return j;
+}
+
+void write_sweep_csv(std::ostream& o, const SweepStudy& s) {
+  o << "variant,case,timestep,integrator,cone,condim,impratio,noslip,solref0,solimp0,solimp1,"
+       "max_slip,mean_slip,energy_drift,final_pos_err,max_pos_err,max_angle_err,max_phi_err,"
+       "steps_per_s,realtime,lift_off\n";
+  o.precision(6);
+  for (const SweepRow& r : s.rows) {
+    const MujocoOptions& p = r.options;
+    o << r.variant << "," << r.case_name << "," << p.timestep << "," << to_string(p.integrator)
+      << "," << to_string(p.cone) << "," << p.condim << "," << p.impratio << ","
+      << p.noslip_iterations << "," << p.solref[0] << "," << p.solimp[0] << "," << p.solimp[1]
+      << "," << r.max_slip << "," << r.mean_slip << "," << r.energy_drift << ","
+      << r.final_position_error << "," << r.max_position_error << "," << r.max_angle_error
+      << "," << r.max_phi_error << "," << r.steps_per_second << "," << r.realtime_factor
+      << "," << (r.lift_off ? 1 : 0) << "\n";
+  }
+}
+
+std::string brief_report(const SweepStudy& s) {
+  std::ostringstream o;
+  o << std::left << std::setw(26) << "variant" << std::setw(12) << "case" << std::right
+    << std::setw(11) << "max_slip" << std::setw(11) << "E_drift" << std::setw(11) << "pos_err"
+    << std::setw(11) << "ang_err" << std::setw(11) << "phi_err" << std::setw(11) << "steps/s"
+    << "\n";
+  for (const SweepRow& r : s.rows) {
+    o << std::left << std::setw(26) << r.variant << std::setw(12) << r.case_name << std::right
+      << std::scientific << std::setprecision(2) << std::setw(11) << r.max_slip << std::setw(11)
+      << r.energy_drift << std::setw(11) << r.max_position_error << std::setw(11)
+      << r.max_angle_error << std::setw(11) << r.max_phi_error << std::fixed
+      << std::setprecision(0) << std::setw(11) << r.steps_per_second << "\n";
+  }
+  return o.str();
+}
+
+void write_outputs(const SweepStudy& s, const std::filesystem::path& out) {
+  write_json_atomic(out / "sweep.json", to_json(s));
+  write_file_atomic(out / "sweep.csv", [&](std::ostream& o) { write_sweep_csv(o, s); });
 }
 
 // ---- Trajectories ----------------------------------------------------------------------
@@ -194,106 +246,129 @@ std::string brief_report(const TrajectoryStudy& s) {
   return o.str();
 }
 
+void write_outputs(const TrajectoryStudy& s, const std::filesystem::path& out) {
+  write_file_atomic(out / "trajectories.csv", [&](std::ostream& o) { write_trajectory_csv(o, s); });
+  write_file_atomic(out / "convergence.csv", [&](std::ostream& o) { write_convergence_csv(o, s); });
+  write_json_atomic(out / "trajectories.json", to_json(s));
+}
+
 // ---- VMC statistics on both backends -------------------------------------------------
 
-nlohmann::json run_stats_study(const StatsOptions& o) {
-  nlohmann::json j;
-  j["trials"] = o.trials;
-  j["seed"] = o.seed;
-  j["mujoco_options"] = to_json(MujocoOptions{});
-  j["analytic_integrator"] = {{"method", to_string(rollout_integrator().method)},
-                              {"rk4_step", rollout_integrator().rk4_step}};
+StatsStudy run_stats_study(const StatsOptions& o) {
+  StatsStudy study;
+  study.options = o;
+  study.analytic = rollout_integrator();
   const std::vector<TrialSpec> trials = random_trials(o.seed, o.trials);
   for (const std::string preset : {"original", "optimized"}) {
     const Model model(preset_design(preset));
     std::vector<TrialResult> res[2];
-    nlohmann::json rows;
+    DesignStats& d = study.designs[preset];
     for (int b = 0; b < 2; ++b) {
       SimulatorOptions so;
       so.backend = b == 0 ? Backend::kAnalytic : Backend::kMujoco;
+      so.mujoco = study.mujoco;
       EvaluationOptions eo;
       eo.threads = o.threads;
       const auto t0 = std::chrono::steady_clock::now();
       res[b] = run_trials(model, [] { return std::make_unique<VmcController>(); },
                           simulator_factory(so), trials, eo);
-      const double wall =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      const EvaluationSummary s = summarize(res[b]);
+      BackendStats& bs = b == 0 ? d.analytic : d.mujoco;
+      bs.backend = so.backend;
+      bs.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      bs.summary = summarize(res[b]);
       std::vector<double> times;
       long k = 0;
       for (const auto& r : res[b]) {
         times.push_back(r.time);
         k += r.success;
       }
-      const Interval ci = wilson_interval(k, static_cast<long>(times.size()));
-      const Interval mci = bootstrap_median_ci(times, o.bootstrap, derive_seed(o.seed, 77 + b));
-      nlohmann::json row = to_json(s);
-      row["backend"] = to_string(so.backend);
-      row["success_ci95"] = {ci.lo, ci.hi};
-      row["median_time_ci95"] = {mci.lo, mci.hi};
-      row["wall_s"] = wall;
-      rows[to_string(so.backend)] = row;
+      bs.success_ci95 = wilson_interval(k, static_cast<long>(times.size()));
+      bs.median_time_ci95 = bootstrap_median_ci(times, o.bootstrap, derive_seed(o.seed, 77 + b));
     }
     // Paired comparison: trial i has the same start and target on both backends.
-    long n01 = 0, n10 = 0;
     std::vector<double> ta, tm;
     for (std::size_t i = 0; i < trials.size(); ++i) {
-      n01 += !res[0][i].success && res[1][i].success;
-      n10 += res[0][i].success && !res[1][i].success;
+      d.comparison.success_only_mujoco += !res[0][i].success && res[1][i].success;
+      d.comparison.success_only_analytic += res[0][i].success && !res[1][i].success;
       ta.push_back(res[0][i].time);
       tm.push_back(res[1][i].time);
     }
-    const double p = mcnemar_exact_p(n01, n10);
-    const Interval dci = paired_bootstrap_median_diff(ta, tm, o.bootstrap, derive_seed(o.seed, 99));
-    rows["comparison"] = {
-        {"success_only_mujoco", n01},
-        {"success_only_analytic", n10},
-        {"mcnemar_p", p},
-        {"success_difference_significant", p < 0.05},
-        {"median_diff_mujoco_minus_analytic_ci95", {dci.lo, dci.hi}},
-        {"median_difference_significant", dci.lo > 0 || dci.hi < 0}};
-    j["designs"][preset] = rows;
+    d.comparison.mcnemar_p = mcnemar_exact_p(d.comparison.success_only_mujoco, d.comparison.success_only_analytic);
+    d.comparison.median_diff_ci95 = paired_bootstrap_median_diff(ta, tm, o.bootstrap, derive_seed(o.seed, 99));
+  }
+  return study;
+}
+
+namespace {
+nlohmann::json interval_json(const Interval& i) { return {i.lo, i.hi}; }
+nlohmann::json backend_json(const BackendStats& b) {
+  nlohmann::json row = to_json(b.summary);
+  row["backend"] = to_string(b.backend);
+  row["success_ci95"] = interval_json(b.success_ci95);
+  row["median_time_ci95"] = interval_json(b.median_time_ci95);
+  row["wall_s"] = b.wall_s;
+  return row;
+}
+}  // namespace
+
+nlohmann::json to_json(const StatsStudy& s) {
+  nlohmann::json j;
+  j["trials"] = s.options.trials;
+  j["seed"] = s.options.seed;
+  j["mujoco_options"] = to_json(s.mujoco);
+  j["analytic_integrator"] = {{"method", to_string(s.analytic.method)}, {"rk4_step", s.analytic.rk4_step}};
+  for (const auto& [preset, d] : s.designs) {
+    const PairedStats& c = d.comparison;
+    j["designs"][preset] = {
+        {"analytic", backend_json(d.analytic)},
+        {"mujoco", backend_json(d.mujoco)},
+        {"comparison",
+         {{"success_only_mujoco", c.success_only_mujoco},
+          {"success_only_analytic", c.success_only_analytic},
+          {"mcnemar_p", c.mcnemar_p},
+          {"success_difference_significant", c.success_difference_significant()},
+          {"median_diff_mujoco_minus_analytic_ci95", interval_json(c.median_diff_ci95)},
+          {"median_difference_significant", c.median_difference_significant()}}}};
   }
   return j;
 }
 
-std::string stats_report(const nlohmann::json& j) {
+std::string brief_report(const StatsStudy& s) {
   std::ostringstream o;
   char buf[320];
-  for (const auto& [preset, rows] : j.at("designs").items()) {
-    for (const char* b : {"analytic", "mujoco"}) {
-      const auto& r = rows.at(b);
+  for (const auto& [preset, d] : s.designs) {  // in name order
+    for (const BackendStats* b : {&d.analytic, &d.mujoco}) {
       std::snprintf(buf, sizeof buf,
                     "%-9s %-8s success %5.1f%% [%5.1f, %5.1f]  median %5.2f s [%5.2f, %5.2f]  "
                     "flags %4.1f%%  wall %.1f s\n",
-                    preset.c_str(), b, 100 * r.at("success_rate").get<double>(),
-                    100 * r.at("success_ci95")[0].get<double>(),
-                    100 * r.at("success_ci95")[1].get<double>(), r.at("median_time_s").get<double>(),
-                    r.at("median_time_ci95")[0].get<double>(), r.at("median_time_ci95")[1].get<double>(),
-                    100 * r.at("contact_flag_rate").get<double>(), r.at("wall_s").get<double>());
+                    preset.c_str(), to_string(b->backend).c_str(), 100 * b->summary.success_rate,
+                    100 * b->success_ci95.lo, 100 * b->success_ci95.hi, b->summary.median_time,
+                    b->median_time_ci95.lo, b->median_time_ci95.hi, 100 * b->summary.contact_flag_rate,
+                    b->wall_s);
       o << buf;
     }
-    const auto& c = rows.at("comparison");
+    const PairedStats& c = d.comparison;
     std::snprintf(buf, sizeof buf,
                   "%-9s paired: McNemar p = %.3g (%s); median diff CI [%.2f, %.2f] s (%s)\n",
-                  preset.c_str(), c.at("mcnemar_p").get<double>(),
-                  c.at("success_difference_significant").get<bool>() ? "significant" : "not significant",
-                  c.at("median_diff_mujoco_minus_analytic_ci95")[0].get<double>(),
-                  c.at("median_diff_mujoco_minus_analytic_ci95")[1].get<double>(),
-                  c.at("median_difference_significant").get<bool>() ? "significant" : "not significant");
+                  preset.c_str(), c.mcnemar_p,
+                  c.success_difference_significant() ? "significant" : "not significant",
+                  c.median_diff_ci95.lo, c.median_diff_ci95.hi,
+                  c.median_difference_significant() ? "significant" : "not significant");
     o << buf;
   }
   return o.str();
 }
 
+void write_outputs(const StatsStudy& s, const std::filesystem::path& out) {
+  write_json_atomic(out / "stats.json", to_json(s));
+}
+
 // ---- Motor sensitivity (analytic) -----------------------------------------------------
 
-nlohmann::json run_sensitivity_study(const SensitivityOptions& o) {
-  nlohmann::json j;
-  j["trials"] = o.trials;
-  j["seed"] = o.seed;
+SensitivityStudy run_sensitivity_study(const SensitivityOptions& o) {
+  SensitivityStudy study;
+  study.options = o;
   const paper::TableIRow& paper_vmc = paper::kTableIOriginalVmc;
-  j["paper_original"] = {{"success_rate", paper_vmc.success_rate}, {"median_time_s", paper_vmc.median_time_s}};
   const std::vector<TrialSpec> trials = random_trials(o.seed, o.trials);
   const std::vector<double> taus = {0.05, 0.1, 0.2, 0.4};
   const std::vector<double> speeds = {5.0, 10.0, 20.0, 40.0, 0.0};  // 0: ideal source
@@ -312,47 +387,75 @@ nlohmann::json run_sensitivity_study(const SensitivityOptions& o) {
       eo.threads = o.threads;
       const auto res = run_trials(model, [] { return std::make_unique<VmcController>(); },
                                   analytic_simulator(rollout_integrator()), trials, eo);
-      const EvaluationSummary s = summarize(res);
-      nlohmann::json row = to_json(s);
-      row["tau_max"] = tau;
-      row["no_load_speed"] = w0 > 0 ? nlohmann::json(w0) : nlohmann::json("ideal");
-      const Interval ci = wilson_interval(std::lround(s.success_rate * s.trials), s.trials);
-      row["success_ci95"] = {ci.lo, ci.hi};
+      SensitivityRow row;
+      row.tau_max = tau;
+      row.no_load_speed = w0;
+      row.summary = summarize(res);
+      const EvaluationSummary& s = row.summary;
+      row.success_ci95 = wilson_interval(std::lround(s.success_rate * s.trials), s.trials);
       // Distance to the paper's row: success-rate gap plus the median gap in units of the
       // 20 s time limit.
-      const double dist = std::abs(s.success_rate - paper_vmc.success_rate) +
-                          std::abs(s.median_time - paper_vmc.median_time_s) / paper::kTimeLimitS;
-      row["distance_to_paper"] = dist;
-      if (dist < best) {
-        best = dist;
-        j["closest_to_paper"] = row;
+      row.distance_to_paper = std::abs(s.success_rate - paper_vmc.success_rate) +
+                              std::abs(s.median_time - paper_vmc.median_time_s) / paper::kTimeLimitS;
+      if (row.distance_to_paper < best) {
+        best = row.distance_to_paper;
+        study.closest = study.rows.size();
       }
-      j["rows"].push_back(row);
+      study.rows.push_back(row);
     }
   }
+  return study;
+}
+
+namespace {
+// The JSON's no_load_speed: the number, or "ideal" for the ideal source.
+nlohmann::json no_load_speed_json(double w0) { return w0 > 0 ? nlohmann::json(w0) : nlohmann::json("ideal"); }
+nlohmann::json sensitivity_row_json(const SensitivityRow& r) {
+  nlohmann::json row = to_json(r.summary);
+  row["tau_max"] = r.tau_max;
+  row["no_load_speed"] = no_load_speed_json(r.no_load_speed);
+  row["success_ci95"] = {r.success_ci95.lo, r.success_ci95.hi};
+  row["distance_to_paper"] = r.distance_to_paper;
+  return row;
+}
+}  // namespace
+
+nlohmann::json to_json(const SensitivityStudy& s) {
+  nlohmann::json j;
+  j["trials"] = s.options.trials;
+  j["seed"] = s.options.seed;
+  const paper::TableIRow& paper_vmc = paper::kTableIOriginalVmc;
+  j["paper_original"] = {{"success_rate", paper_vmc.success_rate}, {"median_time_s", paper_vmc.median_time_s}};
+  for (const SensitivityRow& r : s.rows) j["rows"].push_back(sensitivity_row_json(r));
+  if (!s.rows.empty()) j["closest_to_paper"] = sensitivity_row_json(s.rows[s.closest]);
   return j;
 }
 
-std::string sensitivity_report(const nlohmann::json& j) {
+std::string brief_report(const SensitivityStudy& s) {
   std::ostringstream o;
   char buf[256];
   std::snprintf(buf, sizeof buf, "%8s %8s %9s %9s %16s %9s %9s\n", "tau_max", "w0", "success",
                 "median_s", "p05-p95 s", "liftoff", "friction");
   o << buf;
-  for (const auto& r : j.at("rows")) {
-    const std::string w0 = r.at("no_load_speed").is_string() ? "ideal"
-                                                              : std::to_string(r.at("no_load_speed").get<double>()).substr(0, 4);
+  for (const SensitivityRow& r : s.rows) {
+    const std::string w0 = r.no_load_speed > 0 ? std::to_string(r.no_load_speed).substr(0, 4) : "ideal";
+    const EvaluationSummary& e = r.summary;
     std::snprintf(buf, sizeof buf, "%8.2f %8s %8.1f%% %9.2f %7.2f-%-8.2f %8.1f%% %8.1f%%\n",
-                  r.at("tau_max").get<double>(), w0.c_str(), 100 * r.at("success_rate").get<double>(),
-                  r.at("median_time_s").get<double>(), r.at("p05_time_s").get<double>(),
-                  r.at("p95_time_s").get<double>(), 100 * r.at("lift_off_rate").get<double>(),
-                  100 * r.at("friction_rate").get<double>());
+                  r.tau_max, w0.c_str(), 100 * e.success_rate, e.median_time, e.p05_time,
+                  e.p95_time, 100 * e.lift_off_rate, 100 * e.friction_rate);
     o << buf;
   }
-  const auto& c = j.at("closest_to_paper");
-  o << "closest to the paper's 46% / 20 s: tau_max " << c.at("tau_max") << ", no_load_speed "
-    << c.at("no_load_speed") << "\n";
+  if (!s.rows.empty()) {
+    const SensitivityRow& c = s.rows[s.closest];
+    // (the values as the JSON writes them: 0.05, 40.0, "ideal")
+    o << "closest to the paper's 46% / 20 s: tau_max " << nlohmann::json(c.tau_max) << ", no_load_speed "
+      << no_load_speed_json(c.no_load_speed) << "\n";
+  }
   return o.str();
+}
+
+void write_outputs(const SensitivityStudy& s, const std::filesystem::path& out) {
+  write_json_atomic(out / "sensitivity.json", to_json(s));
 }
 
 }  // namespace fizzy
