@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/io.hpp"
+#include "tests/scratch.hpp"
 
 namespace {
 
@@ -25,9 +26,15 @@ struct Run {
   std::string out, err;
 };
 
+// This test process's own folder (named with its pid): concurrent checkouts never collide.
+const fizzy::test::ScratchDir& scratch() {
+  static const fizzy::test::ScratchDir dir("optimize_cli");
+  return dir;
+}
+
 // Runs `fizzy ARGS` through the shell, capturing stdout and stderr.
 Run fizzy(const std::string& args) {
-  const fs::path err_file = fs::temp_directory_path() / "fizzy_optimize_cli_test.err";
+  const fs::path err_file = scratch().path("stderr.txt");
   const std::string cmd = std::string(FIZZY_EXE) + " " + args + " 2>" + err_file.string();
   Run r;
   FILE* p = popen(cmd.c_str(), "r");
@@ -42,7 +49,7 @@ Run fizzy(const std::string& args) {
 }
 
 fs::path fresh(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("fizzy_optimize_cli_" + name);
+  const fs::path d = scratch().path(name);
   fs::remove_all(d);
   return d;
 }
