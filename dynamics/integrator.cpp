@@ -362,12 +362,6 @@ void Integrator::begin_advance(double t_target, const StopFunction* stop) {
   r.active = true;
 }
 
-const StateVector* Integrator::pending_stage(bool* with_contact) const {
-  if (!rk4_.active) return nullptr;
-  if (with_contact) *with_contact = rk4_.stage == 0 && options_.monitor_contact;
-  return &rk4_.xs;
-}
-
 void Integrator::feed_stage(const StateVector& k, const ContactForce* cf) {
   Rk4Run& r = rk4_;
   const double h = r.h;

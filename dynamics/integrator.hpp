@@ -78,7 +78,11 @@ class Integrator final : public BallSimulator {
   // that derivative, advance_result() is what advance() would have returned. advance()
   // itself is this loop with the scalar right-hand side, so both give the same bits.
   void begin_advance(double t_target, const StopFunction* stop = nullptr);
-  const StateVector* pending_stage(bool* with_contact = nullptr) const;
+  const StateVector* pending_stage(bool* with_contact = nullptr) const {  // inline: per stage
+    if (!rk4_.active) return nullptr;
+    if (with_contact) *with_contact = rk4_.stage == 0 && options_.monitor_contact;
+    return &rk4_.xs;
+  }
   void feed_stage(const StateVector& x_dot, const ContactForce* cf = nullptr);
   bool advance_result() const { return rk4_.hit; }
 

@@ -92,22 +92,29 @@ void run_lanes(std::span<Integrator* const> lanes) {
     bool packable;
     kernel::Consts<double> c;
   };
+  // A lane with a stage pending: its state and whether the contact force is wanted there.
+  struct Pending {
+    const Lane* lane;
+    const StateVector* x;
+    bool with_contact;
+  };
   thread_local std::vector<Lane> all;
-  thread_local std::vector<const Lane*> live, next;
+  thread_local std::vector<Pending> next;
   all.clear();
   const bool avx2 = use_avx2();
   for (Integrator* in : lanes) {
     const Model& m = in->model();
     all.push_back({in, &m, avx2 && !m.design().motor_locked, kernel::constants_of(m)});
   }
-  live.clear();
-  for (const Lane& l : all) live.push_back(&l);
   StateVector k[kLaneWidth];
   ContactForce cfs[kLaneWidth];
   for (;;) {
+    // Feeding one lane's stage does not touch another's, so the pending stages of a round
+    // are collected once, before any is fed.
     next.clear();
-    for (const Lane* l : live) {
-      if (l->in->pending_stage()) next.push_back(l);
+    for (const Lane& l : all) {
+      bool with_contact = false;
+      if (const StateVector* x = l.in->pending_stage(&with_contact)) next.push_back({&l, x, with_contact});
     }
     if (next.empty()) return;
     for (std::size_t b = 0; b < next.size(); b += kLaneWidth) {
@@ -120,24 +127,22 @@ void run_lanes(std::span<Integrator* const> lanes) {
       ContactForce* cf[kLaneWidth];
       bool packable = n > 1;
       for (int i = 0; i < n; ++i) {
-        const Lane& l = *next[b + i];
-        bool with_contact = false;
-        xs[i] = l.in->pending_stage(&with_contact);
-        models[i] = l.model;
-        cp[i] = &l.c;
-        u[i] = l.in->control();
+        const Pending& p = next[b + i];
+        xs[i] = p.x;
+        models[i] = p.lane->model;
+        cp[i] = &p.lane->c;
+        u[i] = p.lane->in->control();
         kd[i] = &k[i];
-        cf[i] = with_contact ? &cfs[i] : nullptr;
-        packable = packable && l.packable;
+        cf[i] = p.with_contact ? &cfs[i] : nullptr;
+        packable = packable && p.lane->packable;
       }
       if (packable) {
         rhs_batch(n, cp, models, xs, u, kd, cf);
       } else {
         for (int i = 0; i < n; ++i) state_derivative(*models[i], *xs[i], u[i], *kd[i], cf[i]);
       }
-      for (int i = 0; i < n; ++i) next[b + i]->in->feed_stage(k[i], cf[i]);
+      for (int i = 0; i < n; ++i) next[b + i].lane->in->feed_stage(k[i], cf[i]);
     }
-    live.swap(next);
   }
 }
 
