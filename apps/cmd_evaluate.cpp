@@ -125,7 +125,8 @@ void add_evaluate_command(CLI::App& app) {
     // Full states for --trajectories, through the per-tick observer.
     std::unique_ptr<TrajectoryRecorder> recorder;
     if (!a->trajectories.empty()) {
-      recorder = std::make_unique<TrajectoryRecorder>(model, eo.task, trials);
+      const ContactModel contact = so.backend == Backend::kAnalytic ? so.analytic.contact : ContactModel::kRolling;
+      recorder = std::make_unique<TrajectoryRecorder>(model, eo.task, trials, contact);
       eo.on_tick = recorder->observer();
     }
     const auto t0 = std::chrono::steady_clock::now();

@@ -61,6 +61,11 @@ Observation GoalTask::reset(std::uint64_t seed) {
 }
 
 Observation GoalTask::reset(const StateVector& x0, const Vec2& target) {
+  // No command before the first tick: the hybrid simulator resolves the start's contact
+  // mode under the command last set, which for a reused simulator (the harness's workers,
+  // the learning envs) would otherwise be the previous episode's last one, and a trial
+  // would depend on the one before it.
+  sim_->set_control(0.0, sim_->time());
   sim_->reset(x0, 0.0);
   target_ = target;
   last_u_ = 0.0;

@@ -67,6 +67,7 @@ class GoalTask {
   Tick begin_step(double u);
   StepResult finish_step(bool arrived);
   BallSimulator& simulator() { return *sim_; }
+  const BallSimulator& simulator() const { return *sim_; }
 
   const StateVector& state() const { return sim_->state(); }
   const Vec2& target() const { return target_; }

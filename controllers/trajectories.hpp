@@ -11,6 +11,15 @@
 // force from the row's time on (the last row repeats the one before); energy and the
 // contact columns are the reduced model's (dynamics/rolling_ball.hpp) at the row's state
 // and command, as `fizzy simulate` writes them.
+//
+// Under the hybrid contact model (`evaluate --contact hybrid`) the columns
+//   mode,z,vx,vy,vz
+// follow, as in `fizzy simulate --contact hybrid`: the contact mode after the tick
+// (rolling, sliding, flight), the height of O and its world velocity; energy and the
+// contact columns are then the hybrid model's (dynamics/hybrid_ball.hpp: energy with the
+// height and v_O; the floor force of the row's mode under the command the mode was
+// resolved with, i.e. the previous row's u, as `simulate` samples it; 0 and inf in
+// flight). The first row is the start the harness resets to: the rolling touchdown state.
 #include <ostream>
 #include <vector>
 
@@ -22,7 +31,10 @@ class TrajectoryRecorder {
  public:
   // One slot per trial, with its start state (the harness's own start: the sampled
   // touchdown state, quaternion normalized as the simulator's reset does).
-  TrajectoryRecorder(const Model& model, const TaskOptions& task, const std::vector<TrialSpec>& trials);
+  // With contact = kHybrid the recorder also keeps the simulator's centre motion
+  // (BallSimulator::centre_motion) after every tick, and the CSV gains the mode columns.
+  TrajectoryRecorder(const Model& model, const TaskOptions& task, const std::vector<TrialSpec>& trials,
+                     ContactModel contact = ContactModel::kRolling);
 
   // For EvaluationOptions::on_tick. Each trial's slot is written only by the worker that
   // runs it, so the observer is safe with any thread count.
@@ -31,9 +43,14 @@ class TrajectoryRecorder {
   // States at t = 0 and after every tick, and the command of every tick, of trial i.
   const std::vector<StateVector>& states(std::size_t i) const { return states_[i]; }
   const std::vector<double>& commands(std::size_t i) const { return commands_[i]; }
+  // Centre motion at t = 0 and after every tick (hybrid only; empty otherwise).
+  const std::vector<CentreMotion>& centres(std::size_t i) const { return centres_[i]; }
+  ContactModel contact() const { return contact_; }
 
  private:
+  ContactModel contact_;
   std::vector<std::vector<StateVector>> states_;
+  std::vector<std::vector<CentreMotion>> centres_;
   std::vector<std::vector<double>> commands_;
 };
 

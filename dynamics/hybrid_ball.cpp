@@ -488,7 +488,12 @@ void HybridIntegrator::event_values(const HybridVector& x, const HybridContact& 
       g[2] = c.painleve_denominator - options_.painleve_margin;
       break;
     case ContactMode::kFlight:
-      g[0] = x[kZ] - d.R;                          // touchdown
+      // Touchdown. Flight is entered at z = R exactly (lift-off, Painleve), where z - R is
+      // zero, not positive: a ball that falls at once (a lift-off by a command change that
+      // leaves N barely negative) would never cross it, in RK4's bracket as in CVODE's
+      // root finding, and fell through the floor. Touchdown is therefore located a hair
+      // below R (1e-10 R, 1e-11 m: far below any tolerance), so the function starts > 0.
+      g[0] = x[kZ] - d.R + 1e-10 * d.R;
       break;
   }
   g[3] = stop ? (*stop)(x.head<11>()) : 1.0;
@@ -552,13 +557,9 @@ void HybridIntegrator::resolve_mode(double t) {
         if (std::isfinite(cf.friction_ratio)) {
           events_.max_friction_ratio = std::max(events_.max_friction_ratio, cf.friction_ratio);
         }
-        if (cf.normal <= 0.0) {
-          enter(ContactMode::kFlight, t);
-          continue;
-        }
-        if (cf.friction_ratio < 1.0) return;
-        // Friction limit: start sliding in the consistent direction (slip accelerating
-        // along d while friction -mu N d opposes it).
+        if (cf.normal > 0.0 && cf.friction_ratio < 1.0) return;
+        // The rolling force is not feasible (N <= 0, or beyond the cone). With G and the
+        // free slip acceleration b of C:
         Mat7 M;
         Vec7 f;
         free_mass_matrix_and_force(model_, x_, u_, M, f);
@@ -567,8 +568,18 @@ void HybridIntegrator::resolve_mode(double t) {
         Mat3 G;
         delassus(llt, R, W, G);
         const Vec3 b = apply_J(R, llt.solve(f));
+        // Lift-off is consistent only when C, released, accelerates away from the floor
+        // (b_z >= 0). N <= 0 alone does not say so: the rolling force's tangential part
+        // may be what held the ball up, and a ball released with b_z < 0 sinks into the
+        // floor (it fell through it before this check). Then it slides instead.
+        if (cf.normal <= 0.0 && b.z() >= 0.0) {
+          enter(ContactMode::kFlight, t);
+          continue;
+        }
+        // Friction limit (or N <= 0 with b_z < 0): start sliding in the consistent direction
+        // (slip accelerating along d while friction -mu N d opposes it, N >= 0).
         FrictionDirection fd;
-        const Vec2 guess = -cf.F_C.head<2>();
+        const Vec2 guess = cf.F_C.head<2>().norm() > 0 ? Vec2(-cf.F_C.head<2>()) : slip_hint_;
         if (friction_circle_direction(G, b, d.mu, guess, fd) &&
             fd.denominator > options_.painleve_margin) {
           slip_hint_ = fd.d;
@@ -576,8 +587,8 @@ void HybridIntegrator::resolve_mode(double t) {
           slip_starting = true;
           continue;
         }
-        // Painleve at the friction limit: no consistent sliding start. The model keeps
-        // rolling (the floor supplies the friction the constraint needs) and flags it.
+        // Painleve: no consistent sliding start. The model keeps rolling (the floor
+        // supplies the force the constraint needs) and flags it.
         painleve_at(t);
         return;
       }
@@ -618,7 +629,24 @@ void HybridIntegrator::resolve_mode(double t) {
       }
       case ContactMode::kFlight: {
         const double gap = x_[kZ] - R;
-        if (gap > 1e-9 * R || x_[kVz] >= 0.0) return;
+        if (gap > 1e-9 * R || x_[kVz] > options_.min_bounce_speed) return;
+        if (x_[kVz] >= 0.0) {
+          if (gap >= 0.0) return;  // flight just entered at z = R: the ball leaves the floor
+          // A touchdown located without approach speed: a hop shorter than the step (C's
+          // lift-off acceleration was tiny and turned), which the step's interpolant places
+          // at its start. The ball is back in contact, without an impact.
+          x_[kZ] = R;
+          x_[kVz] = 0.0;
+          const Vec3 s = slip_velocity(model_, x_);
+          const double speed = s.head<2>().norm();
+          if (speed <= 10.0 * options_.stick_speed && d.mu > 0.0) {
+            stick();
+          } else {
+            if (speed > 0.0) slip_hint_ = s.head<2>() / speed;
+            enter(ContactMode::kSliding, t);
+          }
+          continue;
+        }
         const HybridVector before = x_;
         ImpactResult imp = apply_impact(model_, x_, d.restitution);
         if (d.restitution > 0.0 && x_[kVz] <= options_.min_bounce_speed) {
@@ -658,8 +686,11 @@ void HybridIntegrator::reset_hybrid(const HybridVector& x, ContactMode mode, dou
     x_[kZ] = model_.design().R;
     x_[kVz] = 0.0;
   }
+  // The mode below is resolved under the command last set (set_control before reset;
+  // GoalTask::reset sets 0, so a reused simulator starts a trial as a fresh one does), and
+  // the slip reference is this state's own, never the previous run's.
   const Vec3 s = slip_velocity(model_, x_);
-  if (s.head<2>().norm() > 0) slip_hint_ = s.head<2>().normalized();
+  slip_hint_ = s.head<2>().norm() > 0 ? Vec2(s.head<2>().normalized()) : Vec2::UnitX();
   t_ = t;
   t_hold_ = t;
   events_ = ContactEvents{};

@@ -134,8 +134,10 @@ class HybridIntegrator final : public BallSimulator {
   HybridIntegrator(const HybridIntegrator&) = delete;
   HybridIntegrator& operator=(const HybridIntegrator&) = delete;
 
-  // A rolling start (the BallSimulator contract); the mode is then resolved (a state whose
-  // rolling contact force is not feasible starts sliding or flying).
+  // A rolling start (the BallSimulator contract); the mode is then resolved under the
+  // command last set (a state whose rolling contact force is not feasible starts sliding
+  // or flying). A reused simulator keeps its last command: set the one the new run starts
+  // with first (set_control(u, time()), as GoalTask::reset does with u = 0).
   void reset(const StateVector& x, double t = 0.0) override;
   // Any hybrid state in a given mode (z = R and v_z = 0 are imposed in contact modes).
   void reset_hybrid(const HybridVector& x, ContactMode mode, double t = 0.0);

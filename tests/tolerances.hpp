@@ -20,6 +20,11 @@ inline constexpr double kWorkEnergyRel = 1e-8;
 // are nonlinear combinations of the integrated speeds, each restart costs a first-order
 // step, and event states are interpolated: observed ~1e-9, relative to the scale.
 inline constexpr double kHybridInvariantRel = 1e-8;
+// A number written to a CSV with 9 significant digits and read back.
+inline constexpr double kCsvRoundTripRel = 1e-8;
+// A quantity recomputed from a CSV row's (9-digit) state: the rounding of ~11 inputs,
+// amplified by the model's condition (~1e2 for the contact force).
+inline constexpr double kCsvRecomputedRel = 1e-6;
 // Unit-quaternion drift after long integration.
 inline constexpr double kQuatNorm = 1e-12;
 

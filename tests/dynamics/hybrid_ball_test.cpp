@@ -458,3 +458,148 @@ TEST_CASE("Painleve configurations at the friction limit are detected and flagge
   CHECK(flagged >= 5);
   CHECK(sliding >= 5);
 }
+
+namespace {
+// The Delassus matrix G = J M_f^-1 J^T and the free slip acceleration b = J M_f^-1 f_f,
+// by a full-pivoting LU (the simulator uses a Cholesky factor): the tests' own route.
+void delassus_brute(const Model& m, const HybridVector& h, double u, Mat3& G, Vec3& b) {
+  Mat7 M;
+  Vec7 f;
+  free_mass_matrix_and_force(m, h, u, M, f);
+  const auto J = contact_jacobian(m);
+  const auto lu = M.fullPivLu();
+  G = J * lu.solve(J.transpose());
+  b = J * lu.solve(f);
+}
+}  // namespace
+
+TEST_CASE("Painleve in sliding: detection flips exactly where (G n)_z crosses zero",
+          "[hybrid][painleve]") {
+  // In sliding along d, n = e_z - mu d and
+  //   D = (G n)_z / G_zz = 1 - mu g.d,   g = (G_zx, G_zy) / G_zz,
+  // so D <= 0 (no or two consistent normal forces) for some d iff mu |g| >= 1: at
+  // mu* = 1/|g| along d* = g/|g|, or at mu > mu* within the angle cos a = 1/(mu |g|) of d*.
+  // G depends on the pose only, so a pose with |g| > 1 and the slip direction give a
+  // state whose denominator crosses zero as mu or d is moved.
+  Design d = preset_design("original");
+  d.m_s = 0.05;
+  d.m_a = 0.01;
+  d.m_b = 0.3;
+  d.a = 0.0;
+  d.b = 0.045;
+  d.r = 0.05;
+  d.no_load_speed.reset();
+  const HybridOptions opts = rk4_hybrid(1e-3);
+  Rng rng(2026);
+  HybridVector h;
+  Vec2 g;
+  Mat3 G;
+  Vec3 b;
+  bool found = false;
+  for (int i = 0; i < 2000 && !found; ++i) {
+    h = hybrid_from_rolling(Model(d), random_state(rng));
+    delassus_brute(Model(d), h, 0.0, G, b);
+    g = G.row(2).head<2>().transpose() / G(2, 2);
+    found = g.norm() > 1.1 && g.norm() < 3.0;
+  }
+  REQUIRE(found);
+  const double mu_star = 1.0 / g.norm();
+  const Vec2 d_star = g.normalized();
+  // Slip of 5 cm/s along a direction d: v_O = v_C - R e_z x w.
+  auto sliding_along = [&](const Vec2& dir) {
+    HybridVector s = h;
+    const Vec3 w(h[kWx], h[kWy], h[kWz]);
+    const Vec3 v = Vec3(0.05 * dir.x(), 0.05 * dir.y(), 0.0) - d.R * Vec3::UnitZ().cross(w);
+    s[kVx] = v.x();
+    s[kVy] = v.y();
+    s[kVz] = 0.0;
+    return s;
+  };
+  // What the model does at D <= margin (docs/dynamics.md §12): flight when the free normal
+  // acceleration of C is upward (b_z >= 0), else an impulsive stick onto rolling.
+  const ContactMode resolution = b.z() >= 0.0 ? ContactMode::kFlight : ContactMode::kRolling;
+  auto run = [&](double mu, const Vec2& dir, double expected_D) {
+    Design dm = d;
+    dm.mu = mu;
+    const Model m(dm);
+    const HybridVector s = sliding_along(dir);
+    HybridVector xd;
+    HybridContact c;
+    hybrid_derivative(m, s, 0.0, ContactMode::kSliding, dir, xd, &c);
+    CHECK(std::abs(c.painleve_denominator - expected_D) <= kFormulationRel * 10.0);
+    CHECK((c.slip_dir - dir).norm() <= kRoundoffRel * 10.0);
+    HybridIntegrator sim(m, opts);
+    sim.set_control(0.0, 1e9);
+    sim.reset_hybrid(s, ContactMode::kSliding);
+    return std::make_pair(sim.contact_events(), sim.mode());
+  };
+  INFO("|g| = " << g.norm() << ", b_z = " << b.z());
+  // Across mu* along d*: D = 1 - mu/mu*.
+  for (const double f : {0.98, 0.995}) {
+    const auto [ev, mode] = run(f * mu_star, d_star, 1.0 - f);
+    CHECK_FALSE(ev.painleve);
+  }
+  for (const double f : {1.005, 1.02, 1.5}) {
+    const auto [ev, mode] = run(f * mu_star, d_star, 1.0 - f);
+    CHECK(ev.painleve);
+    CHECK(ev.painleve_time == 0.0);
+    CHECK(mode == resolution);
+  }
+  // Across the angle at mu = 1.25 mu*: D = 1 - 1.25 cos a, zero at cos a = 0.8.
+  const double a0 = std::acos(0.8);
+  for (const double da : {-0.02, 0.02}) {
+    const double a = a0 + da;
+    const Vec2 dir(std::cos(a) * d_star.x() - std::sin(a) * d_star.y(),
+                   std::sin(a) * d_star.x() + std::cos(a) * d_star.y());
+    const auto [ev, mode] = run(1.25 * mu_star, dir, 1.0 - 1.25 * std::cos(a));
+    CHECK(ev.painleve == (da < 0));
+  }
+  // Friction-free floor: n = e_z, D = 1 whatever the pose.
+  const auto [ev0, mode0] = run(0.0, d_star, 1.0);
+  CHECK_FALSE(ev0.painleve);
+}
+
+TEST_CASE("hybrid: never below the floor, and a reused simulator runs as a fresh one",
+          "[hybrid][touchdown]") {
+  // Full-range commands at 10 Hz on `original` make the ball lift off at command changes
+  // that leave N barely negative, and fall back at once. Flight begins at z = R, so a
+  // touchdown function z - R starts at zero and is never crossed: the ball fell through
+  // the floor (found in `evaluate --trajectories`: 4 cm below it after one tick). And a
+  // reset must not carry the last run's slip reference into the new run.
+  const Model m(preset_design("original"));
+  const double R = m.design().R;
+  // RK4 at the harness's step (CVODE at rtol 1e-12 fails to converge at some of these
+  // full-range starts: not covered here).
+  for (const auto& opts : {rk4_hybrid(0.01), rk4_hybrid(0.002)}) {
+    HybridIntegrator reused(m, opts);
+    Rng rng(77);
+    long flights = 0;
+    for (int run = 0; run < 12; ++run) {
+      const StateVector x0 = random_state(rng, 3.0, 10.0);
+      std::vector<double> u(20);
+      for (double& ui : u) ui = rng.uniform(-1, 1);
+      HybridIntegrator fresh(m, opts);
+      // The reused simulator ends its previous run with another command (u = -0.9).
+      reused.set_control(-0.9, reused.time() + 0.05);
+      reused.advance(reused.time() + 0.05);
+      // As GoalTask::reset: no command before the first tick (reset resolves the start's
+      // mode under the command last set).
+      for (HybridIntegrator* sim : {&fresh, &reused}) {
+        sim->set_control(0.0, sim->time());
+        sim->reset(x0);
+      }
+      CHECK(fresh.mode() == reused.mode());
+      for (int k = 0; k < 20; ++k) {
+        for (HybridIntegrator* sim : {&fresh, &reused}) {
+          sim->set_control(u[k], 0.1 * (k + 1));
+          sim->advance(0.1 * (k + 1));
+          INFO("run " << run << " tick " << k << " mode " << to_string(sim->mode()) << " vz " << sim->hybrid_state()[kVz] << " events " << sim->contact_events().impacts << " lift " << sim->contact_events().lift_off_time);
+          CHECK(sim->hybrid_state()[kZ] >= R * (1.0 - 1e-9));
+        }
+        CHECK(fresh.hybrid_state() == reused.hybrid_state());
+      }
+      flights += fresh.contact_events().lift_off;
+    }
+    CHECK(flights >= 3);  // the runs do leave the floor
+  }
+}
