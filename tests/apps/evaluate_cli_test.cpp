@@ -84,6 +84,15 @@ TEST_CASE("evaluate: trajectories CSV for the figure scripts", "[cli]") {
   CHECK(csv.rfind("trial,goal,success,target_x,target_y,tick,t,x,y,qw,qx,qy,qz,phi,wx,wy,wz,phidot,"
                   "u,energy,normal_force,friction_ratio\n", 0) == 0);
   CHECK(csv.find("\n5,1,") != std::string::npos);  // 2 goals x 3 trials: last trial 5, goal 1
+  // Under the hybrid model the mode columns follow (tests/controllers/trajectories_test.cpp
+  // checks their values).
+  const auto h = s.fizzy("evaluate --goals 2 --trials 1 --seed 1 --contact hybrid --trajectories '" +
+                         s.path("h.csv").string() + "'");
+  REQUIRE(h.status == 0);
+  const std::string hcsv = fizzy::test::slurp(s.path("h.csv"));
+  CHECK(hcsv.rfind("trial,goal,success,target_x,target_y,tick,t,x,y,qw,qx,qy,qz,phi,wx,wy,wz,phidot,"
+                   "u,energy,normal_force,friction_ratio,mode,z,vx,vy,vz\n", 0) == 0);
+  CHECK(hcsv.find(",rolling,0.1,") != std::string::npos);
 }
 
 TEST_CASE("evaluate, reproduce and train: bad input is one line on stderr, exit 2, nothing written", "[cli]") {
