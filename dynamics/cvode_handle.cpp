@@ -13,18 +13,7 @@ bool install_cvode_ops_avx2(N_Vector v, sunindextype n);
 }  // namespace detail
 
 namespace {
-template <int N>
-void install(N_Vector v) {
-  using namespace cvode_ops;
-  v->ops->nvlinearsum = linear_sum<N>;
-  v->ops->nvconst = constant<N>;
-  v->ops->nvscale = scale<N>;
-  v->ops->nvwrmsnorm = wrms_norm<N>;
-  v->ops->nvwsqrsumlocal = wsqr_sum<N>;
-  v->ops->nvlinearcombination = linear_combination<N>;
-  v->ops->nvscaleaddmulti = scale_add_multi<N>;
-  v->ops->nvscalevectorarray = scale_vector_array<N>;
-}
+using cvode_ops::install;
 
 bool cpu_has_avx2() {
 #if defined(__x86_64__) || defined(__i386__)

@@ -6,20 +6,7 @@
 
 namespace fizzy::detail {
 
-namespace {
-template <int N>
-void install(N_Vector v) {
-  using namespace cvode_ops;
-  v->ops->nvlinearsum = linear_sum<N>;
-  v->ops->nvconst = constant<N>;
-  v->ops->nvscale = scale<N>;
-  v->ops->nvwrmsnorm = wrms_norm<N>;
-  v->ops->nvwsqrsumlocal = wsqr_sum<N>;
-  v->ops->nvlinearcombination = linear_combination<N>;
-  v->ops->nvscaleaddmulti = scale_add_multi<N>;
-  v->ops->nvscalevectorarray = scale_vector_array<N>;
-}
-}  // namespace
+using cvode_ops::install;
 
 bool install_cvode_ops_avx2(N_Vector v, sunindextype n) {
   if (n == 11) {

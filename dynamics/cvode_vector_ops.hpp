@@ -226,5 +226,20 @@ int scale_vector_array(int nvec, realtype* c, N_Vector* X, N_Vector* Z) {
   return 0;
 }
 
+// Points v's hot operations at this translation unit's copies for length N (0: any).
+// In the unnamed namespace like the operations, so the AVX2 file's copy calls its own
+// AVX2-compiled operations.
+template <int N>
+void install(N_Vector v) {
+  v->ops->nvlinearsum = linear_sum<N>;
+  v->ops->nvconst = constant<N>;
+  v->ops->nvscale = scale<N>;
+  v->ops->nvwrmsnorm = wrms_norm<N>;
+  v->ops->nvwsqrsumlocal = wsqr_sum<N>;
+  v->ops->nvlinearcombination = linear_combination<N>;
+  v->ops->nvscaleaddmulti = scale_add_multi<N>;
+  v->ops->nvscalevectorarray = scale_vector_array<N>;
+}
+
 }  // namespace
 }  // namespace fizzy::cvode_ops

@@ -542,6 +542,20 @@ void HybridIntegrator::resolve_mode(double t) {
     x_[kWorkLost] = w_lost + (E0 - hybrid_energy(model_, x_));
     enter(ContactMode::kRolling, t);
   };
+  // Back on the floor (z = R, v_z = 0) after a touchdown: roll if C barely slips, else slide
+  // along the slip.
+  auto land = [&]() {
+    x_[kZ] = R;
+    x_[kVz] = 0.0;
+    const Vec3 s = slip_velocity(model_, x_);
+    const double speed = s.head<2>().norm();
+    if (speed <= 10.0 * options_.stick_speed && d.mu > 0.0) {
+      stick();
+    } else {
+      if (speed > 0.0) slip_hint_ = s.head<2>() / speed;
+      enter(ContactMode::kSliding, t);
+    }
+  };
   // A slip that starts in this call (from rolling at the friction limit) starts at zero
   // speed: it must not be mistaken for one that has just stopped.
   bool slip_starting = false;
@@ -635,16 +649,7 @@ void HybridIntegrator::resolve_mode(double t) {
           // A touchdown located without approach speed: a hop shorter than the step (C's
           // lift-off acceleration was tiny and turned), which the step's interpolant places
           // at its start. The ball is back in contact, without an impact.
-          x_[kZ] = R;
-          x_[kVz] = 0.0;
-          const Vec3 s = slip_velocity(model_, x_);
-          const double speed = s.head<2>().norm();
-          if (speed <= 10.0 * options_.stick_speed && d.mu > 0.0) {
-            stick();
-          } else {
-            if (speed > 0.0) slip_hint_ = s.head<2>() / speed;
-            enter(ContactMode::kSliding, t);
-          }
+          land();
           continue;
         }
         const HybridVector before = x_;
@@ -659,15 +664,7 @@ void HybridIntegrator::resolve_mode(double t) {
         x_[kWorkLost] += imp.energy_loss;
         x_[kZ] = R;
         if (x_[kVz] > options_.min_bounce_speed) return;  // bounces: stays in flight
-        x_[kVz] = 0.0;  // zero to rounding after a plastic impact
-        const Vec3 s = slip_velocity(model_, x_);
-        const double speed = s.head<2>().norm();
-        if (speed <= 10.0 * options_.stick_speed && d.mu > 0.0) {
-          stick();
-        } else {
-          if (speed > 0.0) slip_hint_ = s.head<2>() / speed;
-          enter(ContactMode::kSliding, t);
-        }
+        land();  // v_z is zero to rounding after a plastic impact
         continue;
       }
     }
