@@ -6,19 +6,8 @@
 # 3. move the prefix; the installed Python module (when built) still finds its figure
 #    scripts in <prefix>/share/fizzy/scripts, and so does the moved `fizzy` command.
 cmake_minimum_required(VERSION 3.20)
-foreach(v BUILD SOURCE WORK GENERATOR)
-  if(NOT DEFINED ${v})
-    message(FATAL_ERROR "consumer_test.cmake needs -D${v}=...")
-  endif()
-endforeach()
-
-function(run)
-  execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-  if(NOT rc EQUAL 0)
-    message(FATAL_ERROR "failed (${rc}): ${ARGN}\n${out}\n${err}")
-  endif()
-  set(out "${out}" PARENT_SCOPE)
-endfunction()
+include(${CMAKE_CURRENT_LIST_DIR}/common.cmake)
+require_defined(consumer_test.cmake BUILD SOURCE WORK GENERATOR)
 
 file(REMOVE_RECURSE ${WORK})
 run(${CMAKE_COMMAND} --install ${BUILD} --prefix ${WORK}/prefix)
@@ -30,19 +19,10 @@ foreach(f include/fizzy/dynamics/design.hpp include/fizzy/controllers/evaluation
   endif()
 endforeach()
 
-# ccache, when there, keeps this test short after its first run (the consumer is one file).
-find_program(CCACHE ccache)
-set(launcher)
-if(CCACHE)
-  set(launcher -DCMAKE_CXX_COMPILER_LAUNCHER=${CCACHE})
-endif()
 run(${CMAKE_COMMAND} -S ${SOURCE}/examples/cpp -B ${WORK}/consumer -G ${GENERATOR}
     -DCMAKE_PREFIX_PATH=${WORK}/prefix -DCMAKE_BUILD_TYPE=Release ${launcher})
 run(${CMAKE_COMMAND} --build ${WORK}/consumer)
-run(${WORK}/consumer/fizzy_consumer ${SOURCE}/examples/driven_roll.json 20)
-if(NOT out MATCHES "simulate: 1001 rows" OR NOT out MATCHES "evaluate: vmc on original, 20 trials: success")
-  message(FATAL_ERROR "unexpected consumer output:\n${out}")
-endif()
+run_consumer(${WORK}/consumer/fizzy_consumer ${SOURCE})
 message(STATUS "consumer: ${out}")
 
 # Relocation: nothing in the install refers to the build or source tree.
