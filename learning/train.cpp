@@ -451,6 +451,14 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
     checkpoint::write_checkpoint(config.out, std::move(ck), files);
   };
 
+  // A learner stops at whole iterations (PPO: rollouts of n_steps x envs, as SB3's
+  // total_timesteps), so the progress line counts toward the rounded-up total and says so once.
+  const std::int64_t per_iteration = learner->iteration_steps();
+  const std::int64_t planned = (config.steps + per_iteration - 1) / per_iteration * per_iteration;
+  if (planned != config.steps && learner->steps() < config.steps) {
+    log << config.algorithm << " " << config.env << ": --steps " << config.steps << " runs as "
+        << planned << " (whole iterations of " << per_iteration << " steps)\n";
+  }
   std::int64_t next_log = (learner->steps() / log_every + 1) * log_every;
   std::int64_t next_ck = config.checkpoint_every > 0
                              ? (learner->steps() / config.checkpoint_every + 1) * config.checkpoint_every
@@ -473,7 +481,7 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
         << csv_number(ev ? ev->success_rate : NAN) << "," << csv_number(ev ? ev->median_time : NAN)
         << "\n";
     log << config.algorithm << " " << config.env << ": steps " << learner->steps() << "/"
-        << config.steps << "  " << std::fixed << std::setprecision(0) << sps << " steps/s"
+        << planned << "  " << std::fixed << std::setprecision(0) << sps << " steps/s"
         << " (rollout " << rsps << ")  return " << std::setprecision(1) << window.mean_return();
     if (config.env == "fizzy") log << "  success " << 100.0 * window.success_rate() << "%";
     log << "  episodes " << window.total;

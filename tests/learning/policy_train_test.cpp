@@ -185,6 +185,25 @@ TEST_CASE("Training run writes its files and --resume continues it", "[learning]
   std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("PPO rounds a budget up to whole rollouts and its progress line says so", "[learning][train]") {
+  const auto dir = temp_dir("train_round");
+  TrainConfig c;
+  c.algorithm = "ppo";
+  c.env = "pendulum";
+  c.steps = 3 * 4 * 32 - 100;  // 284: not a whole number of 4 x 32 rollouts
+  c.seed = 5;
+  c.out = dir;
+  c.options = {{"n_steps", 32}, {"batch_size", 32}, {"n_epochs", 1}, {"network", {{"kind", "mlp"}, {"hidden", {8}}}}};
+  std::ostringstream log;
+  const TrainSummary s = train(c, log);
+  CHECK(s.steps == 384);
+  const std::string text = log.str();
+  CHECK(text.find("--steps 284 runs as 384 (whole iterations of 128 steps)") != std::string::npos);
+  CHECK(text.find("steps 384/384") != std::string::npos);
+  CHECK(text.find("/284") == std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("Training checkpoints: commit point, companions restored, damaged fields refused", "[learning][train]") {
   const auto dir = temp_dir("train_ckpt");
   TrainConfig c;
