@@ -108,9 +108,9 @@ std::vector<TrialResult> run_trials(const Model& model, const ControllerFactory&
     options.progress(++done, n);
   };
   // Lanes: each worker keeps `lanes` trials in flight and refills a lane with the next
-  // trial as soon as its trial ends. Only for the rolling RK4 integrator; any other
-  // backend (CVODE, hybrid contact, MuJoCo) runs one trial at a time. Either way trial i's
-  // result depends only on trial i.
+  // trial as soon as its trial ends. Only for the RK4 analytic simulators (rolling, and
+  // hybrid contact in its rolling phases); any other backend (CVODE, MuJoCo) runs one
+  // trial at a time. Either way trial i's result depends only on trial i.
   if (options.lanes > 1) {
     auto probe = std::make_unique<GoalTask>(model, options.task, simulators(model));
     if (lane_capable(*probe)) {

@@ -1,6 +1,7 @@
 #include "controllers/lanes.hpp"
 
 #include "common/parallel.hpp"
+#include "dynamics/hybrid_ball.hpp"
 
 #include <atomic>
 #include <stdexcept>
@@ -15,23 +16,42 @@ Integrator* rk4_of(GoalTask& task) {
 }
 }  // namespace
 
-bool lane_capable(GoalTask& task) { return rk4_of(task) != nullptr; }
+bool lane_capable(GoalTask& task) {
+  return rk4_of(task) != nullptr || task.simulator().hybrid_lane_integrator() != nullptr;
+}
 
 void step_lanes(std::span<GoalTask* const> tasks, std::span<const double> u,
                 std::span<StepResult> out) {
   if (u.size() != tasks.size() || out.size() != tasks.size()) {
     throw std::invalid_argument("step_lanes: tasks, commands and results differ in number");
   }
-  std::vector<Integrator*> lanes(tasks.size());
+  // The rolling and the hybrid simulators among the tasks run as two groups of lanes (a
+  // harness has only one kind; each task's result does not depend on its neighbours).
+  thread_local std::vector<Integrator*> rolling;
+  thread_local std::vector<HybridIntegrator*> hybrid;
+  thread_local std::vector<int> kind;  // 0 rolling, 1 hybrid
+  rolling.clear();
+  hybrid.clear();
+  kind.assign(tasks.size(), 0);
   for (std::size_t i = 0; i < tasks.size(); ++i) {
-    lanes[i] = rk4_of(*tasks[i]);
-    if (!lanes[i]) throw std::invalid_argument("step_lanes: a task's simulator is not RK4");
     const GoalTask::Tick tick = tasks[i]->begin_step(u[i]);
-    lanes[i]->begin_advance(tick.t_end, tick.stop);
+    if (Integrator* in = rk4_of(*tasks[i])) {
+      in->begin_advance(tick.t_end, tick.stop);
+      rolling.push_back(in);
+    } else if (HybridIntegrator* hy = tasks[i]->simulator().hybrid_lane_integrator()) {
+      hy->begin_advance(tick.t_end, tick.stop);
+      hybrid.push_back(hy);
+      kind[i] = 1;
+    } else {
+      throw std::invalid_argument("step_lanes: a task's simulator is not RK4");
+    }
   }
-  run_lanes(lanes);
+  if (!rolling.empty()) run_lanes(std::span<Integrator* const>(rolling));
+  if (!hybrid.empty()) run_lanes(std::span<HybridIntegrator* const>(hybrid));
+  std::size_t ir = 0, ih = 0;
   for (std::size_t i = 0; i < tasks.size(); ++i) {
-    out[i] = tasks[i]->finish_step(lanes[i]->advance_result());
+    const bool arrived = kind[i] ? hybrid[ih++]->advance_result() : rolling[ir++]->advance_result();
+    out[i] = tasks[i]->finish_step(arrived);
   }
 }
 

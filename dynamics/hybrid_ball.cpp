@@ -129,6 +129,32 @@ inline void kinematic_rates(const HybridVector& x, HybridVector& xd) {
   xd[kPhi] = x[kPhidot];
 }
 
+// The hybrid derivative in rolling mode from the reduced one xd11 = state_derivative(x11)
+// (and its contact force cf where the caller wants the contact quantities): the same for
+// the scalar path and the lanes.
+void rolling_extension(const Model& m, double u, const StateVector& x11, const StateVector& xd11,
+                       const ContactForce* cf, const Vec2& slip_hint, HybridVector& xd,
+                       HybridContact* c) {
+  const Design& d = m.design();
+  const double R = d.R;
+  xd.setZero();
+  xd.head<11>() = xd11;
+  xd[kVx] = R * xd11[kWy];  // a_O = w_dot x R e_z
+  xd[kVy] = -R * xd11[kWx];
+  const double tau = d.motor_locked ? 0.0 : motor_torque(m, u, x11[kPhidot]);
+  xd[kWorkMotor] = tau * x11[kPhidot];
+  if (c) {
+    c->F_C = cf->F_C;
+    c->normal = cf->normal;
+    c->tangential = cf->tangential;
+    c->friction_ratio = cf->friction_ratio;
+    c->slip.setZero();
+    c->slip_dir = slip_hint;
+    c->painleve_denominator = 1.0;
+    c->tau = tau;
+  }
+}
+
 }  // namespace
 
 HybridVector hybrid_from_rolling(const Model& m, const StateVector& x) {
@@ -270,7 +296,6 @@ void hybrid_derivative(const Model& m, const HybridVector& x, double u, ContactM
                        double dir_speed) {
   const Design& d = m.design();
   const double R = d.R;
-  xd.setZero();
   if (mode == ContactMode::kRolling) {
     // The reduced model itself: hybrid rolling is the rolling model, bit for bit.
     StateVector x11 = x.head<11>(), xd11;
@@ -278,23 +303,10 @@ void hybrid_derivative(const Model& m, const HybridVector& x, double u, ContactM
     // The contact force only where the caller reads it (step ends, events): RK4's inner
     // stages skip it, as the rolling integrator's do.
     state_derivative(m, x11, u, xd11, c ? &cf : nullptr);
-    xd.head<11>() = xd11;
-    xd[kVx] = R * xd11[kWy];  // a_O = w_dot x R e_z
-    xd[kVy] = -R * xd11[kWx];
-    const double tau = d.motor_locked ? 0.0 : motor_torque(m, u, x[kPhidot]);
-    xd[kWorkMotor] = tau * x[kPhidot];
-    if (c) {
-      c->F_C = cf.F_C;
-      c->normal = cf.normal;
-      c->tangential = cf.tangential;
-      c->friction_ratio = cf.friction_ratio;
-      c->slip.setZero();
-      c->slip_dir = slip_hint;
-      c->painleve_denominator = 1.0;
-      c->tau = tau;
-    }
+    rolling_extension(m, u, x11, xd11, c ? &cf : nullptr, slip_hint, xd, c);
     return;
   }
+  xd.setZero();
   const Kinematics k = kinematics(m, head11(x));
   Mat7 M;
   Vec7 f;
@@ -731,6 +743,18 @@ ContactForce HybridIntegrator::floor_force() const {
 double HybridIntegrator::model_energy() const { return hybrid_energy(model_, x_); }
 
 bool HybridIntegrator::advance(double t_target, const StopFunction* stop) {
+  if (options_.integrator.method == IntegrationMethod::kRk4) {
+    // The lane protocol with the scalar right-hand side: the lanes run this same code.
+    begin_advance(t_target, stop);
+    StateVector k;
+    ContactForce cf;
+    bool with_contact = false;
+    while (const StateVector* xs = pending_stage(&with_contact)) {
+      state_derivative(model_, *xs, u_, k, with_contact ? &cf : nullptr);
+      feed_stage(k, with_contact ? &cf : nullptr);
+    }
+    return advance_result();
+  }
   if (t_target > t_hold_ + 1e-12) {
     throw std::invalid_argument("advance: target beyond the held command's interval");
   }
@@ -739,8 +763,7 @@ bool HybridIntegrator::advance(double t_target, const StopFunction* stop) {
     resolve_mode(t_);  // a command change can make the current mode infeasible
     sync();
   }
-  return options_.integrator.method == IntegrationMethod::kRk4 ? advance_rk4(t_target, stop)
-                                                                : advance_cvode(t_target, stop);
+  return advance_cvode(t_target, stop);
 }
 
 namespace {
@@ -820,116 +843,210 @@ bool HybridIntegrator::advance_cvode(double t_target, const StopFunction* stop) 
   }
 }
 
-bool HybridIntegrator::advance_rk4(double t_target, const StopFunction* stop) {
-  need_restart_ = false;
-  const IntegratorOptions& io = options_.integrator;
-  int stuck = 0;
-  while (t_target - t_ > 1e-14) {
-    // Step as the rolling integrator does (equal split of the span, stiffness-limited
-    // at the start), so that a rolling run is the rolling model's run.
-    double h_max = io.rk4_step;
-    double lambda = 0.0;
-    const Design& d = model_.design();
-    if (mode_ == ContactMode::kRolling) {
-      lambda = motor_rate_stiffness(model_, x_.head<11>());
-    } else {
-      const double cdamp = d.tau_max * model_.inv_no_load_speed() + d.motor_damping;
-      if (cdamp > 0.0 && !d.motor_locked) {
-        Mat7 M;
-        Vec7 f;
-        free_mass_matrix_and_force(model_, x_, u_, M, f);
-        lambda = cdamp * M.llt().solve(Vec7::Unit(6))[6];
-      }
-    }
-    if (lambda * h_max > io.rk4_stiffness_limit) h_max = io.rk4_stiffness_limit / lambda;
-    const double span = t_target - t_;
-    const int n = std::max(1, static_cast<int>(std::ceil(span / h_max - 1e-9)));
-    const double h = span / n;
-    HybridVector k1, k2, k3, k4, x1, f1;
-    HybridContact c0, c1;
-    hybrid_derivative(model_, x_, u_, mode_, slip_hint_, k1, &c0);
-    ++n_rhs_;
-    bool event = false;
-    for (int i = 0; i < n && !event; ++i) {
-      const double t0 = t_;
-      if (mode_ == ContactMode::kSliding && c0.slip.head<2>().norm() > 1e-9) {
-        slip_hint_ = c0.slip.head<2>().normalized();  // reference for this step's stick test
-      }
-      double g0[kNumEvents], g1[kNumEvents];
-      event_values(x_, c0, stop, g0);
-      hybrid_derivative(model_, x_ + 0.5 * h * k1, u_, mode_, slip_hint_, k2);
-      hybrid_derivative(model_, x_ + 0.5 * h * k2, u_, mode_, slip_hint_, k3);
-      hybrid_derivative(model_, x_ + h * k3, u_, mode_, slip_hint_, k4);
-      x1 = x_ + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-      x1.segment<4>(kQw).normalize();
-      const double t1 = (i == n - 1) ? t_target : t0 + h;
-      hybrid_derivative(model_, x1, u_, mode_, slip_hint_, f1, &c1);
-      n_rhs_ += 4;
-      event_values(x1, c1, stop, g1);
-      bool crossed = false;
-      for (int e = 0; e < kNumEvents; ++e) crossed |= (g0[e] > 0.0 && g1[e] <= 0.0);
-      if (!crossed) {
-        add_mode_time(events_, mode_, t1 - t0);
-        x_ = x1;
-        t_ = t1;
-        k1 = f1;
-        c0 = c1;
-        continue;
-      }
-      // Earliest crossing on the cubic Hermite interpolant of the step, by bisection.
-      const double hh = t1 - t0;
-      const HybridVector xa = x_;
-      auto interp = [&](double s) {
-        const double s2 = s * s, s3 = s2 * s;
-        HybridVector xi = (2 * s3 - 3 * s2 + 1) * xa + (s3 - 2 * s2 + s) * hh * k1 +
-                          (-2 * s3 + 3 * s2) * x1 + (s3 - s2) * hh * f1;
-        xi.segment<4>(kQw).normalize();
-        return xi;
-      };
-      auto values_at = [&](double s, double g[kNumEvents]) {
-        const HybridVector xi = interp(s);
-        HybridVector xd;
-        HybridContact ci;
-        hybrid_derivative(model_, xi, u_, mode_, slip_hint_, xd, &ci);
-        ++n_rhs_;
-        event_values(xi, ci, stop, g);
-      };
-      double s_hit = 1.0;
-      int which = -1;
-      for (int e = 0; e < kNumEvents; ++e) {
-        if (!(g0[e] > 0.0 && g1[e] <= 0.0)) continue;
-        double lo = 0.0, hi = 1.0;
-        while ((hi - lo) * hh > io.event_time_tol) {
-          const double mid = 0.5 * (lo + hi);
-          double g[kNumEvents];
-          values_at(mid, g);
-          (g[e] > 0.0 ? lo : hi) = mid;
-        }
-        if (hi < s_hit || which < 0) {
-          s_hit = hi;
-          which = e;
-        }
-      }
-      x_ = interp(s_hit);
-      add_mode_time(events_, mode_, s_hit * hh);
-      t_ = t0 + s_hit * hh;
-      if (which == 3) {
-        sync();
-        return true;
-      }
-      stuck = (s_hit * hh <= 1e-12) ? stuck + 1 : 0;
-      if (stuck > kMaxEventsAtOneTime) {
-        throw std::runtime_error("hybrid contact: events do not resolve at t = " +
-                                 std::to_string(t_) + " s (grazing contact)");
-      }
-      resolve_mode(t_);
-      event = true;  // re-plan the steps for the rest of the span in the new mode
-    }
+// RK4 with event location: every span (the rest of the advance) is split into equal steps
+// as the rolling integrator splits it, so that a rolling run is the rolling model's run;
+// each step's end is checked for events, the earliest crossing located on the step's cubic
+// Hermite interpolant by bisection, the transition applied, and the rest re-planned.
+void HybridIntegrator::begin_advance(double t_target, const StopFunction* stop) {
+  if (options_.integrator.method != IntegrationMethod::kRk4) {
+    throw std::logic_error("begin_advance: the lane protocol is for RK4 only");
+  }
+  if (t_target > t_hold_ + 1e-12) {
+    throw std::invalid_argument("advance: target beyond the held command's interval");
+  }
+  if (need_restart_) {
+    x_.segment<4>(kQw).normalize();
+    resolve_mode(t_);  // a command change can make the current mode infeasible
     sync();
   }
-  t_ = t_target;
+  need_restart_ = false;
+  Rk4Run& r = rk4_;
+  r.active = false;
+  r.hit = false;
+  r.stop = stop;
+  r.t_target = t_target;
+  r.stuck = 0;
+  rk4_next_span();
+  rk4_run_scalar();
+}
+
+void HybridIntegrator::rk4_next_span() {
+  Rk4Run& r = rk4_;
+  if (!(r.t_target - t_ > 1e-14)) {
+    t_ = r.t_target;
+    sync();
+    r.active = false;
+    return;
+  }
+  const IntegratorOptions& io = options_.integrator;
+  double h_max = io.rk4_step;
+  double lambda = 0.0;
+  const Design& d = model_.design();
+  if (mode_ == ContactMode::kRolling) {
+    lambda = motor_rate_stiffness(model_, x_.head<11>());
+  } else {
+    const double cdamp = d.tau_max * model_.inv_no_load_speed() + d.motor_damping;
+    if (cdamp > 0.0 && !d.motor_locked) {
+      Mat7 M;
+      Vec7 f;
+      free_mass_matrix_and_force(model_, x_, u_, M, f);
+      lambda = cdamp * M.llt().solve(Vec7::Unit(6))[6];
+    }
+  }
+  if (lambda * h_max > io.rk4_stiffness_limit) h_max = io.rk4_stiffness_limit / lambda;
+  const double span = r.t_target - t_;
+  r.n = std::max(1, static_cast<int>(std::ceil(span / h_max - 1e-9)));
+  r.h = span / r.n;
+  r.i = 0;
+  r.stage = 0;  // k1 at the span's start, with the contact quantities
+  r.xs17 = x_;
+  r.active = true;
+}
+
+void HybridIntegrator::rk4_begin_step() {
+  Rk4Run& r = rk4_;
+  r.t0 = t_;
+  if (mode_ == ContactMode::kSliding && r.c0.slip.head<2>().norm() > 1e-9) {
+    slip_hint_ = r.c0.slip.head<2>().normalized();  // reference for this step's stick test
+  }
+  event_values(x_, r.c0, r.stop, r.g0);
+  r.xs17 = x_ + 0.5 * r.h * r.k1;
+  r.stage = 1;
+}
+
+void HybridIntegrator::rk4_feed(const HybridVector& xd, const HybridContact* c) {
+  Rk4Run& r = rk4_;
+  const double h = r.h;
+  switch (r.stage) {
+    case 0:
+      ++n_rhs_;
+      r.k1 = xd;
+      r.c0 = *c;
+      rk4_begin_step();
+      break;
+    case 1:
+      r.k2 = xd;
+      r.xs17 = x_ + 0.5 * h * r.k2;
+      r.stage = 2;
+      break;
+    case 2:
+      r.k3 = xd;
+      r.xs17 = x_ + h * r.k3;
+      r.stage = 3;
+      break;
+    case 3:
+      r.k4 = xd;
+      r.x1 = x_ + (h / 6.0) * (r.k1 + 2.0 * r.k2 + 2.0 * r.k3 + r.k4);
+      r.x1.segment<4>(kQw).normalize();
+      r.t1 = (r.i == r.n - 1) ? r.t_target : r.t0 + h;
+      r.xs17 = r.x1;
+      r.stage = 4;
+      break;
+    default:
+      n_rhs_ += 4;
+      rk4_end_step(xd, *c);
+      return;
+  }
+}
+
+void HybridIntegrator::rk4_end_step(const HybridVector& f1, const HybridContact& c1) {
+  Rk4Run& r = rk4_;
+  double g1[kNumEvents];
+  event_values(r.x1, c1, r.stop, g1);
+  bool crossed = false;
+  for (int e = 0; e < kNumEvents; ++e) crossed |= (r.g0[e] > 0.0 && g1[e] <= 0.0);
+  if (!crossed) {
+    add_mode_time(events_, mode_, r.t1 - r.t0);
+    x_ = r.x1;
+    t_ = r.t1;
+    r.k1 = f1;
+    r.c0 = c1;
+    if (++r.i < r.n) {
+      rk4_begin_step();
+    } else {
+      sync();
+      rk4_next_span();
+    }
+    return;
+  }
+  // Earliest crossing on the cubic Hermite interpolant of the step, by bisection.
+  const IntegratorOptions& io = options_.integrator;
+  const double t0 = r.t0, hh = r.t1 - r.t0;
+  const HybridVector xa = x_;
+  const HybridVector& k1 = r.k1;
+  const HybridVector& x1 = r.x1;
+  auto interp = [&](double s) {
+    const double s2 = s * s, s3 = s2 * s;
+    HybridVector xi = (2 * s3 - 3 * s2 + 1) * xa + (s3 - 2 * s2 + s) * hh * k1 +
+                      (-2 * s3 + 3 * s2) * x1 + (s3 - s2) * hh * f1;
+    xi.segment<4>(kQw).normalize();
+    return xi;
+  };
+  auto values_at = [&](double s, double g[kNumEvents]) {
+    const HybridVector xi = interp(s);
+    HybridVector xd;
+    HybridContact ci;
+    hybrid_derivative(model_, xi, u_, mode_, slip_hint_, xd, &ci);
+    ++n_rhs_;
+    event_values(xi, ci, r.stop, g);
+  };
+  double s_hit = 1.0;
+  int which = -1;
+  for (int e = 0; e < kNumEvents; ++e) {
+    if (!(r.g0[e] > 0.0 && g1[e] <= 0.0)) continue;
+    double lo = 0.0, hi = 1.0;
+    while ((hi - lo) * hh > io.event_time_tol) {
+      const double mid = 0.5 * (lo + hi);
+      double g[kNumEvents];
+      values_at(mid, g);
+      (g[e] > 0.0 ? lo : hi) = mid;
+    }
+    if (hi < s_hit || which < 0) {
+      s_hit = hi;
+      which = e;
+    }
+  }
+  x_ = interp(s_hit);
+  add_mode_time(events_, mode_, s_hit * hh);
+  t_ = t0 + s_hit * hh;
+  if (which == 3) {
+    sync();
+    r.hit = true;
+    r.active = false;
+    return;
+  }
+  r.stuck = (s_hit * hh <= 1e-12) ? r.stuck + 1 : 0;
+  if (r.stuck > kMaxEventsAtOneTime) {
+    r.active = false;
+    throw std::runtime_error("hybrid contact: events do not resolve at t = " +
+                             std::to_string(t_) + " s (grazing contact)");
+  }
+  resolve_mode(t_);
   sync();
-  return false;
+  rk4_next_span();  // re-plan the steps for the rest of the span in the new mode
+}
+
+// Stages of the sliding and flight modes (the free-body right-hand side, which the lanes do
+// not batch) are evaluated here, until a rolling stage is pending or the advance is over.
+void HybridIntegrator::rk4_run_scalar() {
+  Rk4Run& r = rk4_;
+  while (r.active && mode_ != ContactMode::kRolling) {
+    HybridVector xd;
+    HybridContact c;
+    const bool with_contact = r.stage == 0 || r.stage == 4;
+    hybrid_derivative(model_, r.xs17, u_, mode_, slip_hint_, xd, with_contact ? &c : nullptr);
+    rk4_feed(xd, with_contact ? &c : nullptr);
+  }
+  if (r.active) r.xs = r.xs17.head<11>();
+}
+
+void HybridIntegrator::feed_stage(const StateVector& k, const ContactForce* cf) {
+  Rk4Run& r = rk4_;
+  HybridVector xd;
+  HybridContact c;
+  rolling_extension(model_, u_, r.xs, k, cf, slip_hint_, xd, cf ? &c : nullptr);
+  rk4_feed(xd, cf ? &c : nullptr);
+  rk4_run_scalar();
 }
 
 std::unique_ptr<BallSimulator> make_analytic_simulator(const Model& model,

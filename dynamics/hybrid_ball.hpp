@@ -160,11 +160,55 @@ class HybridIntegrator final : public BallSimulator {
   HybridContact contact() const;
   long rhs_evaluations() const override { return n_rhs_; }
   const HybridOptions& options() const { return options_; }
+  HybridIntegrator* hybrid_lane_integrator() override {
+    return options_.integrator.method == IntegrationMethod::kRk4 ? this : nullptr;
+  }
+
+  // RK4's advance() in parts, for the SIMD lanes (dynamics/lanes.hpp), with the protocol
+  // of Integrator::begin_advance: while the ball rolls, the pending stages are reduced
+  // states whose right-hand side is the rolling model's own (state_derivative), which the
+  // lanes evaluate several at a time; sliding and flight phases, the event location and
+  // the transitions run inside begin_advance() / feed_stage() on the scalar path.
+  // advance() (RK4) is this loop with the scalar state_derivative, so both give the same
+  // bits. Stages 0 (the step start of a re-planned span) and 4 (the step end, where the
+  // events are read) want the contact force too.
+  void begin_advance(double t_target, const StopFunction* stop = nullptr);
+  const StateVector* pending_stage(bool* with_contact = nullptr) const {  // inline: per stage
+    if (!rk4_.active) return nullptr;
+    if (with_contact) *with_contact = rk4_.stage == 0 || rk4_.stage == 4;
+    return &rk4_.xs;
+  }
+  void feed_stage(const StateVector& x_dot, const ContactForce* cf = nullptr);
+  bool advance_result() const { return rk4_.hit; }
 
  private:
   struct Cvode;
-  bool advance_rk4(double t_target, const StopFunction* stop);
+  // One RK4 advance in progress: spans planned as in the rolling integrator (equal steps,
+  // stiffness-limited at the span's start), re-planned after every event. The stage
+  // sequence of a span: 0 = k1 at its start, then per step 1-3 = k2..k4 and 4 = the step
+  // end (the next step's k1). active: a rolling stage is pending (xs).
+  struct Rk4Run {
+    bool active = false, hit = false;
+    const StopFunction* stop = nullptr;
+    int n = 0, i = 0, stage = 0;
+    double h = 0.0, t_target = 0.0, t0 = 0.0, t1 = 0.0;
+    double g0[4] = {1.0, 1.0, 1.0, 1.0};
+    int stuck = 0;
+    HybridVector xs17 = HybridVector::Zero(), k1 = HybridVector::Zero(),
+                 k2 = HybridVector::Zero(), k3 = HybridVector::Zero(),
+                 k4 = HybridVector::Zero(), x1 = HybridVector::Zero();
+    HybridContact c0;
+    StateVector xs = StateVector::Zero();
+  };
   bool advance_cvode(double t_target, const StopFunction* stop);
+  // The RK4 state machine (Rk4Run): the next span or the end of the advance; a step's
+  // start; a stage's derivative; the non-rolling stages evaluated here until a rolling
+  // one is pending or the advance is over.
+  void rk4_next_span();
+  void rk4_begin_step();
+  void rk4_feed(const HybridVector& x_dot, const HybridContact* c);
+  void rk4_end_step(const HybridVector& f1, const HybridContact& c1);
+  void rk4_run_scalar();
   // Event values (all crossings are from > 0 to <= 0): 0 lift-off / touchdown, 1 friction
   // limit / stick, 2 Painleve (sliding), 3 the stop function.
   void event_values(const HybridVector& x, const HybridContact& c, const StopFunction* stop,
@@ -185,13 +229,14 @@ class HybridIntegrator final : public BallSimulator {
   bool need_restart_ = true;
   ContactEvents events_;
   long n_rhs_ = 0;
+  Rk4Run rk4_;
   std::unique_ptr<Cvode> cv_;
   friend struct HybridCallbacks;
 };
 
 // The analytic simulator options.contact selects: the rolling Integrator, or the hybrid
-// one (default event thresholds) on the same integrator options. RK4 lanes
-// (dynamics/lanes.hpp) take only the rolling Integrator; a hybrid one runs scalar.
+// one (default event thresholds) on the same integrator options. Both run in the RK4
+// lanes of dynamics/lanes.hpp (the hybrid one in its rolling phases).
 std::unique_ptr<BallSimulator> make_analytic_simulator(const Model& model,
                                                        const IntegratorOptions& options);
 

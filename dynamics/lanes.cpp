@@ -5,6 +5,7 @@
 #include <cstring>
 #include <vector>
 
+#include "dynamics/hybrid_ball.hpp"
 #include "dynamics/rhs_kernel.hpp"
 
 namespace fizzy {
@@ -83,11 +84,14 @@ void state_derivative_lanes(int n, const Model* const* models, const StateVector
   rhs_batch(n, cp, models, x, u, x_dot, cf);
 }
 
-void run_lanes(std::span<Integrator* const> lanes) {
+namespace {
+// Either integrator type (the same protocol: pending_stage, feed_stage, model, control).
+template <class In>
+void run_lanes_of(std::span<In* const> lanes) {
   // The lanes' constants are gathered once per call (one tick), not at every stage, and
   // the work lists live on the thread: a tick allocates nothing.
   struct Lane {
-    Integrator* in;
+    In* in;
     const Model* model;
     bool packable;
     kernel::Consts<double> c;
@@ -102,7 +106,7 @@ void run_lanes(std::span<Integrator* const> lanes) {
   thread_local std::vector<Pending> next;
   all.clear();
   const bool avx2 = use_avx2();
-  for (Integrator* in : lanes) {
+  for (In* in : lanes) {
     const Model& m = in->model();
     all.push_back({in, &m, avx2 && !m.design().motor_locked, kernel::constants_of(m)});
   }
@@ -145,5 +149,9 @@ void run_lanes(std::span<Integrator* const> lanes) {
     }
   }
 }
+}  // namespace
+
+void run_lanes(std::span<Integrator* const> lanes) { run_lanes_of(lanes); }
+void run_lanes(std::span<HybridIntegrator* const> lanes) { run_lanes_of(lanes); }
 
 }  // namespace fizzy

@@ -10,6 +10,7 @@
 #include <span>
 
 #include "dynamics/integrator.hpp"
+#include "dynamics/simulator.hpp"
 
 namespace fizzy {
 
@@ -29,5 +30,8 @@ void state_derivative_lanes(int n, const Model* const* models, const StateVector
 // evaluating the pending stages of up to kLaneWidth of them per kernel call. Integrators
 // finishing early drop out; the others go on.
 void run_lanes(std::span<Integrator* const> lanes);
+// The same for hybrid contact simulators (HybridIntegrator::begin_advance): their rolling
+// stages go through the kernel, the rest runs inside each simulator.
+void run_lanes(std::span<HybridIntegrator* const> lanes);
 
 }  // namespace fizzy

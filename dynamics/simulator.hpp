@@ -78,7 +78,8 @@ struct MeasuredContact {
   ContactStats stats;       // since reset()
 };
 
-class Integrator;  // dynamics/integrator.hpp
+class Integrator;        // dynamics/integrator.hpp
+class HybridIntegrator;  // dynamics/hybrid_ball.hpp
 
 class BallSimulator {
  public:
@@ -122,6 +123,9 @@ class BallSimulator {
   // The rolling analytic Integrator itself, whose RK4 steps controllers/lanes.hpp batches
   // in SIMD lanes; nullptr for every other backend (hybrid, MuJoCo).
   virtual Integrator* lane_integrator() { return nullptr; }
+  // The hybrid contact simulator on RK4, whose rolling phases run in the same lanes;
+  // nullptr for every other backend.
+  virtual HybridIntegrator* hybrid_lane_integrator() { return nullptr; }
 };
 
 }  // namespace fizzy

@@ -38,8 +38,7 @@ std::vector<double> vmc_proxy_scores(const std::vector<Model>& models, std::uint
     const TaskStart st = sample_task_start(task.model(), options.task, trials[j % nt].seed);
     task.reset(st.x0, st.target);
   };
-  if (options.lanes > 1 && options.integrator.method == IntegrationMethod::kRk4 &&
-      options.integrator.contact == ContactModel::kRolling) {
+  if (options.lanes > 1 && options.integrator.method == IntegrationMethod::kRk4) {
     // Each worker keeps options.lanes (model, trial) pairs in flight, one model per lane,
     // and refills a lane as soon as its trial ends; pair j's time depends only on j.
     const int workers = resolve_threads(threads);

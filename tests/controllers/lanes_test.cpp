@@ -9,6 +9,8 @@
 #include "common/random.hpp"
 #include "controllers/evaluation.hpp"
 #include "controllers/lanes.hpp"
+#include "dynamics/hybrid_ball.hpp"
+#include "tests/dynamics/dynamics_fixtures.hpp"
 
 using namespace fizzy;
 
@@ -74,8 +76,65 @@ TEST_CASE("lanes: options are checked and other backends fall back to one lane",
                       analytic_simulator(io), trials, o);
   };
   require_same(with(kLaneWidth), with(1));
-  // Nor the hybrid contact model (its own simulator): one trial at a time, same results.
-  io = rollout_integrator();
-  io.contact = ContactModel::kHybrid;
-  require_same(with(kLaneWidth), with(1));
+}
+
+// The hybrid contact model in lanes (its rolling phases batched, sliding, flight and the
+// transitions on the scalar path inside each simulator) against one trial at a time, on
+// random designs (DC motors, random friction) and their own trial seeds: the
+// same mode after every tick, the same full hybrid state (17 entries) and time at the end,
+// the same arrival time and contact record.
+TEST_CASE("lanes: hybrid trials equal one-at-a-time hybrid trials on random designs",
+          "[lanes][hybrid]") {
+  struct Trace {
+    std::vector<int> modes;  // mode after every tick
+    HybridVector last = HybridVector::Zero();
+    double t = 0.0;
+  };
+  auto run_hybrid = [](const Model& model, const IntegratorOptions& io, int lanes, int threads,
+                       const std::vector<TrialSpec>& trials, std::vector<Trace>& traces) {
+    traces.assign(trials.size(), Trace{});
+    EvaluationOptions eo;
+    eo.lanes = lanes;
+    eo.threads = threads;
+    eo.on_tick = [&traces](long i, const GoalTask& task, double) {
+      const auto& sim = dynamic_cast<const HybridIntegrator&>(task.simulator());
+      Trace& tr = traces[static_cast<std::size_t>(i)];
+      tr.modes.push_back(static_cast<int>(sim.mode()));
+      tr.last = sim.hybrid_state();
+      tr.t = sim.time();
+    };
+    return run_trials(model, [] { return std::make_unique<VmcController>(); },
+                      analytic_simulator(io), trials, eo);
+  };
+  Rng rng(4242);
+  long left_rolling = 0;
+  for (int k = 0; k < 6; ++k) {
+    Design d = test::random_design(rng, true);
+    d.mu = rng.uniform(0.2, 1.2);
+    const Model model(d);
+    IntegratorOptions io = k % 3 == 0 ? rollout_integrator() : proxy_integrator();
+    io.contact = ContactModel::kHybrid;
+    const auto trials = random_trials(rng.next(), 7);  // not a multiple of the lane width
+    std::vector<Trace> one, many;
+    const auto scalar = run_hybrid(model, io, 1, 1, trials, one);
+    for (int threads : {1, 2}) {
+      INFO("design " << k << ", threads " << threads);
+      const auto lanes = run_hybrid(model, io, kLaneWidth, threads, trials, many);
+      require_same(lanes, scalar);
+      for (std::size_t i = 0; i < trials.size(); ++i) {
+        INFO("trial " << i);
+        REQUIRE(std::isfinite(one[i].last.sum()));
+        CHECK(many[i].modes == one[i].modes);
+        CHECK((many[i].last - one[i].last).cwiseAbs().maxCoeff() <= kLaneState);
+        CHECK(many[i].t == one[i].t);
+        CHECK(lanes[i].time_sliding == scalar[i].time_sliding);
+        CHECK(lanes[i].time_flight == scalar[i].time_flight);
+        CHECK(lanes[i].impacts == scalar[i].impacts);
+        CHECK(lanes[i].painleve == scalar[i].painleve);
+      }
+    }
+    for (const auto& r : scalar) left_rolling += r.lift_off || r.friction_exceeded;
+  }
+  // The comparison covers trials that slide or fly, not only rolling ones.
+  CHECK(left_rolling >= 10);
 }
