@@ -19,4 +19,4 @@ target_link_libraries(fizzy_dynamics
 # and chosen at run time. No FMA anywhere in the right-hand side (-ffp-contract=off, no
 # -mfma), so the lanes reproduce the scalar path bit for bit (dynamics/rhs_kernel.hpp).
 set_source_files_properties(lanes_avx2.cpp cvode_vector_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-ffp-contract=off")
-set_source_files_properties(rolling_ball.cpp lanes.cpp integrator.cpp cvode_handle.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+set_source_files_properties(rolling_ball.cpp lanes.cpp integrator.cpp cvode_handle.cpp hybrid_ball.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")

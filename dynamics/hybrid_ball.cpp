@@ -11,6 +11,7 @@
 
 #include "common/error.hpp"
 #include "dynamics/cvode_handle.hpp"
+#include "dynamics/small_llt.hpp"
 
 namespace fizzy {
 
@@ -49,6 +50,33 @@ inline StateVector head11(const HybridVector& x) { return x.head<11>(); }
 inline Vec3 apply_J(double R, const Vec7& nu) {
   return Vec3(nu[0] - R * nu[4], nu[1] + R * nu[3], nu[2]);
 }
+
+// The factorization of M_f every free-body solve uses: the hand-written one of
+// dynamics/small_llt.hpp (Eigen's LLT bits at a fraction of the cost), Eigen's own where M_f
+// is not positive definite (no physical design), so that such a case fails as before.
+class FreeBodyFactor {
+ public:
+  explicit FreeBodyFactor(const Mat7& M) : fast_(hand_.compute(M)) {
+    if (!fast_) eigen_.compute(M);
+  }
+  Vec7 solve(const Vec7& f) const {
+    if (!fast_) return eigen_.solve(f);
+    Vec7 x;
+    hand_.solve(f, x);
+    return x;
+  }
+  Mat73 solve(const Mat73& B) const {
+    if (!fast_) return eigen_.solve(B);
+    Mat73 X;
+    hand_.solve(B, X);
+    return X;
+  }
+
+ private:
+  Llt7 hand_;
+  bool fast_;
+  Eigen::LLT<Mat7> eigen_;
+};
 
 // M_f^-1 J^T, and G = J M_f^-1 J^T, from a factorization of M_f.
 template <class Factor>
@@ -312,7 +340,7 @@ void hybrid_derivative(const Model& m, const HybridVector& x, double u, ContactM
   Vec7 f;
   assemble_free(m, k, M, f);
   const double tau = apply_motor(m, u, x[kPhidot], M, f);
-  const Eigen::LLT<Mat7> llt(M);
+  const FreeBodyFactor llt(M);
   Vec7 nudot = llt.solve(f);
   HybridContact info;
   info.tau = tau;
@@ -363,7 +391,7 @@ ImpactResult apply_impact(const Model& m, HybridVector& x, double e) {
   Vec7 f;
   assemble_free(m, k, M, f);
   apply_motor(m, 0.0, x[kPhidot], M, f);
-  const Eigen::LLT<Mat7> llt(M);
+  const FreeBodyFactor llt(M);
   Mat73 W;
   Mat3 G;
   delassus(llt, R, W, G);
@@ -589,7 +617,7 @@ void HybridIntegrator::resolve_mode(double t) {
         Mat7 M;
         Vec7 f;
         free_mass_matrix_and_force(model_, x_, u_, M, f);
-        const Eigen::LLT<Mat7> llt(M);
+        const FreeBodyFactor llt(M);
         Mat73 W;
         Mat3 G;
         delassus(llt, R, W, G);
@@ -633,7 +661,7 @@ void HybridIntegrator::resolve_mode(double t) {
           Mat7 M;
           Vec7 f;
           free_mass_matrix_and_force(model_, x_, u_, M, f);
-          const Vec3 b = apply_J(R, M.llt().solve(f));
+          const Vec3 b = apply_J(R, FreeBodyFactor(M).solve(f));
           if (b.z() >= 0.0) {
             enter(ContactMode::kFlight, t);
           } else {
@@ -890,7 +918,7 @@ void HybridIntegrator::rk4_next_span() {
       Mat7 M;
       Vec7 f;
       free_mass_matrix_and_force(model_, x_, u_, M, f);
-      lambda = cdamp * M.llt().solve(Vec7::Unit(6))[6];
+      lambda = cdamp * FreeBodyFactor(M).solve(Vec7(Vec7::Unit(6)))[6];
     }
   }
   if (lambda * h_max > io.rk4_stiffness_limit) h_max = io.rk4_stiffness_limit / lambda;
