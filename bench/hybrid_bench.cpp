@@ -9,6 +9,7 @@
 #include "controllers/evaluation.hpp"
 #include "controllers/vmc.hpp"
 #include "dynamics/hybrid_ball.hpp"
+#include "dynamics/lanes.hpp"
 
 namespace fizzy::bench {
 
@@ -18,6 +19,7 @@ using Clock = std::chrono::steady_clock;
 
 struct Run {
   std::vector<double> ms;
+  std::vector<double> cpu;       // process CPU time per run, ms (less stretched by the load)
   double mean_time = 0;          // the proxy value, s
   double simulated_seconds = 0;  // sum of the trials' times
   long rhs = 0;                  // right-hand sides over the 20 trials
@@ -44,9 +46,10 @@ class Counted final : public BallSimulator {
   long* total_;
 };
 
-// One proxy evaluation: 20 trials, one thread (timed); with `count`, the RHS count instead.
+// One proxy evaluation: 20 trials, one thread, `lanes` trials in flight (timed); with
+// `count`, the RHS count instead (the counting wrapper is not lane-capable: one lane).
 void run_once(const Model& model, const IntegratorOptions& io, const std::vector<TrialSpec>& trials,
-              Run& run, bool count) {
+              Run& run, bool count, int lanes = kLaneWidth) {
   const SimulatorFactory base = analytic_simulator(io);
   long rhs = 0;
   const SimulatorFactory counted = [&](const Model& m) -> std::unique_ptr<BallSimulator> {
@@ -54,6 +57,8 @@ void run_once(const Model& model, const IntegratorOptions& io, const std::vector
   };
   EvaluationOptions eo;
   eo.threads = 1;
+  eo.lanes = lanes;
+  const double c0 = cpu_time_ms();
   const auto t0 = Clock::now();
   const auto res = run_trials(model, [] { return std::make_unique<VmcController>(); },
                               count ? counted : base, trials, eo);
@@ -63,6 +68,7 @@ void run_once(const Model& model, const IntegratorOptions& io, const std::vector
     return;
   }
   run.ms.push_back(ms);
+  run.cpu.push_back(cpu_time_ms() - c0);
   double sum = 0;
   long left = 0;
   for (const auto& r : res) {
@@ -87,42 +93,68 @@ BenchReport hybrid_section(const BenchConfig& config) {
   const std::vector<TrialSpec> trials = random_trials(config.seed, 20);
   IntegratorOptions rolling = proxy_integrator(), hybrid = proxy_integrator();
   hybrid.contact = ContactModel::kHybrid;
-  Run r, h;
-  // Interleaved, so that a load change hits both.
+  // The rolling and hybrid proxies as the search runs them (SIMD lanes), and the hybrid one
+  // on one lane (the path it took before it ran in lanes), interleaved so that a load
+  // change hits all three.
+  Run r, h, h1;
   for (int i = 0; i < std::max(1, config.repeats); ++i) {
     run_once(model, rolling, trials, r, false);
     run_once(model, hybrid, trials, h, false);
+    run_once(model, hybrid, trials, h1, false, 1);
   }
   run_once(model, rolling, trials, r, true);
   run_once(model, hybrid, trials, h, true);
+  h1.rhs = h.rhs;
   const double ratio = best(h.ms) / best(r.ms);
+  // Per repeat, the ratio of the same repeat's runs (same load), then their median; on CPU
+  // time, which the load stretches much less than wall time.
+  std::vector<double> per_repeat, per_repeat1;
+  for (std::size_t i = 0; i < r.cpu.size(); ++i) {
+    per_repeat.push_back(h.cpu[i] / r.cpu[i]);
+    per_repeat1.push_back(h1.cpu[i] / r.cpu[i]);
+  }
   BenchReport rep;
   rep.json = {{"design", "original"},
               {"trials", 20},
               {"threads", 1},
+              {"lanes", kLaneWidth},
+              {"lane_kernel", lane_kernel()},
               {"rk4_step", rolling.rk4_step},
               {"proxy_ms_rolling", best(r.ms)},
               {"proxy_ms_rolling_median", median(r.ms)},
               {"proxy_ms_hybrid", best(h.ms)},
               {"proxy_ms_hybrid_median", median(h.ms)},
+              {"proxy_ms_hybrid_one_lane", best(h1.ms)},
+              {"proxy_ms_hybrid_one_lane_median", median(h1.ms)},
+              {"cpu_ms_rolling", best(r.cpu)},
+              {"cpu_ms_hybrid", best(h.cpu)},
+              {"cpu_ms_hybrid_one_lane", best(h1.cpu)},
               {"ratio_hybrid_to_rolling", ratio},
               {"ratio_hybrid_to_rolling_median", median(h.ms) / median(r.ms)},
+              {"ratio_hybrid_to_rolling_cpu_per_repeat_median", median(per_repeat)},
+              {"ratio_hybrid_one_lane_to_rolling_cpu_per_repeat_median", median(per_repeat1)},
               {"rhs_per_sim_s_rolling", r.rhs / r.simulated_seconds},
               {"rhs_per_sim_s_hybrid", h.rhs / h.simulated_seconds},
               {"proxy_value_s_rolling", r.mean_time},
               {"proxy_value_s_hybrid", h.mean_time},
+              {"proxy_value_s_hybrid_one_lane", h1.mean_time},
               {"trials_leaving_rolling_hybrid", h.left_rolling},
-              {"target_met", ratio <= 1.5}};
-  char buf[512];
+              {"target_met", median(per_repeat) <= 1.5}};
+  char buf[1024];
   std::snprintf(buf, sizeof buf,
-                "hybrid (20-trial VMC proxy, original, 1 thread, RK4 h=%.3g):\n"
-                "  rolling: %8.1f ms (median %.1f), %.0f RHS per simulated s, proxy %.3f s\n"
-                "  hybrid:  %8.1f ms (median %.1f), %.0f RHS per simulated s, proxy %.3f s "
-                "(%ld of 20 trials left rolling)\n"
-                "  ratio %.2fx (median %.2fx; target <= 1.5x)\n",
-                rolling.rk4_step, best(r.ms), median(r.ms), r.rhs / r.simulated_seconds,
-                r.mean_time, best(h.ms), median(h.ms), h.rhs / h.simulated_seconds, h.mean_time,
-                h.left_rolling, ratio, median(h.ms) / median(r.ms));
+                "hybrid (20-trial VMC proxy, original, 1 thread, RK4 h=%.3g, %d lanes, %s kernel):\n"
+                "  rolling:          %7.1f ms (median %.1f), CPU %.1f ms, %.0f RHS per simulated s, "
+                "proxy %.3f s\n"
+                "  hybrid:           %7.1f ms (median %.1f), CPU %.1f ms, %.0f RHS per simulated s, "
+                "proxy %.3f s (%ld of 20 trials left rolling)\n"
+                "  hybrid, one lane: %7.1f ms (median %.1f), CPU %.1f ms, proxy %.3f s\n"
+                "  ratio hybrid/rolling: CPU %.2fx (median over repeats; target <= 1.5x), wall %.2fx "
+                "(best); one-lane hybrid/rolling CPU %.2fx\n",
+                rolling.rk4_step, kLaneWidth, lane_kernel(), best(r.ms), median(r.ms), best(r.cpu),
+                r.rhs / r.simulated_seconds, r.mean_time, best(h.ms), median(h.ms), best(h.cpu),
+                h.rhs / h.simulated_seconds, h.mean_time, h.left_rolling, best(h1.ms),
+                median(h1.ms), best(h1.cpu), h1.mean_time, median(per_repeat), ratio,
+                median(per_repeat1));
   rep.text = buf;
   return rep;
 }

@@ -4,7 +4,9 @@
 //
 // Work: the 20-trial VMC design-search proxy (SPEC §6) on `original`, single thread, on the
 // proxy integrator (RK4 0.01 s, monitor off) with --contact rolling and --contact hybrid,
-// the repeats of the two interleaved in one process (same load for both). Also the
+// both in SIMD lanes as the search runs them, and the hybrid one also on one lane (its
+// path before it ran in lanes); the repeats interleaved in one process (same load for
+// all), the ratio taken per repeat and its median reported. Also the
 // right-hand-side evaluations per simulated second, and both proxy values (the hybrid
 // model changes the score where the ball would hop or skid).
 #include "bench/bench_section.hpp"
