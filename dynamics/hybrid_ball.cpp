@@ -927,8 +927,8 @@ void HybridIntegrator::rk4_next_span() {
   r.h = span / r.n;
   r.i = 0;
   r.stage = 0;  // k1 at the span's start, with the contact quantities
-  r.xs17 = x_;
   r.active = true;
+  rk4_stage_state(x_);
 }
 
 void HybridIntegrator::rk4_begin_step() {
@@ -938,7 +938,7 @@ void HybridIntegrator::rk4_begin_step() {
     slip_hint_ = r.c0.slip.head<2>().normalized();  // reference for this step's stick test
   }
   event_values(x_, r.c0, r.stop, r.g0);
-  r.xs17 = x_ + 0.5 * r.h * r.k1;
+  rk4_stage_state(x_ + 0.5 * r.h * r.k1);
   r.stage = 1;
 }
 
@@ -954,12 +954,12 @@ void HybridIntegrator::rk4_feed(const HybridVector& xd, const HybridContact* c) 
       break;
     case 1:
       r.k2 = xd;
-      r.xs17 = x_ + 0.5 * h * r.k2;
+      rk4_stage_state(x_ + 0.5 * h * r.k2);
       r.stage = 2;
       break;
     case 2:
       r.k3 = xd;
-      r.xs17 = x_ + h * r.k3;
+      rk4_stage_state(x_ + h * r.k3);
       r.stage = 3;
       break;
     case 3:
@@ -967,7 +967,7 @@ void HybridIntegrator::rk4_feed(const HybridVector& xd, const HybridContact* c) 
       r.x1 = x_ + (h / 6.0) * (r.k1 + 2.0 * r.k2 + 2.0 * r.k3 + r.k4);
       r.x1.segment<4>(kQw).normalize();
       r.t1 = (r.i == r.n - 1) ? r.t_target : r.t0 + h;
-      r.xs17 = r.x1;
+      rk4_stage_state(r.x1);
       r.stage = 4;
       break;
     default:
@@ -1010,13 +1010,26 @@ void HybridIntegrator::rk4_end_step(const HybridVector& f1, const HybridContact&
     xi.segment<4>(kQw).normalize();
     return xi;
   };
-  auto values_at = [&](double s, double g[kNumEvents]) {
+  // Event function e on the interpolant. The stop function, the touchdown gap and the
+  // slip along the reference direction are functions of the state alone: they are computed
+  // here as event_values() computes them, without the right-hand side the others need.
+  const Design& d = model_.design();
+  auto value_at = [&](double s, int e) {
     const HybridVector xi = interp(s);
+    if (e == 3) return (*r.stop)(xi.head<11>());
+    if (e == 0 && mode_ == ContactMode::kFlight) return xi[kZ] - d.R + 1e-10 * d.R;
+    if (e == 1 && mode_ == ContactMode::kSliding && d.mu > 0.0) {
+      Vec3 slip = apply_J(d.R, speeds_of(xi));  // as hybrid_derivative's contact slip
+      slip.z() = 0.0;
+      return slip.head<2>().dot(slip_hint_) - options_.stick_speed;
+    }
     HybridVector xd;
     HybridContact ci;
     hybrid_derivative(model_, xi, u_, mode_, slip_hint_, xd, &ci);
     ++n_rhs_;
+    double g[kNumEvents];
     event_values(xi, ci, r.stop, g);
+    return g[e];
   };
   double s_hit = 1.0;
   int which = -1;
@@ -1025,9 +1038,7 @@ void HybridIntegrator::rk4_end_step(const HybridVector& f1, const HybridContact&
     double lo = 0.0, hi = 1.0;
     while ((hi - lo) * hh > io.event_time_tol) {
       const double mid = 0.5 * (lo + hi);
-      double g[kNumEvents];
-      values_at(mid, g);
-      (g[e] > 0.0 ? lo : hi) = mid;
+      (value_at(mid, e) > 0.0 ? lo : hi) = mid;
     }
     if (hi < s_hit || which < 0) {
       s_hit = hi;
@@ -1065,16 +1076,54 @@ void HybridIntegrator::rk4_run_scalar() {
     hybrid_derivative(model_, r.xs17, u_, mode_, slip_hint_, xd, with_contact ? &c : nullptr);
     rk4_feed(xd, with_contact ? &c : nullptr);
   }
-  if (r.active) r.xs = r.xs17.head<11>();
 }
 
 void HybridIntegrator::feed_stage(const StateVector& k, const ContactForce* cf) {
   Rk4Run& r = rk4_;
+  if (r.stage >= 1 && r.stage <= 3) {
+    // An inner stage of a rolling step, on the entries that move while rolling: the reduced
+    // eleven, v_x, v_y (a_O = w_dot x R e_z) and the motor work; z, v_z and the dissipated
+    // work have derivative 0, and x + (h/6)(0 + 2 0 + 2 0 + 0) = x leaves them as they are
+    // (none of them is -0). The same arithmetic, entry by entry, as rk4_feed's on all 17.
+    const Design& d = model_.design();
+    const double h = r.h;
+    HybridVector& kk = r.stage == 1 ? r.k2 : r.stage == 2 ? r.k3 : r.k4;
+    kk.head<11>() = k;
+    kk[kVx] = d.R * k[kWy];
+    kk[kVy] = -d.R * k[kWx];
+    const double tau = d.motor_locked ? 0.0 : motor_torque(model_, u_, r.xs[kPhidot]);
+    kk[kWorkMotor] = tau * r.xs[kPhidot];
+    if (r.stage == 1) {
+      r.xs = x_.head<11>() + 0.5 * h * k;
+      r.stage = 2;
+    } else if (r.stage == 2) {
+      r.xs = x_.head<11>() + h * k;
+      r.stage = 3;
+    } else {
+      const double c = h / 6.0;
+      r.x1 = x_;
+      r.x1.head<11>() = x_.head<11>() + c * (r.k1.head<11>() + 2.0 * r.k2.head<11>() +
+                                             2.0 * r.k3.head<11>() + k);
+      for (int i : {static_cast<int>(kVx), static_cast<int>(kVy), static_cast<int>(kWorkMotor)}) {
+        r.x1[i] = x_[i] + c * (r.k1[i] + 2.0 * r.k2[i] + 2.0 * r.k3[i] + r.k4[i]);
+      }
+      r.x1.segment<4>(kQw).normalize();
+      r.t1 = (r.i == r.n - 1) ? r.t_target : r.t0 + h;
+      r.xs = r.x1.head<11>();
+      r.stage = 4;
+    }
+    return;
+  }
   HybridVector xd;
-  HybridContact c;
-  rolling_extension(model_, u_, r.xs, k, cf, slip_hint_, xd, cf ? &c : nullptr);
-  rk4_feed(xd, cf ? &c : nullptr);
-  rk4_run_scalar();
+  if (cf) {
+    HybridContact c;
+    rolling_extension(model_, u_, rk4_.xs, k, cf, slip_hint_, xd, &c);
+    rk4_feed(xd, &c);
+  } else {
+    rolling_extension(model_, u_, rk4_.xs, k, nullptr, slip_hint_, xd, nullptr);
+    rk4_feed(xd, nullptr);
+  }
+  if (mode_ != ContactMode::kRolling) rk4_run_scalar();  // a transition at this step's end
 }
 
 std::unique_ptr<BallSimulator> make_analytic_simulator(const Model& model,

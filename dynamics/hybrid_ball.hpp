@@ -186,7 +186,8 @@ class HybridIntegrator final : public BallSimulator {
   // One RK4 advance in progress: spans planned as in the rolling integrator (equal steps,
   // stiffness-limited at the span's start), re-planned after every event. The stage
   // sequence of a span: 0 = k1 at its start, then per step 1-3 = k2..k4 and 4 = the step
-  // end (the next step's k1). active: a rolling stage is pending (xs).
+  // end (the next step's k1). active: the advance is not complete (while rolling, the
+  // stage pending is xs; otherwise xs17, evaluated inside).
   struct Rk4Run {
     bool active = false, hit = false;
     const StopFunction* stop = nullptr;
@@ -209,6 +210,16 @@ class HybridIntegrator final : public BallSimulator {
   void rk4_feed(const HybridVector& x_dot, const HybridContact* c);
   void rk4_end_step(const HybridVector& f1, const HybridContact& c1);
   void rk4_run_scalar();
+  // The next stage's state: the reduced part only while rolling (what the lanes read; the
+  // other six entries are not needed for a rolling right-hand side), all 17 otherwise.
+  template <class Expr>
+  void rk4_stage_state(const Expr& x) {
+    if (mode_ == ContactMode::kRolling) {
+      rk4_.xs = x.template head<11>();
+    } else {
+      rk4_.xs17 = x;
+    }
+  }
   // Event values (all crossings are from > 0 to <= 0): 0 lift-off / touchdown, 1 friction
   // limit / stick, 2 Painleve (sliding), 3 the stop function.
   void event_values(const HybridVector& x, const HybridContact& c, const StopFunction* stop,
