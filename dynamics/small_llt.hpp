@@ -89,47 +89,63 @@ class Llt7 {
     for (int i = 0; i < 7; ++i) x[i] = y[i];
   }
 
-  // X = M^-1 B as Eigen's llt.solve(B) for a 7 x 3 B.
+  // X = M^-1 B as Eigen's llt.solve(B) for a 7 x 3 B. The three columns are independent
+  // and see the same operations; they are interleaved (the column loop innermost) so that
+  // their dependency chains overlap.
   void solve(const Mat73& B, Mat73& X) const {
     const double* a = inv_diag_;
-    for (int j = 0; j < 3; ++j) {
-      double o[7];
-      for (int i = 0; i < 7; ++i) o[i] = B(i, j);
-      // L: panel rows 0-3, then rows 4-6 less the panel's contribution, then panel 4-6.
-      for (int i = 0; i < 4; ++i) {
-        o[i] *= a[i];
-        const double b = o[i];
-        for (int r = i + 1; r < 4; ++r) o[r] -= b * l_[i][r];
+    double o[7][3];
+    for (int i = 0; i < 7; ++i) {
+      for (int j = 0; j < 3; ++j) o[i][j] = B(i, j);
+    }
+    // L: panel rows 0-3, then rows 4-6 less the panel's contribution, then panel 4-6.
+    for (int i = 0; i < 4; ++i) {
+      for (int j = 0; j < 3; ++j) o[i][j] *= a[i];
+      for (int r = i + 1; r < 4; ++r) {
+        for (int j = 0; j < 3; ++j) o[r][j] -= o[i][j] * l_[i][r];
       }
-      for (int r = 4; r < 7; ++r) {
-        double c = l_[0][r] * o[0];
-        for (int k = 1; k < 4; ++k) c = l_[k][r] * o[k] + c;
-        o[r] = o[r] + c * -1.0;
+    }
+    for (int r = 4; r < 7; ++r) {
+      double c[3];
+      for (int j = 0; j < 3; ++j) c[j] = l_[0][r] * o[0][j];
+      for (int k = 1; k < 4; ++k) {
+        for (int j = 0; j < 3; ++j) c[j] = l_[k][r] * o[k][j] + c[j];
       }
-      for (int i = 4; i < 7; ++i) {
-        o[i] *= a[i];
-        const double b = o[i];
-        for (int r = i + 1; r < 7; ++r) o[r] -= b * l_[i][r];
+      for (int j = 0; j < 3; ++j) o[r][j] = o[r][j] + c[j] * -1.0;
+    }
+    for (int i = 4; i < 7; ++i) {
+      for (int j = 0; j < 3; ++j) o[i][j] *= a[i];
+      for (int r = i + 1; r < 7; ++r) {
+        for (int j = 0; j < 3; ++j) o[r][j] -= o[i][j] * l_[i][r];
       }
-      // L^T: panel rows 6-3, then rows 0-2 less the panel's contribution, then panel 2-0.
-      for (int k = 0; k < 4; ++k) {
-        const int i = 6 - k, s = i + 1;
-        double b = 0.0;
-        for (int m = 0; m < k; ++m) b += l_[i][s + m] * o[s + m];
-        o[i] = (o[i] - b) * a[i];
+    }
+    // L^T: panel rows 6-3, then rows 0-2 less the panel's contribution, then panel 2-0.
+    for (int k = 0; k < 4; ++k) {
+      const int i = 6 - k, s = i + 1;
+      double b[3] = {0.0, 0.0, 0.0};
+      for (int m = 0; m < k; ++m) {
+        for (int j = 0; j < 3; ++j) b[j] += l_[i][s + m] * o[s + m][j];
       }
-      for (int r = 0; r < 3; ++r) {
-        double c = l_[r][3] * o[3];
-        for (int m = 4; m < 7; ++m) c = l_[r][m] * o[m] + c;
-        o[r] = o[r] + c * -1.0;
+      for (int j = 0; j < 3; ++j) o[i][j] = (o[i][j] - b[j]) * a[i];
+    }
+    for (int r = 0; r < 3; ++r) {
+      double c[3];
+      for (int j = 0; j < 3; ++j) c[j] = l_[r][3] * o[3][j];
+      for (int m = 4; m < 7; ++m) {
+        for (int j = 0; j < 3; ++j) c[j] = l_[r][m] * o[m][j] + c[j];
       }
-      for (int k = 0; k < 3; ++k) {
-        const int i = 2 - k, s = i + 1;
-        double b = 0.0;
-        for (int m = 0; m < k; ++m) b += l_[i][s + m] * o[s + m];
-        o[i] = (o[i] - b) * a[i];
+      for (int j = 0; j < 3; ++j) o[r][j] = o[r][j] + c[j] * -1.0;
+    }
+    for (int k = 0; k < 3; ++k) {
+      const int i = 2 - k, s = i + 1;
+      double b[3] = {0.0, 0.0, 0.0};
+      for (int m = 0; m < k; ++m) {
+        for (int j = 0; j < 3; ++j) b[j] += l_[i][s + m] * o[s + m][j];
       }
-      for (int i = 0; i < 7; ++i) X(i, j) = o[i];
+      for (int j = 0; j < 3; ++j) o[i][j] = (o[i][j] - b[j]) * a[i];
+    }
+    for (int i = 0; i < 7; ++i) {
+      for (int j = 0; j < 3; ++j) X(i, j) = o[i][j];
     }
   }
 
