@@ -107,9 +107,15 @@ struct MaxSolution {
   double phi_ddot;
 };
 
-// Accelerations and constraint forces at state x with motor torque tau on the block.
-inline MaxSolution max_accelerations(const Design& d, const StateVector& x, double tau) {
-  const MaxGeometry g = max_geometry(d, x);
+// The unknowns z = (w_dot, a_O, a_P, F_C, f_h, phi_ddot) of max_matrix, named.
+inline MaxSolution max_solution(const Vec16& z) {
+  return {z.segment<3>(0), z.segment<3>(3), z.segment<3>(6), z.segment<3>(9), z.segment<3>(12),
+          z[15]};
+}
+
+// Right-hand side of the equations of max_matrix at state x with motor torque tau: gravity
+// and the velocity terms, which do not involve v_O (the same for every contact mode).
+inline Vec16 max_rhs(const Design& d, const MaxGeometry& g, const StateVector& x, double tau) {
   const Vec3 w = x.segment<3>(kWx);
   const double phidot = x[kPhidot];
   const Vec3 gvec(0, 0, -d.g);
@@ -120,9 +126,14 @@ inline MaxSolution max_accelerations(const Design& d, const StateVector& x, doub
   rhs[9] = d.motor_locked ? 0.0 : tau;
   rhs.segment<3>(13) = w.cross(w.cross(g.p_OP)) + 2.0 * phidot * w.cross(g.t) -
                        phidot * phidot * g.rho;
-  const Vec16 z = max_matrix(d, g, d.motor_locked).fullPivLu().solve(rhs);
-  return {z.segment<3>(0), z.segment<3>(3), z.segment<3>(6), z.segment<3>(9), z.segment<3>(12),
-          z[15]};
+  return rhs;
+}
+
+// Accelerations and constraint forces at state x with motor torque tau on the block.
+inline MaxSolution max_accelerations(const Design& d, const StateVector& x, double tau) {
+  const MaxGeometry g = max_geometry(d, x);
+  const Vec16 rhs = max_rhs(d, g, x, tau);
+  return max_solution(max_matrix(d, g, d.motor_locked).fullPivLu().solve(rhs));
 }
 
 struct MaxImpulse {
@@ -191,16 +202,7 @@ inline Vec3 max_momentum_about_contact(const Design& d, const StateVector& x) {
 inline MaxSolution max_accelerations_mode(const Design& d, const StateVector& x, double tau,
                                           int mode, const Vec2& slip_dir) {
   const MaxGeometry g = max_geometry(d, x);
-  const Vec3 w = x.segment<3>(kWx);
-  const double phidot = x[kPhidot];
-  const Vec3 gvec(0, 0, -d.g);
-  Vec16 rhs = Vec16::Zero();
-  rhs.segment<3>(0) = g.m_S * gvec - g.m_S * w.cross(w.cross(g.p_OG));
-  rhs.segment<3>(3) = g.p_OG.cross(g.m_S * gvec) - w.cross(g.I_O * w);
-  rhs.segment<3>(6) = d.m_b * gvec;
-  rhs[9] = d.motor_locked ? 0.0 : tau;
-  rhs.segment<3>(13) = w.cross(w.cross(g.p_OP)) + 2.0 * phidot * w.cross(g.t) -
-                       phidot * phidot * g.rho;
+  const Vec16 rhs = max_rhs(d, g, x, tau);
   Mat16 A = max_matrix(d, g, d.motor_locked);
   if (mode != 0) {
     A.block<3, 16>(10, 0).setZero();
@@ -214,9 +216,7 @@ inline MaxSolution max_accelerations_mode(const Design& d, const StateVector& x,
       A.block<3, 3>(10, 9).setIdentity();  // F_C = 0
     }
   }
-  const Vec16 z = A.fullPivLu().solve(rhs);
-  return {z.segment<3>(0), z.segment<3>(3), z.segment<3>(6), z.segment<3>(9), z.segment<3>(12),
-          z[15]};
+  return max_solution(A.fullPivLu().solve(rhs));
 }
 
 // Motor torque law of SPEC §2, restated for the comparison.
