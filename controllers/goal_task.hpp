@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 
+#include "common/field_list.hpp"
 #include "common/paper.hpp"
 #include "dynamics/model.hpp"
 #include "dynamics/rolling_ball.hpp"
@@ -28,6 +29,16 @@ struct TaskOptions {
   double arrival_bonus = 200.0;  // reward on arrival
 
   bool IsValid(std::string* why = nullptr) const;
+  // The JSON fields, once (common/field_list.hpp): the Python keywords read through them.
+  static constexpr auto Fields() {
+    using F = TaskOptions;
+    using json_fields::field;
+    return std::tuple{field("control_dt", &F::control_dt),           field("time_limit", &F::time_limit),
+                      field("success_radius", &F::success_radius),   field("target_min", &F::target_min),
+                      field("target_max", &F::target_max),           field("start_speed_std", &F::start_speed_std),
+                      field("start_rate_std", &F::start_rate_std),   field("progress_gain", &F::progress_gain),
+                      field("time_penalty", &F::time_penalty),       field("arrival_bonus", &F::arrival_bonus)};
+  }
 };
 
 // accelerometer (3), gyroscope (3), IMU quaternion w,x,y,z (4), goal vector target - O (2)

@@ -14,6 +14,7 @@
 // VMC reads the true state (as the paper's simulation did), not the IMU.
 #include <string>
 
+#include "common/field_list.hpp"
 #include "controllers/controller.hpp"
 #include "dynamics/rolling_ball.hpp"
 
@@ -26,6 +27,14 @@ struct VmcOptions {
   bool stiffen = true;    // apply the 1/(1 - |s| + eps) factor (off: plain gain K)
 
   bool IsValid(std::string* why = nullptr) const;
+  // The JSON fields, once (common/field_list.hpp): the Python keywords and the design
+  // search's objective record read and write them.
+  static constexpr auto Fields() {
+    using F = VmcOptions;
+    using json_fields::field;
+    return std::tuple{field("K", &F::K), field("epsilon", &F::epsilon), field("carrot", &F::carrot),
+                      field("stiffen", &F::stiffen)};
+  }
 };
 
 struct VmcTerms {

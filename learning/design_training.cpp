@@ -5,6 +5,7 @@
 
 #include "common/error.hpp"
 #include "common/random.hpp"
+#include "common/run_clock.hpp"
 #include "dynamics/model.hpp"
 #include "learning/fizzy_env.hpp"
 #include "learning/policy_controller.hpp"
@@ -17,10 +18,6 @@ namespace {
 // The environment stream of learning/train.cpp (kEnvStream): the same seed trains the same
 // policy here and under `fizzy train`.
 constexpr std::uint64_t kEnvStream = 0;
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 }  // namespace
 
 PpoOptions measured_ppo_recipe() {
@@ -45,25 +42,11 @@ bool DesignTrainingOptions::IsValid(std::string* why) const {
   return true;
 }
 
-nlohmann::json DesignTrainingOptions::ToJson() const {
-  return {{"steps", steps},
-          {"envs", envs},
-          {"eval_trials", eval_trials},
-          {"time_limit_s", task.time_limit},
-          {"ppo", ppo.ToJson()}};
-}
+nlohmann::json DesignTrainingOptions::ToJson() const { return json_fields::fields_to_json(*this); }
 
 DesignTrainingOptions DesignTrainingOptions::FromJson(const nlohmann::json& j) {
   DesignTrainingOptions o;
-  try {
-    o.steps = j.at("steps").get<std::int64_t>();
-    o.envs = j.at("envs").get<int>();
-    o.eval_trials = j.at("eval_trials").get<int>();
-    o.task.time_limit = j.at("time_limit_s").get<double>();
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(std::string("design-training options: ") + e.what());
-  }
-  o.ppo = PpoOptions::FromJson(j.at("ppo"), PpoOptions{});
+  json_fields::fields_from_json(j, "training", o, json_fields::Missing::kRefuse);
   std::string why;
   if (!o.IsValid(&why)) throw InputError(why);
   return o;

@@ -15,6 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/field_list.hpp"
 #include "controllers/evaluation.hpp"
 #include "dynamics/design.hpp"
 #include "learning/policy.hpp"
@@ -35,10 +36,25 @@ struct DesignTrainingOptions {
   TaskOptions task;
 
   bool IsValid(std::string* why = nullptr) const;
-  // Everything that changes a score; a cached score is reused only when this matches.
+  // Everything that changes a score, once (common/field_list.hpp); a cached score is reused
+  // only when ToJson matches. Of the task only the time limit changes a score.
+  static constexpr auto Fields() {
+    using F = DesignTrainingOptions;
+    using json_fields::field;
+    return std::tuple{field("steps", &F::steps), field("envs", &F::envs), field("eval_trials", &F::eval_trials),
+                      field("time_limit_s", &F::task, &TaskOptions::time_limit),
+                      json_fields::custom("ppo", &F::ppo, &ppo_to_json, &ppo_from_json)};
+  }
   nlohmann::json ToJson() const;
-  // Inverse of ToJson (every field required); InputError naming a bad field.
+  // Inverse of ToJson (every field required; "ppo" over PpoOptions' defaults); InputError
+  // naming a bad field.
   static DesignTrainingOptions FromJson(const nlohmann::json& j);
+
+ private:
+  static nlohmann::json ppo_to_json(const PpoOptions& o) { return o.ToJson(); }
+  static PpoOptions ppo_from_json(const nlohmann::json& j, const std::string&) {
+    return PpoOptions::FromJson(j, PpoOptions{});
+  }
 };
 
 struct DesignTrainingResult {

@@ -446,20 +446,11 @@ bool ArchitectureOptions::IsValid(std::string* why) const {
   return true;
 }
 
-nlohmann::json ArchitectureOptions::ToJson() const {
-  return {{"kind", kind}, {"hidden", hidden}, {"activation", activation}, {"goal_dim", goal_dim},
-          {"precision", precision}};
-}
+nlohmann::json ArchitectureOptions::ToJson() const { return json_fields::fields_to_json(*this); }
 
 ArchitectureOptions ArchitectureOptions::FromJson(const nlohmann::json& j, const std::string& where) {
-  using namespace json_fields;
-  check_keys(j, where, {"kind", "hidden", "activation", "goal_dim", "precision"});
   ArchitectureOptions a;
-  if (j.contains("kind")) a.kind = string(j, where, "kind");
-  if (j.contains("hidden")) a.hidden = int_array(j.at("hidden"), join(where, "hidden"));
-  if (j.contains("activation")) a.activation = string(j, where, "activation");
-  if (j.contains("goal_dim")) a.goal_dim = static_cast<int>(number(j, where, "goal_dim"));
-  if (j.contains("precision")) a.precision = string(j, where, "precision");
+  json_fields::fields_from_json(j, where, a);
   std::string why;
   if (!a.IsValid(&why)) throw InputError(why);
   return a;

@@ -21,6 +21,7 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
+#include "common/field_list.hpp"
 #include "common/random.hpp"
 
 namespace fizzy::learning {
@@ -179,7 +180,15 @@ struct ArchitectureOptions {
   std::string precision = "float32";   // arithmetic of training passes: float32 or float64
 
   bool IsValid(std::string* why = nullptr) const;
+  // The JSON fields, once (common/field_list.hpp): ToJson writes them, FromJson reads them.
+  static constexpr auto Fields() {
+    using F = ArchitectureOptions;
+    using json_fields::field;
+    return std::tuple{field("kind", &F::kind), field("hidden", &F::hidden), field("activation", &F::activation),
+                      field("goal_dim", &F::goal_dim), field("precision", &F::precision)};
+  }
   nlohmann::json ToJson() const;
+  // Fields of `j` over the defaults, then IsValid; InputError naming where.key.
   static ArchitectureOptions FromJson(const nlohmann::json& j, const std::string& where);
   // Inputs [obs (obs_dim); extra (extra_dim)], output output_dim.
   NetworkSpec Spec(int obs_dim, int extra_dim, int output_dim) const;

@@ -224,47 +224,13 @@ std::string TrainSummary::BriefReport() const {
   return s.str();
 }
 
-nlohmann::json TrainSummary::ToJson() const {
-  auto num = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
-  return {{"algorithm", algorithm},
-          {"env", env},
-          {"steps", steps},
-          {"steps_this_run", steps_this_run},
-          {"episodes", episodes},
-          {"wall_seconds", wall_seconds},
-          {"rollout_seconds", rollout_seconds},
-          {"update_seconds", update_seconds},
-          {"ep_return_mean", num(ep_return_mean)},
-          {"success_rate", num(success_rate)},
-          {"eval_return", num(eval_return)},
-          {"eval_success_rate", num(eval_success_rate)},
-          {"eval_median_time_s", num(eval_median_time)}};
-}
+nlohmann::json TrainSummary::ToJson() const { return json_fields::fields_to_json(*this); }
 
 TrainSummary TrainSummary::FromJson(const nlohmann::json& j) {
-  auto num = [&](const char* k) {
-    const auto& v = j.at(k);
-    return v.is_null() ? std::nan("") : v.get<double>();
-  };
-  try {
-    TrainSummary s;
-    s.algorithm = j.at("algorithm").get<std::string>();
-    s.env = j.at("env").get<std::string>();
-    s.steps = j.at("steps").get<std::int64_t>();
-    s.steps_this_run = j.at("steps_this_run").get<std::int64_t>();
-    s.episodes = j.at("episodes").get<long>();
-    s.wall_seconds = j.at("wall_seconds").get<double>();
-    s.rollout_seconds = j.at("rollout_seconds").get<double>();
-    s.update_seconds = j.at("update_seconds").get<double>();
-    s.ep_return_mean = num("ep_return_mean");
-    s.success_rate = num("success_rate");
-    s.eval_return = num("eval_return");
-    s.eval_success_rate = num("eval_success_rate");
-    s.eval_median_time = num("eval_median_time_s");
-    return s;
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(std::string("training summary: ") + e.what());
-  }
+  TrainSummary s;
+  json_fields::fields_from_json(j, "training summary", s, json_fields::Missing::kRefuse,
+                                json_fields::Unknown::kIgnore);
+  return s;
 }
 
 EnvFactory make_env_factory(const std::string& env, const Model* model, ContactModel contact) {

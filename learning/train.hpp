@@ -19,6 +19,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/field_list.hpp"
 #include "dynamics/simulator.hpp"
 #include "learning/env.hpp"
 
@@ -75,8 +76,28 @@ struct TrainSummary {
   double eval_median_time = std::nan("");
   // "ppo on pendulum: 200000 steps in 41.2 s (4850 steps/s; rollout 20000 steps/s) ..."
   std::string BriefReport() const;
+  // The JSON fields, once (common/field_list.hpp); numbers that may be unset are null.
+  static constexpr auto Fields() {
+    using F = TrainSummary;
+    using json_fields::field;
+    using json_fields::nullable_number;
+    return std::tuple{field("algorithm", &F::algorithm),
+                      field("env", &F::env),
+                      field("steps", &F::steps),
+                      field("steps_this_run", &F::steps_this_run),
+                      field("episodes", &F::episodes),
+                      field("wall_seconds", &F::wall_seconds),
+                      field("rollout_seconds", &F::rollout_seconds),
+                      field("update_seconds", &F::update_seconds),
+                      nullable_number("ep_return_mean", &F::ep_return_mean),
+                      nullable_number("success_rate", &F::success_rate),
+                      nullable_number("eval_return", &F::eval_return),
+                      nullable_number("eval_success_rate", &F::eval_success_rate),
+                      nullable_number("eval_median_time_s", &F::eval_median_time)};
+  }
   nlohmann::json ToJson() const;
-  // Inverse of ToJson (null numbers read as NaN); InputError naming a missing field.
+  // Inverse of ToJson (null numbers read as NaN; every field required, other keys such as
+  // summary.json's run settings ignored); InputError naming a missing or wrong field.
   static TrainSummary FromJson(const nlohmann::json& j);
 };
 

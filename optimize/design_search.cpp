@@ -80,14 +80,7 @@ std::vector<double> score_batch(const DesignSearchOptions& o, const BatchObjecti
   return scores;
 }
 
-nlohmann::json settings_json(const DesignSearchOptions& o) {
-  return {{"algorithm", o.algorithm},       {"seed", o.seed},
-          {"population", o.population},     {"sigma0", o.sigma0},
-          {"fixed_trials", o.fixed_trials}, {"active", o.active},
-          {"clearance", o.clearance},       {"penalty", o.penalty},
-          {"start", o.start},               {"base", design_to_json(o.base)},
-          {"objective", o.objective_info}};
-}
+nlohmann::json settings_json(const DesignSearchOptions& o) { return json_fields::fields_to_json(o); }
 
 nlohmann::json record_json(const GenerationRecord& r) {
   return {{"generation", r.generation}, {"evaluations", r.evaluations},
@@ -432,25 +425,15 @@ nlohmann::json read_checkpoint(const std::filesystem::path& out_dir) {
 }
 
 DesignSearchOptions options_from_checkpoint(const nlohmann::json& ckpt) {
+  DesignSearchOptions o;
   try {
-    const nlohmann::json& s = ckpt.at("settings");
-    DesignSearchOptions o;
-    o.algorithm = s.at("algorithm").get<std::string>();
-    o.seed = s.at("seed").get<std::uint64_t>();
-    o.population = s.at("population").get<int>();
-    o.sigma0 = s.at("sigma0").get<double>();
-    o.fixed_trials = s.at("fixed_trials").get<bool>();
-    o.active = s.at("active").get<bool>();
-    o.clearance = s.at("clearance").get<double>();
-    o.penalty = s.at("penalty").get<double>();
-    o.start = s.at("start").get<DesignParams>();
-    o.base = design_from_json(s.at("base"), "checkpoint.settings.base");
-    o.objective_info = s.at("objective");
+    // InputError naming checkpoint.settings.<field> for a missing or wrong setting.
+    json_fields::fields_from_json(ckpt.at("settings"), "checkpoint.settings", o, json_fields::Missing::kRefuse);
     o.generations = ckpt.at("generations").get<int>();
-    return o;
   } catch (const nlohmann::json::exception& e) {
     throw InputError(std::string("--resume: malformed checkpoint: ") + e.what());
   }
+  return o;
 }
 
 DesignSearchResult run_design_search(const DesignSearchOptions& options,

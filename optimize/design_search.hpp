@@ -21,6 +21,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/field_list.hpp"
 #include "common/paper.hpp"
 #include "dynamics/design.hpp"
 #include "dynamics/model.hpp"
@@ -59,6 +60,29 @@ struct DesignSearchOptions {
   std::function<void(const GenerationRecord&, int total_generations)> on_generation;
 
   bool IsValid(std::string* why = nullptr) const;
+  // The settings a checkpoint records and a resume must match, once (common/field_list.hpp);
+  // generations (which may grow), stop_after and on_generation are not among them.
+  static constexpr auto Fields() {
+    using F = DesignSearchOptions;
+    using json_fields::field;
+    return std::tuple{field("algorithm", &F::algorithm),
+                      field("seed", &F::seed),
+                      field("population", &F::population),
+                      field("sigma0", &F::sigma0),
+                      field("fixed_trials", &F::fixed_trials),
+                      field("active", &F::active),
+                      field("clearance", &F::clearance),
+                      field("penalty", &F::penalty),
+                      field("start", &F::start),
+                      json_fields::custom("base", &F::base, &base_to_json, &base_from_json),
+                      field("objective", &F::objective_info)};
+  }
+
+ private:
+  static nlohmann::json base_to_json(const Design& d) { return design_to_json(d); }
+  static Design base_from_json(const nlohmann::json& j, const std::string& where) {
+    return design_from_json(j, where);
+  }
 };
 
 // One history row. best/mean/std are over the generation's `population` scores (penalized

@@ -102,12 +102,8 @@ BatchObjective vmc_proxy_objective(const ProxyOptions& options, int threads) {
 }
 
 nlohmann::json vmc_objective_info(const ProxyOptions& options) {
-  nlohmann::json j = {{"name", "vmc_proxy"},
-          {"trials", options.n_trials},
-          {"time_limit_s", options.task.time_limit},
-          {"vmc", {{"K", options.vmc.K}, {"epsilon", options.vmc.epsilon},
-                   {"carrot", options.vmc.carrot}, {"stiffen", options.vmc.stiffen}}},
-          {"rk4_step_s", options.integrator.rk4_step}};
+  nlohmann::json j = json_fields::fields_to_json(options);
+  j["name"] = "vmc_proxy";
   // Only when not the default, so that a rolling run's record (and every checkpoint from
   // before the flag) stays as it was; a resume under the other model is then a settings
   // difference naming "contact".
@@ -118,16 +114,15 @@ nlohmann::json vmc_objective_info(const ProxyOptions& options) {
 ProxyOptions proxy_options_from_info(const nlohmann::json& info) {
   ProxyOptions p;
   try {
-    p.n_trials = info.at("trials").get<int>();
-    p.task.time_limit = info.at("time_limit_s").get<double>();
-    const auto& v = info.at("vmc");
-    p.vmc.K = v.at("K").get<double>();
-    p.vmc.epsilon = v.at("epsilon").get<double>();
-    p.vmc.carrot = v.at("carrot").get<double>();
-    p.vmc.stiffen = v.at("stiffen").get<bool>();
-    p.integrator.rk4_step = info.at("rk4_step_s").get<double>();
-    if (info.contains("contact")) p.integrator.contact = parse_contact_model(info.at("contact").get<std::string>());
-  } catch (const nlohmann::json::exception& e) {
+    json_fields::require_object(info, "objective");
+    nlohmann::json fields = info;
+    fields.erase("name");
+    fields.erase("contact");
+    json_fields::fields_from_json(fields, "objective", p, json_fields::Missing::kRefuse);
+    if (info.contains("contact")) {
+      p.integrator.contact = parse_contact_model(json_fields::string(info, "objective", "contact"));
+    }
+  } catch (const InputError& e) {
     throw InputError(std::string("VMC proxy settings: ") + e.what());
   }
   std::string why;

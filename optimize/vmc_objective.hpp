@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/field_list.hpp"
 #include "controllers/evaluation.hpp"
 #include "controllers/vmc.hpp"
 #include "dynamics/model.hpp"
@@ -25,6 +26,14 @@ struct ProxyOptions {
   // (controllers/lanes.hpp); 1: one at a time. The scores are the same bits either way.
   int lanes = kLaneWidth;
   bool IsValid(std::string* why = nullptr) const;
+  // What changes a score, once (common/field_list.hpp): the fields of the checkpoint record
+  // below. lanes and the integrator's method do not change a score and are not recorded.
+  static constexpr auto Fields() {
+    using F = ProxyOptions;
+    using json_fields::field;
+    return std::tuple{field("trials", &F::n_trials), field("time_limit_s", &F::task, &TaskOptions::time_limit),
+                      field("vmc", &F::vmc), field("rk4_step_s", &F::integrator, &IntegratorOptions::rk4_step)};
+  }
 };
 
 // Scores every model on the same trial set (common random numbers) drawn from trial_seed.
@@ -43,8 +52,9 @@ std::vector<double> vmc_proxy_design_scores(const std::vector<Design>& designs,
 // `threads` 0: all cores.
 BatchObjective vmc_proxy_objective(const ProxyOptions& options, int threads);
 
-// What a checkpoint records about this objective (a resume must match it), and the options
-// read back from that record (InputError "VMC proxy settings: ..." when malformed).
+// What a checkpoint records about this objective (a resume must match it): the field list
+// plus "name": "vmc_proxy" and, when not rolling, "contact"; and the options read back from
+// that record (every field required; InputError "VMC proxy settings: ..." when malformed).
 nlohmann::json vmc_objective_info(const ProxyOptions& options);
 ProxyOptions proxy_options_from_info(const nlohmann::json& info);
 

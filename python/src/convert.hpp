@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/error.hpp"
+#include "common/field_list.hpp"
 #include "common/json_fields.hpp"
 #include "controllers/goal_task.hpp"
 #include "controllers/vmc.hpp"
@@ -65,41 +66,23 @@ inline py::object to_python(const nlohmann::json& j) {
   return py::module_::import("json").attr("loads")(j.dump());
 }
 
-// Task options (controllers/goal_task.hpp) from keyword arguments; unknown names and
-// invalid values raise ValueError naming the field.
-inline TaskOptions task_options_from(const nlohmann::json& j, const std::string& where = "task") {
-  namespace jf = json_fields;
-  jf::check_keys(j, where,
-                 {"control_dt", "time_limit", "success_radius", "target_min", "target_max",
-                  "start_speed_std", "start_rate_std", "progress_gain", "time_penalty",
-                  "arrival_bonus"});
-  TaskOptions o;
-  jf::optional_into(j, where, "control_dt", o.control_dt);
-  jf::optional_into(j, where, "time_limit", o.time_limit);
-  jf::optional_into(j, where, "success_radius", o.success_radius);
-  jf::optional_into(j, where, "target_min", o.target_min);
-  jf::optional_into(j, where, "target_max", o.target_max);
-  jf::optional_into(j, where, "start_speed_std", o.start_speed_std);
-  jf::optional_into(j, where, "start_rate_std", o.start_rate_std);
-  jf::optional_into(j, where, "progress_gain", o.progress_gain);
-  jf::optional_into(j, where, "time_penalty", o.time_penalty);
-  jf::optional_into(j, where, "arrival_bonus", o.arrival_bonus);
+// Options structs with a field list (common/field_list.hpp) from keyword arguments, over
+// their defaults: unknown names and invalid values raise ValueError naming the field.
+template <class Options>
+Options options_from(const nlohmann::json& j, const std::string& where) {
+  Options o;
+  json_fields::fields_from_json(j, where, o);
   std::string why;
   if (!o.IsValid(&why)) throw InputError(where + " options: " + why);
   return o;
 }
 
+// Task options (controllers/goal_task.hpp) and VMC gains (controllers/vmc.hpp).
+inline TaskOptions task_options_from(const nlohmann::json& j, const std::string& where = "task") {
+  return options_from<TaskOptions>(j, where);
+}
 inline VmcOptions vmc_options_from(const nlohmann::json& j, const std::string& where = "vmc") {
-  namespace jf = json_fields;
-  jf::check_keys(j, where, {"K", "epsilon", "carrot", "stiffen"});
-  VmcOptions o;
-  jf::optional_into(j, where, "K", o.K);
-  jf::optional_into(j, where, "epsilon", o.epsilon);
-  jf::optional_into(j, where, "carrot", o.carrot);
-  jf::optional_into(j, where, "stiffen", o.stiffen);
-  std::string why;
-  if (!o.IsValid(&why)) throw InputError(where + " options: " + why);
-  return o;
+  return options_from<VmcOptions>(j, where);
 }
 
 // A float action vector of exactly n finite numbers (shape (n,) or (n, 1)); raises

@@ -2,8 +2,13 @@
 // messages (unknown key naming the allowed ones, a wrong type naming where.key).
 #include <catch2/catch.hpp>
 
+#include <array>
+#include <cctype>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <string>
+#include <vector>
 
 #include "common/error.hpp"
 #include "common/field_list.hpp"
@@ -76,4 +81,109 @@ TEST_CASE("fields_from_json refuses unknown keys and wrong kinds naming the fiel
   CHECK(message_of({{"name", 2}}) == "'outer.name' must be a string");
   CHECK(message_of({{"maybe", "none"}}) == "'outer.maybe' must be a number");
   CHECK(message_of(nlohmann::json::array()) == "'outer' must be a JSON object");
+}
+
+namespace {
+struct Task {
+  double limit = 20.0;
+};
+struct Plain {  // a nested struct with a field list only (no ToJson/FromJson)
+  int k = 1;
+  bool flag = false;
+  static constexpr auto Fields() { return std::tuple{field("k", &Plain::k), field("flag", &Plain::flag)}; }
+};
+std::string upper(const std::string& s) {
+  std::string u = s;
+  for (char& c : u) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  return u;
+}
+struct Record {
+  std::int64_t steps = 0;
+  std::uint64_t seed = 0;
+  long episodes = 0;
+  std::vector<int> hidden = {64, 64};
+  std::array<double, 3> start = {0.5, 1.0, 1.5};
+  nlohmann::json info = nlohmann::json::object();
+  Task task;
+  Plain plain;
+  std::string tag = "a";
+  double inf = std::numeric_limits<double>::infinity();
+  static nlohmann::json tag_to_json(const std::string& t) { return upper(t); }
+  static std::string tag_from_json(const nlohmann::json& j, const std::string& where) {
+    if (!j.is_string()) throw InputError("'" + where + "' must be a string");
+    std::string t = j.get<std::string>();
+    for (char& c : t) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return t;
+  }
+  static constexpr auto Fields() {
+    using F = Record;
+    return std::tuple{field("steps", &F::steps),      field("seed", &F::seed),
+                      field("episodes", &F::episodes), field("hidden", &F::hidden),
+                      field("start", &F::start),       field("info", &F::info),
+                      field("limit_s", &F::task, &Task::limit), field("plain", &F::plain),
+                      json_fields::custom("tag", &F::tag, &tag_to_json, &tag_from_json),
+                      json_fields::nullable_number("inf", &F::inf)};
+  }
+};
+std::string record_message(const nlohmann::json& j, json_fields::Missing missing = json_fields::Missing::kKeep) {
+  try {
+    Record r;
+    json_fields::fields_from_json(j, "rec", r, missing);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST_CASE("field lists: wide integers, arrays, raw JSON, a member's member, custom converters", "[common]") {
+  Record r;
+  r.steps = std::int64_t{1} << 40;
+  r.seed = std::numeric_limits<std::uint64_t>::max();
+  r.episodes = 17;
+  r.hidden = {3};
+  r.info = {{"name", "x"}};
+  r.task.limit = 12.5;
+  r.plain.k = 4;
+  r.tag = "ppo";
+  const nlohmann::json j = json_fields::fields_to_json(r);
+  CHECK(j.dump() ==
+        R"({"episodes":17,"hidden":[3],"inf":null,"info":{"name":"x"},"limit_s":12.5,"plain":{"flag":false,"k":4},)"
+        R"("seed":18446744073709551615,"start":[0.5,1.0,1.5],"steps":1099511627776,"tag":"PPO"})");
+  Record back;
+  json_fields::fields_from_json(j, "rec", back, json_fields::Missing::kRefuse);
+  CHECK(json_fields::fields_to_json(back).dump() == j.dump());
+  CHECK(back.seed == r.seed);
+  CHECK(back.tag == "ppo");
+  CHECK(std::isnan(back.inf));  // not finite is written as null, read back as "not set"
+  CHECK(back.task.limit == 12.5);
+  // A whole number written as a double still reads; fractions and out-of-range values do not.
+  json_fields::fields_from_json(nlohmann::json::parse(R"({"steps": 4096.0})"), "rec", back);
+  CHECK(back.steps == 4096);
+  CHECK(record_message({{"steps", 2.5}}) == "'rec.steps' must be a whole number");
+  CHECK(record_message({{"seed", -1}}) == "'rec.seed' must be >= 0");
+  CHECK(record_message({{"steps", 1e30}}).rfind("'rec.steps' is out of range", 0) == 0);
+  CHECK(record_message({{"seed", 1e30}}).rfind("'rec.seed' is out of range", 0) == 0);
+  CHECK(record_message({{"hidden", {1, 2.5}}}) == "'rec.hidden' must be an array of integers");
+  CHECK(record_message({{"start", {1, 2}}}) == "'rec.start' must be an array of 3 numbers");
+  CHECK(record_message({{"limit_s", "long"}}) == "'rec.limit_s' must be a number");
+  CHECK(record_message({{"tag", 3}}) == "'rec.tag' must be a string");
+  CHECK(record_message({{"plain", {{"k", 1.5}}}}) == "'rec.plain.k' must be a whole number");
+}
+
+TEST_CASE("field lists: Missing::kRefuse wants every field, nested ones too; Unknown::kIgnore", "[common]") {
+  nlohmann::json j = json_fields::fields_to_json(Record{});
+  CHECK(record_message(j, json_fields::Missing::kRefuse).empty());
+  j.erase("limit_s");
+  CHECK(record_message(j, json_fields::Missing::kRefuse) == "missing field 'rec.limit_s'");
+  CHECK(record_message(j).empty());  // over the defaults, absent is fine
+  j = json_fields::fields_to_json(Record{});
+  j["plain"].erase("flag");
+  CHECK(record_message(j, json_fields::Missing::kRefuse) == "missing field 'rec.plain.flag'");
+  j = json_fields::fields_to_json(Record{});
+  j["threads"] = 2;  // e.g. a run's settings beside the record in the same file
+  CHECK(record_message(j).rfind("unknown field 'rec.threads' (allowed: steps, seed, episodes, hidden,", 0) == 0);
+  Record r;
+  json_fields::fields_from_json(j, "rec", r, json_fields::Missing::kRefuse, json_fields::Unknown::kIgnore);
+  CHECK(json_fields::fields_to_json(r) == json_fields::fields_to_json(Record{}));
 }

@@ -95,3 +95,24 @@ TEST_CASE("bad task options are rejected", "[task]") {
   o.target_min = 4.0;
   CHECK_THROWS_AS(GoalTask(model, o, rk4(model)), InputError);
 }
+
+TEST_CASE("task and VMC options: one field list each, every field under its name", "[task]") {
+  // The Python keywords (python/src/convert.hpp) and the design search's record read these.
+  TaskOptions t;
+  t.time_limit = 12.0;
+  t.arrival_bonus = 50.0;
+  const nlohmann::json tj = json_fields::fields_to_json(t);
+  CHECK(tj.size() == 10);
+  CHECK(tj.at("time_limit") == 12.0);
+  TaskOptions back;
+  json_fields::fields_from_json(tj, "task", back);
+  CHECK(json_fields::fields_to_json(back) == tj);
+  CHECK(json_fields::field_names<TaskOptions>() ==
+        "control_dt, time_limit, success_radius, target_min, target_max, start_speed_std, start_rate_std, "
+        "progress_gain, time_penalty, arrival_bonus");
+  VmcOptions v;
+  v.stiffen = false;
+  const nlohmann::json vj = json_fields::fields_to_json(v);
+  CHECK(vj.dump() == R"({"K":30.0,"carrot":1.0,"epsilon":0.5,"stiffen":false})");
+  CHECK(json_fields::field_names<VmcOptions>() == "K, epsilon, carrot, stiffen");
+}

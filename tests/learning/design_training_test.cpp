@@ -93,3 +93,37 @@ TEST_CASE("Design-training options are checked", "[learning][design_training]") 
   CHECK(measured_ppo_recipe().batch_size == 512);
   CHECK(measured_ppo_recipe().lr_schedule == "linear");
 }
+
+TEST_CASE("Design-training options as records before the field list wrote them load and write back the same bytes",
+          "[learning][design_training][options]") {
+  // objective.training of a `fizzy optimize --objective ppo` checkpoint, as written by the
+  // hand-written ToJson (this session's binary before the change; same keys and kinds).
+  const std::string before =
+      R"({"envs":4,"eval_trials":3,"ppo":{"adam_epsilon":1e-05,"batch_size":512,"clip_range":0.2,"ent_coef":0.0,)"
+      R"("gae_lambda":0.95,"gamma":0.995,"learning_rate":0.0003,"log_std_init":0.0,"lr_schedule":"linear",)"
+      R"("max_grad_norm":0.5,"n_epochs":3,"n_steps":512,"network":{"activation":"tanh","goal_dim":2,)"
+      R"("hidden":[64,64],"kind":"two_branch","precision":"float32"},"normalize_advantage":true,)"
+      R"("normalize_obs":true,"normalize_reward":true,"vf_coef":0.5},"steps":4096,"time_limit_s":20.0})";
+  const DesignTrainingOptions o = DesignTrainingOptions::FromJson(nlohmann::json::parse(before));
+  CHECK((o.steps == 4096 && o.envs == 4 && o.eval_trials == 3 && o.task.time_limit == 20.0));
+  CHECK((o.ppo.n_steps == 512 && o.ppo.lr_schedule == "linear"));
+  CHECK(o.ToJson().dump() == before);
+  // Every field is required; unknown ones are refused.
+  auto message = [](const nlohmann::json& j) {
+    try {
+      DesignTrainingOptions::FromJson(j);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  nlohmann::json j = nlohmann::json::parse(before);
+  j.erase("time_limit_s");
+  CHECK(message(j) == "missing field 'training.time_limit_s'");
+  j = nlohmann::json::parse(before);
+  j["seed"] = 1;
+  CHECK(message(j) == "unknown field 'training.seed' (allowed: steps, envs, eval_trials, time_limit_s, ppo)");
+  j = nlohmann::json::parse(before);
+  j["ppo"]["gamma"] = "high";
+  CHECK(message(j) == "'ppo.gamma' must be a number");
+}

@@ -376,3 +376,102 @@ TEST_CASE("PPO learns the Fizzy goal task in a short run", "[learning][slow]") {
   CHECK(before < 0.2);
   CHECK(after > 0.4);
 }
+
+TEST_CASE("summary.json as written before the field list reads back and is written again byte for byte",
+          "[learning][train][options]") {
+  // `fizzy train --env fizzy --algorithm ppo --steps 4096 --seed 3 --eval-episodes 10` and
+  // `--env pendulum --algorithm sac --steps 1500 --seed 3 --eval-episodes 2` (nulls: no
+  // success notion on pendulum), as this session's binary wrote them before the change. The
+  // file also records the run's settings (threads, envs, seed, ...), which FromJson ignores.
+  for (const std::string before : {std::string(R"({
+  "algorithm": "ppo",
+  "env": "fizzy",
+  "envs": 16,
+  "ep_return_mean": -101.15641162073626,
+  "episodes": 17,
+  "eval_episodes": 10,
+  "eval_median_time_s": 20.0,
+  "eval_return": -102.04003626310525,
+  "eval_success_rate": 0.0,
+  "rollout_seconds": 0.093957205,
+  "seed": 3,
+  "steps": 4096,
+  "steps_this_run": 4096,
+  "success_rate": 0.11764705882352941,
+  "threads": 1,
+  "update_seconds": 0.269000806,
+  "wall_seconds": 0.504005751,
+  "wall_seconds_total": 0.504005751
+})") + "\n", std::string(R"({
+  "algorithm": "sac",
+  "env": "pendulum",
+  "envs": 1,
+  "ep_return_mean": -1508.523216376159,
+  "episodes": 7,
+  "eval_episodes": 2,
+  "eval_median_time_s": null,
+  "eval_return": -1282.7040782261686,
+  "eval_success_rate": null,
+  "rollout_seconds": 0.010412752999999992,
+  "seed": 3,
+  "steps": 1500,
+  "steps_this_run": 1500,
+  "success_rate": null,
+  "threads": 1,
+  "update_seconds": 1.6676712680000005,
+  "wall_seconds": 1.701898422,
+  "wall_seconds_total": 1.701898422
+})") + "\n"}) {
+    const nlohmann::json file = nlohmann::json::parse(before);
+    const TrainSummary s = TrainSummary::FromJson(file);
+    nlohmann::json again = s.ToJson();
+    for (const auto& [key, value] : file.items()) {
+      if (!again.contains(key)) again[key] = value;
+    }
+    CHECK(again.dump(2) + "\n" == before);
+  }
+  nlohmann::json j = nlohmann::json::parse(R"({
+  "algorithm": "sac",
+  "env": "pendulum",
+  "envs": 1,
+  "ep_return_mean": -1508.523216376159,
+  "episodes": 7,
+  "eval_episodes": 2,
+  "eval_median_time_s": null,
+  "eval_return": -1282.7040782261686,
+  "eval_success_rate": null,
+  "rollout_seconds": 0.010412752999999992,
+  "seed": 3,
+  "steps": 1500,
+  "steps_this_run": 1500,
+  "success_rate": null,
+  "threads": 1,
+  "update_seconds": 1.6676712680000005,
+  "wall_seconds": 1.701898422,
+  "wall_seconds_total": 1.701898422
+})");
+  j.erase("steps");
+  CHECK_THROWS_WITH(TrainSummary::FromJson(j), "missing field 'training summary.steps'");
+  j = nlohmann::json::parse(R"({
+  "algorithm": "sac",
+  "env": "pendulum",
+  "envs": 1,
+  "ep_return_mean": -1508.523216376159,
+  "episodes": 7,
+  "eval_episodes": 2,
+  "eval_median_time_s": null,
+  "eval_return": -1282.7040782261686,
+  "eval_success_rate": null,
+  "rollout_seconds": 0.010412752999999992,
+  "seed": 3,
+  "steps": 1500,
+  "steps_this_run": 1500,
+  "success_rate": null,
+  "threads": 1,
+  "update_seconds": 1.6676712680000005,
+  "wall_seconds": 1.701898422,
+  "wall_seconds_total": 1.701898422
+})");
+  j["wall_seconds"] = nullptr;
+  CHECK_THROWS_WITH(TrainSummary::FromJson(j), "'training summary.wall_seconds' must be a number");
+}

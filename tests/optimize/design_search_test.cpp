@@ -247,5 +247,25 @@ TEST_CASE("resume rejects conflicting settings and malformed folders", "[design_
   CHECK_FALSE(bad.IsValid());
 }
 
+TEST_CASE("settings as checkpoints before the field list wrote them load and write back the same bytes",
+          "[design_search]") {
+  // checkpoint.settings of `fizzy optimize --generations 2 --population 4 --trials 3 --seed 5`,
+  // written by this session's binary before the change.
+  const std::string before =
+      R"({"active":true,"algorithm":"cmaes","base":{"R":0.1,"a":0.0136,"b":0.0248,"g":9.81,"m_a":0.027,"m_b":0.15,"m_s":0.15,"mu":1.0,"no_load_speed":20.0,"r":0.0316,"shell_inertia":"solid","tau_max":0.2},"clearance":0.013,"fixed_trials":false,"objective":{"name":"vmc_proxy","rk4_step_s":0.01,"time_limit_s":20.0,"trials":3,"vmc":{"K":30.0,"carrot":1.0,"epsilon":0.5,"stiffen":true}},"penalty":20.0,"population":4,"seed":5,"sigma0":0.1,"start":[0.15,0.027,0.15,0.0136,0.0316,0.0248]})";
+  const nlohmann::json ckpt = {{"settings", nlohmann::json::parse(before)}, {"generations", 2}};
+  const DesignSearchOptions o = options_from_checkpoint(ckpt);
+  CHECK((o.algorithm == "cmaes" && o.seed == 5 && o.population == 4 && o.generations == 2));
+  CHECK(o.penalty == paper::kTimeLimitS);
+  CHECK(o.start == design_params(Design{}));
+  CHECK(json_fields::fields_to_json(o).dump() == before);
+  nlohmann::json broken = ckpt;
+  broken["settings"].erase("clearance");
+  CHECK_THROWS_WITH(options_from_checkpoint(broken), "missing field 'checkpoint.settings.clearance'");
+  broken = ckpt;
+  broken["settings"]["base"]["m_b"] = -1.0;
+  CHECK_THROWS_WITH(options_from_checkpoint(broken), Catch::Contains("m_b"));
+}
+
 }  // namespace
 }  // namespace fizzy::optimize

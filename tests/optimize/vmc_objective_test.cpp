@@ -112,5 +112,21 @@ TEST_CASE("proxy scores: SIMD lanes give the one-at-a-time bits on random design
   CHECK_THAT(why, Catch::Contains("lanes"));
 }
 
+TEST_CASE("the objective record as checkpoints before the field list wrote it loads and writes back the same bytes",
+          "[eval]") {
+  // checkpoint.settings.objective of `fizzy optimize --trials 3 --seed 5` (this session's
+  // binary before the change).
+  const std::string before = R"({"name":"vmc_proxy","rk4_step_s":0.01,"time_limit_s":20.0,"trials":3,"vmc":{"K":30.0,"carrot":1.0,"epsilon":0.5,"stiffen":true}})";
+  const ProxyOptions p = proxy_options_from_info(nlohmann::json::parse(before));
+  CHECK((p.n_trials == 3 && p.task.time_limit == 20.0 && p.vmc.K == 30.0 && p.integrator.rk4_step == 0.01));
+  CHECK(vmc_objective_info(p).dump() == before);
+  nlohmann::json broken = nlohmann::json::parse(before);
+  broken["vmc"].erase("carrot");
+  CHECK_THROWS_WITH(proxy_options_from_info(broken), "VMC proxy settings: missing field 'objective.vmc.carrot'");
+  broken = nlohmann::json::parse(before);
+  broken["lanes"] = 4;
+  CHECK_THROWS_WITH(proxy_options_from_info(broken), Catch::StartsWith("VMC proxy settings: unknown field 'objective.lanes'"));
+}
+
 }  // namespace
 }  // namespace fizzy::optimize
