@@ -14,6 +14,7 @@
 #include "apps/common_options.hpp"
 #include "common/error.hpp"
 #include "common/io.hpp"
+#include "common/run_clock.hpp"
 #include "controllers/evaluation.hpp"
 #include "controllers/trajectories.hpp"
 #include "controllers/vmc.hpp"
@@ -131,7 +132,7 @@ void add_evaluate_command(CLI::App& app) {
     }
     const auto t0 = std::chrono::steady_clock::now();
     const auto results = run_trials(model, controllers, simulator_factory(so), trials, eo);
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double wall = seconds_since(t0);
     const EvaluationSummary s = summarize(results);
     if (!a->trajectories.empty()) {
       write_file_atomic(a->trajectories, [&](std::ostream& o) {

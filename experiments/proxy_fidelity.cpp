@@ -14,6 +14,7 @@
 #include "common/folder_lock.hpp"
 #include "common/io.hpp"
 #include "common/random.hpp"
+#include "common/run_clock.hpp"
 #include "experiments/design_objectives.hpp"
 #include "experiments/figures.hpp"
 #include "experiments/jobs.hpp"
@@ -28,8 +29,14 @@ namespace {
 constexpr const char* kFormat = "fizzy-proxy-fidelity";
 constexpr int kVersion = 1;
 constexpr std::uint64_t kLhsStream = 1, kPathStream = 2, kProxyStream = 3, kTrialStream = 4, kBootStream = 6;
-constexpr double kClearance = 0.013;  // the design search's default (optimize/design_search.hpp)
 constexpr double kPathSigma0 = 0.1;   // the paper's search setting
+
+// The design search's defaults (optimize/design_search.hpp): its clearance, and its penalty
+// (the score of a penalized design, the time limit).
+const optimize::DesignSearchOptions& search_defaults() {
+  static const optimize::DesignSearchOptions o;
+  return o;
+}
 
 std::string fmt(double x) {
   char b[32];
@@ -137,12 +144,12 @@ std::vector<StudyDesign> proxy_fidelity_designs(const ProxyFidelityOptions& o, J
       const auto us = es.ask();
       std::vector<Model> feasible;
       std::vector<std::size_t> where;
-      std::vector<double> f(us.size(), 20.0);  // the search's penalty (= the time limit)
+      std::vector<double> f(us.size(), search_defaults().penalty);
       for (std::size_t i = 0; i < us.size(); ++i) {
         DesignParams u{};
         for (int d = 0; d < kNumDesignParams; ++d) u[d] = us[i][d];
         const DesignParams theta = optimize::denormalize_design(u);
-        if (auto m = optimize::admissible_model(base, theta, kClearance)) {
+        if (auto m = optimize::admissible_model(base, theta, search_defaults().clearance)) {
           feasible.push_back(std::move(*m));
           where.push_back(i);
         }
@@ -156,7 +163,7 @@ std::vector<StudyDesign> proxy_fidelity_designs(const ProxyFidelityOptions& o, J
         DesignParams u{};
         for (int d = 0; d < kNumDesignParams; ++d) u[d] = es.state().mean[d];
         const DesignParams theta = optimize::denormalize_design(u);
-        if (auto m = optimize::admissible_model(base, theta, kClearance)) {
+        if (auto m = optimize::admissible_model(base, theta, search_defaults().clearance)) {
           out.push_back({"path_g" + two(g), "path", m->design()});
         }
       }
@@ -169,7 +176,7 @@ std::vector<StudyDesign> proxy_fidelity_designs(const ProxyFidelityOptions& o, J
     if (batch > 1000) throw std::runtime_error("Latin hypercube: too few admissible designs");
     for (const DesignParams& u : latin_hypercube(o.designs, derive_seed(lhs_seed, batch))) {
       if (kept == o.designs) break;
-      if (auto m = optimize::admissible_model(base, optimize::denormalize_design(u), kClearance)) {
+      if (auto m = optimize::admissible_model(base, optimize::denormalize_design(u), search_defaults().clearance)) {
         out.push_back({"lhs_" + two(kept), "lhs", m->design()});
         ++kept;
       }
@@ -254,7 +261,7 @@ nlohmann::json run_proxy_fidelity(const ProxyFidelityOptions& o, const std::file
                                   "` in place of `--out` (any number of ranks)";
   pool.set_stop_advice(study_file.string(), resume_hint, resume_hint);
   const auto t0 = std::chrono::steady_clock::now();
-  auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  auto wall = [&] { return seconds_since(t0); };
 
   const std::vector<StudyDesign> designs = proxy_fidelity_designs(o, pool);
   log << "proxy-fidelity: " << designs.size() << " designs (" << pool.size() << " rank"

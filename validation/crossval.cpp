@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "common/random.hpp"
+#include "common/run_clock.hpp"
 #include "controllers/vmc.hpp"
 
 namespace fizzy {
@@ -151,7 +152,7 @@ Trajectory run_case(BallSimulator& sim, const ValidationCase& c) {
       record();
     }
   }
-  tr.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  tr.wall_seconds = seconds_since(t0);
   tr.events = sim.contact_events();
   if (measured) tr.mj_stats = measured->stats;
   return tr;

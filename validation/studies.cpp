@@ -11,6 +11,7 @@
 #include "common/io.hpp"
 #include "common/paper.hpp"
 #include "common/random.hpp"
+#include "common/run_clock.hpp"
 #include "controllers/evaluation.hpp"
 #include "controllers/vmc.hpp"
 #include "validation/backend.hpp"
@@ -274,7 +275,7 @@ StatsStudy run_stats_study(const StatsOptions& o) {
                           simulator_factory(so), trials, eo);
       BackendStats& bs = b == 0 ? d.analytic : d.mujoco;
       bs.backend = so.backend;
-      bs.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      bs.wall_s = seconds_since(t0);
       bs.summary = summarize(res[b]);
       std::vector<double> times;
       long k = 0;

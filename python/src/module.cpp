@@ -22,6 +22,7 @@
 #include "common/parallel.hpp"
 #include "common/random.hpp"
 #include "common/resources.hpp"
+#include "common/run_clock.hpp"
 #include "controllers/evaluation.hpp"
 #include "controllers/goal_task.hpp"
 #include "controllers/vmc.hpp"
@@ -354,7 +355,7 @@ class VectorEnvCore {
       actions_ = actions_.array().tanh().matrix();
       vec_->step(actions_);
     }
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return seconds_since(t0);
   }
 
  private:
