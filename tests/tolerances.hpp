@@ -65,6 +65,9 @@ inline constexpr double kVmcMirrorLoopPositionAbs = 1e-7;
 // in another order, round-off only.
 inline constexpr double kStatsClosedFormAbs = 1e-12;
 inline constexpr double kStatsClosedFormRel = 1e-10;
+// A value computed with another C library's log/cos (Python's, for reference values): each
+// is correctly rounded to within an ulp or two, so a few ulps apart at most.
+inline constexpr double kLibmRel = 1e-14;
 // Wilson bounds with z = 1.96 instead of 1.959963985: |dbound/dz| < 0.25 for n >= 3, so the
 // bounds move by < 1e-5.
 inline constexpr double kWilsonRoundedZAbs = 1e-5;
