@@ -63,7 +63,8 @@ add_dependencies(apps_tests fizzy)
 
 fizzy_test(common_tests
   SOURCES common/checkpoint_test.cpp common/field_list_test.cpp common/folder_lock_test.cpp
-          common/json_reader_test.cpp common/run_clock_test.cpp
+          common/json_reader_test.cpp common/run_clock_test.cpp common/random_test.cpp
+          common/parallel_test.cpp common/checks_test.cpp common/io_test.cpp
   LIBS fizzy_common)
 
 fizzy_test(experiments_tests
@@ -93,6 +94,12 @@ add_test(NAME viewer_animation
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/viewer/animation_test.py --fizzy $<TARGET_FILE:fizzy>
           --script ${PROJECT_SOURCE_DIR}/scripts/animate_trajectories.py)
 set_tests_properties(viewer_animation PROPERTIES LABELS unit TIMEOUT 120)
+
+# The module include rules of docs/architecture.md (a grep of every #include; no build).
+add_test(NAME architecture_include_rules
+         COMMAND ${CMAKE_COMMAND} -DSOURCE=${PROJECT_SOURCE_DIR} -DWORK=${CMAKE_CURRENT_BINARY_DIR}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/architecture/include_rules.cmake)
+set_tests_properties(architecture_include_rules PROPERTIES LABELS unit)
 
 # The installed CMake package, used by the tiny consumer in examples/cpp (install, configure,
 # build, run, relocate).

@@ -1,0 +1,75 @@
+# The include rules of docs/architecture.md, checked on the sources (cmake -P script):
+# every `#include "<module>/..."` in a module's .hpp/.cpp must name a module that module
+# may use. Fails listing every upward or sideways include. Run with -DSOURCE=<repo> and
+# -DWORK=<scratch folder>; first checks itself on a generated tree with one bad include.
+foreach(v SOURCE WORK)
+  if(NOT DEFINED ${v})
+    message(FATAL_ERROR "include_rules.cmake needs -D${v}=...")
+  endif()
+endforeach()
+
+# module folder -> the modules its sources may include (itself always). python/src is the
+# Python module's source (any library); apps/ is the command line (anything).
+set(_libraries common dynamics controllers learning optimize validation viewer experiments bench)
+set(allowed_common)
+set(allowed_dynamics common)
+set(allowed_controllers common dynamics)
+set(allowed_learning common dynamics controllers)
+set(allowed_optimize common dynamics controllers)
+set(allowed_validation common dynamics controllers)
+set(allowed_viewer common dynamics controllers)
+set(allowed_experiments common dynamics controllers learning optimize validation viewer)
+set(allowed_bench common dynamics controllers learning optimize validation viewer experiments)
+set(allowed_python ${_libraries})
+set(allowed_apps ${_libraries})
+set(modules common dynamics controllers learning optimize validation viewer experiments bench python apps)
+
+# Appends "file: #include "x/y.hpp" (<module> may include: ...)" to `out` for each include
+# of `root`'s modules that its rules do not allow.
+function(check_tree root out)
+  set(bad)
+  foreach(m ${modules})
+    set(dir ${root}/${m})
+    if(m STREQUAL "python")
+      set(dir ${root}/python/src)
+    endif()
+    file(GLOB_RECURSE files ${dir}/*.hpp ${dir}/*.cpp ${dir}/*.h)
+    set(ok ${m} ${allowed_${m}})
+    foreach(f ${files})
+      file(STRINGS ${f} includes REGEX "^[ \t]*#[ \t]*include[ \t]*\"[A-Za-z_]+/")
+      foreach(line ${includes})
+        string(REGEX REPLACE "^[ \t]*#[ \t]*include[ \t]*\"([A-Za-z_]+)/.*" "\\1" target "${line}")
+        # Only the project's modules count (not "Eigen/Core" through quotes, say).
+        list(FIND modules ${target} is_module)
+        list(FIND ok ${target} is_ok)
+        if(is_module GREATER -1 AND is_ok EQUAL -1)
+          file(RELATIVE_PATH rel ${root} ${f})
+          string(STRIP "${line}" line)
+          string(REPLACE ";" " " may "${ok}")
+          list(APPEND bad "${rel}: ${line} (${m} may include: ${may})")
+        endif()
+      endforeach()
+    endforeach()
+  endforeach()
+  set(${out} "${bad}" PARENT_SCOPE)
+endfunction()
+
+# Self-check: a tree with one upward include (dynamics -> learning) and allowed ones.
+set(fake ${WORK}/include_rules_selftest)
+file(REMOVE_RECURSE ${fake})
+file(WRITE ${fake}/dynamics/bad.hpp "#include \"common/error.hpp\"\n#include \"learning/ppo.hpp\"\n")
+file(WRITE ${fake}/learning/good.cpp "#include \"controllers/vmc.hpp\"\n#include <Eigen/Core>\n")
+file(WRITE ${fake}/apps/cmd.cpp "#include \"experiments/report.hpp\"\n")
+check_tree(${fake} fake_bad)
+list(LENGTH fake_bad n)
+if(NOT n EQUAL 1 OR NOT fake_bad MATCHES "dynamics/bad.hpp: #include \"learning/ppo.hpp\"")
+  message(FATAL_ERROR "include_rules.cmake self-check failed: expected one violation, got: ${fake_bad}")
+endif()
+file(REMOVE_RECURSE ${fake})
+
+check_tree(${SOURCE} violations)
+if(violations)
+  string(REPLACE ";" "\n  " list "${violations}")
+  message(FATAL_ERROR "includes against the module rules of docs/architecture.md:\n  ${list}")
+endif()
+message(STATUS "include rules of docs/architecture.md hold")
