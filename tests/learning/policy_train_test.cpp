@@ -383,7 +383,7 @@ TEST_CASE("summary.json as written before the field list reads back and is writt
   // `--env pendulum --algorithm sac --steps 1500 --seed 3 --eval-episodes 2` (nulls: no
   // success notion on pendulum), as this session's binary wrote them before the change. The
   // file also records the run's settings (threads, envs, seed, ...), which FromJson ignores.
-  for (const std::string before : {std::string(R"({
+  const std::string ppo = R"({
   "algorithm": "ppo",
   "env": "fizzy",
   "envs": 16,
@@ -402,7 +402,8 @@ TEST_CASE("summary.json as written before the field list reads back and is writt
   "update_seconds": 0.269000806,
   "wall_seconds": 0.504005751,
   "wall_seconds_total": 0.504005751
-})") + "\n", std::string(R"({
+})" "\n";
+  const std::string sac = R"({
   "algorithm": "sac",
   "env": "pendulum",
   "envs": 1,
@@ -421,7 +422,8 @@ TEST_CASE("summary.json as written before the field list reads back and is writt
   "update_seconds": 1.6676712680000005,
   "wall_seconds": 1.701898422,
   "wall_seconds_total": 1.701898422
-})") + "\n"}) {
+})" "\n";
+  for (const std::string& before : {ppo, sac}) {
     const nlohmann::json file = nlohmann::json::parse(before);
     const TrainSummary s = TrainSummary::FromJson(file);
     nlohmann::json again = s.ToJson();
@@ -430,48 +432,10 @@ TEST_CASE("summary.json as written before the field list reads back and is writt
     }
     CHECK(again.dump(2) + "\n" == before);
   }
-  nlohmann::json j = nlohmann::json::parse(R"({
-  "algorithm": "sac",
-  "env": "pendulum",
-  "envs": 1,
-  "ep_return_mean": -1508.523216376159,
-  "episodes": 7,
-  "eval_episodes": 2,
-  "eval_median_time_s": null,
-  "eval_return": -1282.7040782261686,
-  "eval_success_rate": null,
-  "rollout_seconds": 0.010412752999999992,
-  "seed": 3,
-  "steps": 1500,
-  "steps_this_run": 1500,
-  "success_rate": null,
-  "threads": 1,
-  "update_seconds": 1.6676712680000005,
-  "wall_seconds": 1.701898422,
-  "wall_seconds_total": 1.701898422
-})");
+  nlohmann::json j = nlohmann::json::parse(sac);
   j.erase("steps");
   CHECK_THROWS_WITH(TrainSummary::FromJson(j), "missing field 'training summary.steps'");
-  j = nlohmann::json::parse(R"({
-  "algorithm": "sac",
-  "env": "pendulum",
-  "envs": 1,
-  "ep_return_mean": -1508.523216376159,
-  "episodes": 7,
-  "eval_episodes": 2,
-  "eval_median_time_s": null,
-  "eval_return": -1282.7040782261686,
-  "eval_success_rate": null,
-  "rollout_seconds": 0.010412752999999992,
-  "seed": 3,
-  "steps": 1500,
-  "steps_this_run": 1500,
-  "success_rate": null,
-  "threads": 1,
-  "update_seconds": 1.6676712680000005,
-  "wall_seconds": 1.701898422,
-  "wall_seconds_total": 1.701898422
-})");
+  j = nlohmann::json::parse(sac);
   j["wall_seconds"] = nullptr;
   CHECK_THROWS_WITH(TrainSummary::FromJson(j), "'training summary.wall_seconds' must be a number");
 }
