@@ -805,6 +805,8 @@ void add_mode_time(ContactEvents& ev, ContactMode mode, double dt) {
 // Events at (nearly) one instant beyond this many mean a grazing / Zeno configuration
 // the event logic cannot resolve.
 constexpr int kMaxEventsAtOneTime = 64;
+// RK4 steps are halved at most six times per advance (rk4_step / 64) when rejected.
+constexpr int kMaxRefine = 64;
 }  // namespace
 
 bool HybridIntegrator::advance_cvode(double t_target, const StopFunction* stop) {
@@ -894,6 +896,7 @@ void HybridIntegrator::begin_advance(double t_target, const StopFunction* stop) 
   r.stop = stop;
   r.t_target = t_target;
   r.stuck = 0;
+  r.refine = 1;
   rk4_next_span();
   rk4_run_scalar();
 }
@@ -907,7 +910,7 @@ void HybridIntegrator::rk4_next_span() {
     return;
   }
   const IntegratorOptions& io = options_.integrator;
-  double h_max = io.rk4_step;
+  double h_max = io.rk4_step / r.refine;  // refine = 1 unless a step was rejected
   double lambda = 0.0;
   const Design& d = model_.design();
   if (mode_ == ContactMode::kRolling) {
@@ -938,6 +941,7 @@ void HybridIntegrator::rk4_begin_step() {
     slip_hint_ = r.c0.slip.head<2>().normalized();  // reference for this step's stick test
   }
   event_values(x_, r.c0, r.stop, r.g0);
+  r.stage_outside = false;
   rk4_stage_state(x_ + 0.5 * r.h * r.k1);
   r.stage = 1;
 }
@@ -983,6 +987,16 @@ void HybridIntegrator::rk4_end_step(const HybridVector& f1, const HybridContact&
   event_values(r.x1, c1, r.stop, g1);
   bool crossed = false;
   for (int e = 0; e < kNumEvents; ++e) crossed |= (r.g0[e] > 0.0 && g1[e] <= 0.0);
+  // A stage outside the mode's domain (its right-hand side is unbounded near D = 0, so the
+  // step end can come back inside with no event seen) or a non-finite end: the step is not
+  // trusted; the rest of the span is re-planned from the step's start at half the step.
+  const bool finite = r.x1.allFinite() && f1.allFinite();
+  if (((r.stage_outside && !crossed) || !finite) && r.refine < kMaxRefine) {
+    r.refine *= 2;
+    ++rejected_steps_;
+    rk4_next_span();
+    return;
+  }
   if (!crossed) {
     add_mode_time(events_, mode_, r.t1 - r.t0);
     x_ = r.x1;
@@ -1069,11 +1083,21 @@ void HybridIntegrator::rk4_end_step(const HybridVector& f1, const HybridContact&
 // not batch) are evaluated here, until a rolling stage is pending or the advance is over.
 void HybridIntegrator::rk4_run_scalar() {
   Rk4Run& r = rk4_;
+  const Design& d = model_.design();
   while (r.active && mode_ != ContactMode::kRolling) {
     HybridVector xd;
     HybridContact c;
     const bool with_contact = r.stage == 0 || r.stage == 4;
-    hybrid_derivative(model_, r.xs17, u_, mode_, slip_hint_, xd, with_contact ? &c : nullptr);
+    // Inner sliding stages also read the contact quantities, to see a stage leave the
+    // sliding mode's domain (N < 0, D at the Painleve margin, or the slip reversed: the
+    // stick event) between step ends that show no event.
+    const bool check = mode_ == ContactMode::kSliding && r.stage >= 1 && r.stage <= 3;
+    hybrid_derivative(model_, r.xs17, u_, mode_, slip_hint_, xd,
+                      (with_contact || check) ? &c : nullptr);
+    if (check && !(c.normal >= 0.0 && c.painleve_denominator > options_.painleve_margin &&
+                   (d.mu == 0.0 || c.slip.head<2>().dot(slip_hint_) > options_.stick_speed))) {
+      r.stage_outside = true;
+    }
     rk4_feed(xd, with_contact ? &c : nullptr);
   }
 }

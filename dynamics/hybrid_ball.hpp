@@ -159,6 +159,8 @@ class HybridIntegrator final : public BallSimulator {
   // The contact quantities of the current mode at the current state.
   HybridContact contact() const;
   long rhs_evaluations() const override { return n_rhs_; }
+  // RK4 steps rejected and retried at half the step since construction (step rejection).
+  long rejected_steps() const { return rejected_steps_; }
   const HybridOptions& options() const { return options_; }
   HybridIntegrator* hybrid_lane_integrator() override {
     return options_.integrator.method == IntegrationMethod::kRk4 ? this : nullptr;
@@ -195,6 +197,11 @@ class HybridIntegrator final : public BallSimulator {
     double h = 0.0, t_target = 0.0, t0 = 0.0, t1 = 0.0;
     double g0[4] = {1.0, 1.0, 1.0, 1.0};
     int stuck = 0;
+    // Step rejection: a step whose inner stage left the mode's domain (sliding with N < 0 or
+    // D of (H5) at the Painleve margin) while no event is seen at its end, or whose end is
+    // not finite, is retried with the span's steps halved, down to rk4_step / kMaxRefine.
+    bool stage_outside = false;
+    int refine = 1;
     HybridVector xs17 = HybridVector::Zero(), k1 = HybridVector::Zero(),
                  k2 = HybridVector::Zero(), k3 = HybridVector::Zero(),
                  k4 = HybridVector::Zero(), x1 = HybridVector::Zero();
@@ -240,6 +247,7 @@ class HybridIntegrator final : public BallSimulator {
   bool need_restart_ = true;
   ContactEvents events_;
   long n_rhs_ = 0;
+  long rejected_steps_ = 0;  // RK4 steps retried at half the step (Rk4Run::refine)
   Rk4Run rk4_;
   std::unique_ptr<Cvode> cv_;
   friend struct HybridCallbacks;

@@ -20,6 +20,12 @@ inline constexpr double kWorkEnergyRel = 1e-8;
 // are nonlinear combinations of the integrated speeds, each restart costs a first-order
 // step, and event states are interpolated: observed ~1e-9, relative to the scale.
 inline constexpr double kHybridInvariantRel = 1e-8;
+// Hybrid RK4 at the rollout step against CVODE Adams (rtol 1e-6), 40 paired VMC trials on
+// `optimized`: the share of time sliding (measured 0.068 apart; ~0.44 before step
+// rejection) and the success rate (measured 0.05 apart: the trials that differ are the
+// ones whose hops part; sampling error of a paired difference over 40 trials ~0.05).
+inline constexpr double kHybridModeShareAbs = 0.1;
+inline constexpr double kHybridSuccessAbs = 0.125;
 // A number written to a CSV with 9 significant digits and read back.
 inline constexpr double kCsvRoundTripRel = 1e-8;
 // A quantity recomputed from a CSV row's (9-digit) state: the rounding of ~11 inputs,

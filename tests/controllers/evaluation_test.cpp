@@ -2,8 +2,11 @@
 // it: tests/optimize/vmc_objective_test.cpp).
 #include <catch2/catch.hpp>
 
+#include <cmath>
+
 #include "common/random.hpp"
 #include "controllers/evaluation.hpp"
+#include "tests/tolerances.hpp"
 
 using namespace fizzy;
 
@@ -77,4 +80,32 @@ TEST_CASE("the rollout integrator stays accurate for a light, stiff motor block"
   // Measured 4e-4 (mostly phi, rad) after 2 s; uncapped RK4 diverges (inf/NaN).
   constexpr double kCappedRk4Tol = 2e-3;
   CHECK((a.state() - b.state()).lpNorm<Eigen::Infinity>() < kCappedRk4Tol);
+}
+
+TEST_CASE("hybrid RK4 at the rollout step follows CVODE on a Painleve-prone body", "[eval][hybrid]") {
+  // `optimized` (heavy block, light shell, mu = 1) slides near the Painleve margin and
+  // reverses its slip often. Fixed-step RK4 used to step over slip reversals and stages
+  // outside the sliding mode's domain (docs/dynamics.md §12.2): the ball chattered in
+  // "sliding" ~48 % of the time (CVODE: ~4 %), 19 of 500 trials blew up, and VMC scored
+  // 70 % against CVODE's 87 %. Step rejection keeps it near the CVODE answer (measured over
+  // these 40 trials: sliding 11.8 % vs 5.0 %, success 82.5 % vs 87.5 %).
+  const Model model(preset_design("optimized"));
+  IntegratorOptions rk4 = rollout_integrator();
+  rk4.contact = ContactModel::kHybrid;
+  IntegratorOptions adams = rk4;
+  adams.method = IntegrationMethod::kCvodeAdams;
+  adams.rtol = 1e-6;
+  adams.atol = 1e-8;
+  const auto trials = random_trials(0, 40);
+  EvaluationOptions eo;
+  eo.threads = 2;
+  const auto vmc = [] { return std::make_unique<VmcController>(VmcOptions{}); };
+  const auto a = run_trials(model, vmc, analytic_simulator(rk4), trials, eo);
+  const auto b = run_trials(model, vmc, analytic_simulator(adams), trials, eo);
+  // (Not yet: every trial finite. One of these 40, trial 6, still reaches a sliding state
+  // that leaves the domain at every step down to rk4_step / 64 and then flies off to a
+  // non-finite state at t = 18.2 s; CVODE keeps it finite. docs/dynamics.md §12.2.)
+  const EvaluationSummary sa = summarize(a), sb = summarize(b);
+  CHECK(std::abs(sa.sliding_share - sb.sliding_share) < test::kHybridModeShareAbs);
+  CHECK(std::abs(sa.success_rate - sb.success_rate) < test::kHybridSuccessAbs);
 }

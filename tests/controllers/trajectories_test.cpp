@@ -77,7 +77,9 @@ std::vector<std::string> fields_of(const std::string& line) {
 
 TEST_CASE("trajectories under the hybrid model: mode columns are the simulator's own, contact columns its modes'",
           "[trajectories][hybrid]") {
-  const Model model(preset_design("original"));
+  // `optimized` (heavy block): VMC there leaves rolling in most trials; on `original` it
+  // rolls throughout once RK4 no longer chatters in sliding (docs/dynamics.md §12.2).
+  const Model model(preset_design("optimized"));
   const double R = model.design().R;
   const auto trials = fixed_goal_trials(7, 2, 3, 2.0);
   IntegratorOptions io = rollout_integrator();
