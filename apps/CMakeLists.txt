@@ -12,6 +12,7 @@ add_executable(fizzy
   cmd_view.cpp
   cmd_study.cpp
   cmd_codesign.cpp
+  cmd_calibrate.cpp
 )
 target_link_libraries(fizzy PRIVATE fizzy_dynamics fizzy_controllers CLI11::CLI11 fizzy_warnings)
 target_link_libraries(fizzy PRIVATE fizzy_optimize)

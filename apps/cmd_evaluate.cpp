@@ -40,7 +40,7 @@ void add_evaluate_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("evaluate", "Evaluate a controller on the goal-reaching task (Table I row)");
   struct Args {
     std::string controller = "vmc", design = "original", trajectories, env = "fizzy",
-                backend = "analytic", animation;
+                backend = "analytic", animation, constants = "spec";
     int trials = 500, goals = 0, threads = 0, episodes = 100, animation_trials = 4;
     std::uint64_t seed = 0;
     double goal_radius = 2.0;
@@ -74,6 +74,7 @@ void add_evaluate_command(CLI::App& app) {
       ->capture_default_str()->check(CLI::Range(0.3, 10.0));
   add_vmc_options(*cmd, a->vmc);
   add_rollout_options(*cmd, a->rollout);
+  add_constants_option(*cmd, a->constants);
   cmd->callback([a] {
     if (a->env == "pendulum") {
       if (a->controller == "vmc") throw InputError("--env pendulum needs --controller FILE (a trained policy)");
@@ -85,7 +86,8 @@ void add_evaluate_command(CLI::App& app) {
       const std::string ext = std::filesystem::path(a->animation).extension().string();
       if (ext != ".gif" && ext != ".mp4") throw InputError("--animation '" + a->animation + "': expected a .gif or .mp4 file");
     }
-    const Design design = load_design_arg(a->design);
+    const ModelConstants constants = constants_preset(a->constants);
+    const Design design = load_design_arg(a->design, constants.motor());
     const Model model(design);
     SimulatorOptions so;
     so.backend = parse_backend(a->backend);
@@ -99,7 +101,7 @@ void add_evaluate_command(CLI::App& app) {
     std::unique_ptr<learning::Policy> policy;
     ControllerFactory controllers;
     if (a->controller == "vmc") {
-      const VmcOptions vmc = a->vmc.options();
+      const VmcOptions vmc = a->vmc.options(constants);
       controllers = [vmc] { return std::make_unique<VmcController>(vmc); };
     } else {
       policy = learning::load_policy(a->controller);
@@ -153,6 +155,7 @@ void add_evaluate_command(CLI::App& app) {
       j["design"] = design_to_json(design);
       j["seed"] = a->seed;
       j["backend"] = a->backend;
+      j["constants"] = a->constants;
       if (so.backend == Backend::kAnalytic) j["contact"] = to_string(so.analytic.contact);
       std::cout << j.dump(2) << "\n";
     } else {

@@ -17,5 +17,6 @@ void add_bench_command(CLI::App& app);
 void add_view_command(CLI::App& app);
 void add_study_command(CLI::App& app);
 void add_codesign_command(CLI::App& app);
+void add_calibrate_command(CLI::App& app);
 
 }  // namespace fizzy::apps

@@ -7,6 +7,7 @@
 
 #include "common/checks.hpp"
 #include "common/error.hpp"
+#include "controllers/constants.hpp"
 #include "controllers/evaluation.hpp"
 #include "controllers/vmc.hpp"
 
@@ -15,8 +16,14 @@ namespace fizzy::apps {
 struct VmcArgs {
   VmcOptions o;
   bool no_stiffen = false;
-  VmcOptions options() const {
+  CLI::Option *k_flag = nullptr, *eps_flag = nullptr, *carrot_flag = nullptr;
+  // The flags' values; a --vmc-* flag not given takes the --constants preset's value
+  // (the SPEC set by default, which is VmcOptions' defaults).
+  VmcOptions options(const ModelConstants& preset = {}) const {
     VmcOptions v = o;
+    if (!k_flag || k_flag->count() == 0) v.K = preset.K;
+    if (!eps_flag || eps_flag->count() == 0) v.epsilon = preset.epsilon;
+    if (!carrot_flag || carrot_flag->count() == 0) v.carrot = preset.carrot;
     v.stiffen = !no_stiffen;
     std::string why;
     if (!v.IsValid(&why)) throw InputError("--vmc-*: " + why);
@@ -25,10 +32,24 @@ struct VmcArgs {
 };
 
 inline void add_vmc_options(CLI::App& cmd, VmcArgs& a) {
-  cmd.add_option("--vmc-k", a.o.K, "VMC nominal stiffness K")->capture_default_str();
-  cmd.add_option("--vmc-eps", a.o.epsilon, "VMC singularity epsilon, in (0, 1)")->capture_default_str();
-  cmd.add_option("--vmc-carrot", a.o.carrot, "VMC carrot distance, m")->capture_default_str();
+  a.k_flag = cmd.add_option("--vmc-k", a.o.K, "VMC nominal stiffness K (default: the --constants preset's)")
+                 ->capture_default_str();
+  a.eps_flag = cmd.add_option("--vmc-eps", a.o.epsilon, "VMC singularity epsilon, in (0, 1) (default: the preset's)")
+                   ->capture_default_str();
+  a.carrot_flag = cmd.add_option("--vmc-carrot", a.o.carrot, "VMC carrot distance, m (default: the preset's)")
+                      ->capture_default_str();
   cmd.add_flag("--no-stiffen", a.no_stiffen, "Drop the 1/(1 - |s| + eps) stiffening");
+}
+
+// --constants spec|paper-calibrated|FILE (controllers/constants.hpp, docs/calibration.md):
+// the motor's tau_max and no_load_speed for the design presets (a design file's explicit
+// motor fields win) and VMC's K, epsilon and carrot (explicit --vmc-* flags win). Checked
+// when used, so that a bad name is constants_preset's one-line input error.
+inline void add_constants_option(CLI::App& cmd, std::string& name) {
+  cmd.add_option("--constants", name,
+                 "Unpublished constants: spec (SPEC set), paper-calibrated (fitted to the paper's VMC rows, "
+                 "docs/calibration.md) or a JSON file")
+      ->capture_default_str();
 }
 
 // --contact rolling|hybrid (dynamics/simulator.hpp ContactModel), checked when used so

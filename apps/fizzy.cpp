@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   fizzy::apps::add_view_command(app);
   fizzy::apps::add_study_command(app);
   fizzy::apps::add_codesign_command(app);
+  fizzy::apps::add_calibrate_command(app);
   fizzy::apps::harden_flags(app);
   try {
     app.parse(argc, argv);

@@ -6,5 +6,6 @@ add_library(fizzy_controllers
   lanes.cpp
   singularity.cpp
   trajectories.cpp
+  constants.cpp
 )
 target_link_libraries(fizzy_controllers PUBLIC fizzy_dynamics Threads::Threads PRIVATE fizzy_warnings)

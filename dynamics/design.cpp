@@ -22,9 +22,10 @@ Design with_design_params(Design base, const DesignParams& t) {
   return base;
 }
 
-Design preset_design(const std::string& name) {
-  Design d;  // defaults are the original design with the preset DC motor
-  d.no_load_speed = 20.0;
+Design preset_design(const std::string& name, const MotorConstants& motor) {
+  Design d;  // defaults are the original design; the preset DC motor from `motor`
+  d.tau_max = motor.tau_max;
+  d.no_load_speed = motor.no_load_speed;
   if (name == "original") return d;
   if (name == "optimized") {
     return with_design_params(d, paper::kTableIIOptimized);
@@ -74,7 +75,8 @@ void validate(const Design& d) {
   if (!why.empty()) throw InputError("non-physical design: " + why);
 }
 
-Design design_from_json(const nlohmann::json& j, const std::string& where) {
+Design design_from_json(const nlohmann::json& j, const std::string& where,
+                        const MotorConstants& motor) {
   namespace jf = json_fields;
   jf::check_keys(j, where,
                  {"preset", "R", "m_s", "m_a", "m_b", "a", "r", "b", "tau_max", "shell_inertia",
@@ -82,7 +84,7 @@ Design design_from_json(const nlohmann::json& j, const std::string& where) {
   Design d;
   const bool has_preset = j.contains("preset");
   if (has_preset) {
-    d = preset_design(jf::string(j, where, "preset"));
+    d = preset_design(jf::string(j, where, "preset"), motor);
   } else {
     d.no_load_speed.reset();  // an explicit design is an ideal source unless it says so
   }
@@ -133,14 +135,14 @@ nlohmann::json design_to_json(const Design& d) {
   return j;
 }
 
-Design load_design_arg(const std::string& arg) {
-  if (arg == "original" || arg == "optimized") return preset_design(arg);
+Design load_design_arg(const std::string& arg, const MotorConstants& motor) {
+  if (arg == "original" || arg == "optimized") return preset_design(arg, motor);
   if (!std::filesystem::exists(arg)) {
     throw InputError("--design: '" + arg + "' is neither a preset (original, optimized) nor a file");
   }
   const nlohmann::json j = read_json_file(arg);
-  if (j.is_object() && j.contains("design")) return design_from_json(j.at("design"), "design");
-  return design_from_json(j, "design");
+  if (j.is_object() && j.contains("design")) return design_from_json(j.at("design"), "design", motor);
+  return design_from_json(j, "design", motor);
 }
 
 }  // namespace fizzy

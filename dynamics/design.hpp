@@ -55,9 +55,16 @@ using DesignParams = std::array<double, kNumDesignParams>;
 DesignParams design_params(const Design& d);
 Design with_design_params(Design base, const DesignParams& theta);
 
-// "original" or "optimized" (paper Table II, SI), DC motor tau_max 0.2 N m,
-// no_load_speed 20 rad/s. Throws InputError for an unknown name.
-Design preset_design(const std::string& name);
+// The motor constants the paper did not publish, as a --constants preset gives them to the
+// design presets (controllers/constants.hpp; docs/calibration.md). Defaults: SPEC §2.
+struct MotorConstants {
+  double tau_max = 0.2;         // N m
+  double no_load_speed = 20.0;  // rad/s
+};
+
+// "original" or "optimized" (paper Table II, SI), DC motor with `motor`'s tau_max and
+// no_load_speed (default 0.2 N m, 20 rad/s). Throws InputError for an unknown name.
+Design preset_design(const std::string& name, const MotorConstants& motor = {});
 
 // Throws InputError naming the field and the rule when the design is non-physical:
 // non-finite numbers, non-positive masses, R or r, negative a or b, b >= R, the block
@@ -75,11 +82,15 @@ double block_reach(const Design& d);
 // optional shell_inertia, no_load_speed, motor_damping, mu, restitution, g, motor_locked), or
 // "preset" with any of those as overrides. Unknown keys and wrong types are errors.
 // `where` names the object in error messages ("design").
-Design design_from_json(const nlohmann::json& j, const std::string& where = "design");
+// A "preset" object takes `motor`'s constants unless it overrides tau_max / no_load_speed
+// itself; an explicit design (no "preset") is complete and keeps its own motor fields.
+Design design_from_json(const nlohmann::json& j, const std::string& where = "design",
+                        const MotorConstants& motor = {});
 nlohmann::json design_to_json(const Design& d);
 
 // --design argument: a preset name or a JSON file holding a design object (or an object
-// with a "design" field, as `fizzy optimize` writes). Validated.
-Design load_design_arg(const std::string& arg);
+// with a "design" field, as `fizzy optimize` writes). Validated. A preset name, or a file's
+// "preset" object, gets `motor`'s constants; a file's explicit motor fields win.
+Design load_design_arg(const std::string& arg, const MotorConstants& motor = {});
 
 }  // namespace fizzy

@@ -17,12 +17,13 @@ add_library(fizzy_experiments
   rank_stats.cpp
   proxy_fidelity.cpp
   codesign.cpp
+  calibration.cpp
 )
 target_include_directories(fizzy_experiments PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
                                                     $<INSTALL_INTERFACE:include/fizzy>)
 target_link_libraries(fizzy_experiments
   PUBLIC fizzy_common fizzy_dynamics fizzy_optimize fizzy_learning nlohmann_json::nlohmann_json
-  PRIVATE fizzy_warnings)
+  PRIVATE fizzy_validation fizzy_warnings)
 option(FIZZY_MPI "Distribute design evaluations over MPI ranks when MPI is found" ON)
 if(FIZZY_MPI)
   # The C API from C++ (the project enables no C compiler); skip the deprecated C++ bindings.

@@ -23,17 +23,28 @@ bool ProxyOptions::IsValid(std::string* why) const {
   return vmc.IsValid(why) && task.IsValid(why) && integrator.IsValid(why);
 }
 
-// score(d) = (1/n) Σ_i t_i(d), t_i the time to target of trial i (the time limit on
-// failure), summed in trial order so that the score does not depend on the thread count.
-std::vector<double> vmc_proxy_scores(const std::vector<Model>& models, std::uint64_t trial_seed,
-                                     const ProxyOptions& options, int threads) {
+ProxyTrialTimes vmc_proxy_trial_times(const std::vector<Model>& models, const std::vector<VmcOptions>& vmc_options,
+                                      std::uint64_t trial_seed, const ProxyOptions& options, int threads) {
   std::string why;
   if (!options.IsValid(&why)) throw InputError("proxy options: " + why);
+  if (vmc_options.size() != 1 && vmc_options.size() != models.size()) {
+    throw InputError("proxy options: vmc must hold one entry or one per model");
+  }
+  for (const VmcOptions& v : vmc_options) {
+    if (!v.IsValid(&why)) throw InputError("proxy options: vmc: " + why);
+  }
   const long nd = static_cast<long>(models.size());
   const long nt = options.n_trials;
   const std::vector<TrialSpec> trials = random_trials(trial_seed, options.n_trials);
-  std::vector<double> times(static_cast<std::size_t>(nd * nt), options.task.time_limit);
-  VmcController vmc(options.vmc);  // stateless: shared read-only by all workers
+  ProxyTrialTimes out;
+  out.time.assign(static_cast<std::size_t>(nd * nt), options.task.time_limit);
+  out.success.assign(static_cast<std::size_t>(nd * nt), 0);
+  std::vector<double>& times = out.time;
+  // Stateless controllers: shared read-only by all workers.
+  std::vector<VmcController> controllers(vmc_options.begin(), vmc_options.end());
+  auto vmc = [&](long j) -> VmcController& {
+    return controllers[controllers.size() == 1 ? 0 : static_cast<std::size_t>(j / nt)];
+  };
   auto start = [&](GoalTask& task, long j) {
     const TaskStart st = sample_task_start(task.model(), options.task, trials[j % nt].seed);
     task.reset(st.x0, st.target);
@@ -51,10 +62,11 @@ std::vector<double> vmc_proxy_scores(const std::vector<Model>& models, std::uint
       start(*task, j);
       return *task;
     };
-    jobs.command = [&](long, int, GoalTask& task) { return vmc.command(task); };
+    jobs.command = [&](long j, int, GoalTask& task) { return vmc(j).command(task); };
     jobs.after = [&](long j, int, GoalTask&, double, const StepResult& step) {
       if (!step.done) return false;
       times[static_cast<std::size_t>(j)] = step.success ? step.time : options.task.time_limit;
+      out.success[static_cast<std::size_t>(j)] = step.success;
       return true;
     };
     run_in_lanes(nd * nt, workers, options.lanes, jobs);
@@ -65,11 +77,22 @@ std::vector<double> vmc_proxy_scores(const std::vector<Model>& models, std::uint
       start(task, j);
       StepResult step;
       do {
-        step = task.step(vmc.command(task));
+        step = task.step(vmc(j).command(task));
       } while (!step.done);
       times[static_cast<std::size_t>(j)] = step.success ? step.time : options.task.time_limit;
+      out.success[static_cast<std::size_t>(j)] = step.success;
     });
   }
+  return out;
+}
+
+// score(d) = (1/n) Σ_i t_i(d), t_i the time to target of trial i (the time limit on
+// failure), summed in trial order so that the score does not depend on the thread count.
+std::vector<double> vmc_proxy_scores(const std::vector<Model>& models, std::uint64_t trial_seed,
+                                     const ProxyOptions& options, int threads) {
+  const long nd = static_cast<long>(models.size());
+  const long nt = options.n_trials;
+  const std::vector<double> times = vmc_proxy_trial_times(models, {options.vmc}, trial_seed, options, threads).time;
   std::vector<double> scores(models.size());
   for (long d = 0; d < nd; ++d) {
     double sum = 0.0;

@@ -42,6 +42,18 @@ struct ProxyOptions {
 std::vector<double> vmc_proxy_scores(const std::vector<Model>& models, std::uint64_t trial_seed,
                                      const ProxyOptions& options, int threads);
 
+// Every (model, trial) outcome behind those scores: VMC on model m with vmc[m] (or vmc[0]
+// for every model when vmc has one entry), trial i of the set drawn from trial_seed, at
+// index m * n_trials + i. time is the arrival time, or the time limit on failure. The
+// same (model, trial) pairs, lanes and thread rule as vmc_proxy_scores, which is its mean;
+// the calibration (experiments/calibration.hpp) reads the whole distribution.
+struct ProxyTrialTimes {
+  std::vector<double> time;
+  std::vector<char> success;
+};
+ProxyTrialTimes vmc_proxy_trial_times(const std::vector<Model>& models, const std::vector<VmcOptions>& vmc,
+                                      std::uint64_t trial_seed, const ProxyOptions& options, int threads);
+
 // The same for designs that may be non-physical (a Python list, a hand-written set): those
 // score the time limit without simulating (design_error, no exception), the others as above.
 std::vector<double> vmc_proxy_design_scores(const std::vector<Design>& designs,

@@ -35,7 +35,7 @@ fizzy_test(validation_tests
 fizzy_test(controllers_tests
   SOURCES controllers/vmc_test.cpp controllers/goal_task_test.cpp controllers/evaluation_test.cpp
           controllers/trajectories_test.cpp controllers/singularity_test.cpp
-          controllers/lanes_test.cpp
+          controllers/lanes_test.cpp controllers/constants_test.cpp
   LIBS fizzy_controllers)
 
 fizzy_test(learning_tests
@@ -71,7 +71,7 @@ fizzy_test(experiments_tests
   SOURCES experiments/stage_engine_test.cpp experiments/process_test.cpp experiments/report_test.cpp
           experiments/figures_test.cpp
           experiments/rank_stats_test.cpp experiments/job_pool_test.cpp experiments/design_search_run_test.cpp
-          experiments/cli_test.cpp experiments/codesign_test.cpp
+          experiments/cli_test.cpp experiments/codesign_test.cpp experiments/calibration_test.cpp
   LIBS fizzy_experiments)
 target_compile_definitions(experiments_tests PRIVATE FIZZY_EXE="$<TARGET_FILE:fizzy>")
 if(FIZZY_HAVE_MPI)

@@ -1,0 +1,65 @@
+#include "controllers/constants.hpp"
+
+#include <cmath>
+#include <filesystem>
+
+#include "common/error.hpp"
+#include "common/io.hpp"
+
+namespace fizzy {
+
+nlohmann::json ModelConstants::ToJson() const { return json_fields::fields_to_json(*this); }
+
+ModelConstants ModelConstants::FromJson(const nlohmann::json& j, const std::string& where) {
+  ModelConstants c;
+  json_fields::fields_from_json(j, where, c);
+  std::string why;
+  if (!c.IsValid(&why)) throw InputError(where + ": " + why);
+  return c;
+}
+
+bool ModelConstants::IsValid(std::string* why) const {
+  auto fail = [why](const char* m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (!(std::isfinite(tau_max) && tau_max > 0)) return fail("tau_max must be > 0");
+  if (!(std::isfinite(no_load_speed) && no_load_speed > 0)) return fail("no_load_speed must be > 0");
+  VmcOptions v = vmc();
+  return v.IsValid(why);
+}
+
+VmcOptions ModelConstants::vmc(VmcOptions base) const {
+  base.K = K;
+  base.epsilon = epsilon;
+  base.carrot = carrot;
+  return base;
+}
+
+std::array<double, kNumConstants> constants_vector(const ModelConstants& c) {
+  return {c.tau_max, c.no_load_speed, c.K, c.epsilon, c.carrot};
+}
+
+ModelConstants constants_from_vector(const std::array<double, kNumConstants>& v) {
+  ModelConstants c;
+  c.tau_max = v[0];
+  c.no_load_speed = v[1];
+  c.K = v[2];
+  c.epsilon = v[3];
+  c.carrot = v[4];
+  return c;
+}
+
+ModelConstants constants_preset(const std::string& name) {
+  if (name == "spec") return ModelConstants{};
+  if (!std::filesystem::is_regular_file(name)) {
+    throw InputError("--constants: '" + name + "' is neither a preset (" + kConstantsPresetNames +
+                     ") nor a file");
+  }
+  const nlohmann::json j = read_json_file(name);
+  // A calibration.json (fizzy calibrate) carries its fit under "constants".
+  if (j.is_object() && j.contains("constants")) return ModelConstants::FromJson(j.at("constants"), "constants");
+  return ModelConstants::FromJson(j, "constants");
+}
+
+}  // namespace fizzy

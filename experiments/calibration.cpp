@@ -1,0 +1,697 @@
+#include "experiments/calibration.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include <Eigen/Core>
+
+#include "common/checkpoint.hpp"
+#include "common/error.hpp"
+#include "common/folder_lock.hpp"
+#include "common/io.hpp"
+#include "common/random.hpp"
+#include "common/run_clock.hpp"
+#include "experiments/figures.hpp"
+#include "optimize/cmaes.hpp"
+#include "optimize/vmc_objective.hpp"
+#include "validation/studies.hpp"
+
+namespace fizzy::experiments {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const checkpoint::Format kFormat{"fizzy-calibration", 1};
+constexpr std::uint64_t kOptimizerStream = 1;
+constexpr std::uint64_t kTrialStream = 2;
+constexpr std::uint64_t kHeldOutStream = 3;
+// |r| <= 2 for every residual: each row reproduced within (about 95 %) sampling error.
+constexpr double kWithinSamplingError = 2.0;
+
+const char* const kResidualNames[8] = {"original.success_rate", "original.median_time_s",
+                                       "original.p05_time_s",   "original.p95_time_s",
+                                       "optimized.success_rate", "optimized.median_time_s",
+                                       "optimized.p05_time_s",  "optimized.p95_time_s"};
+
+bool valid_row(const paper::TableIRow& r) {
+  const double lim = paper::kTimeLimitS;
+  return r.success_rate >= 0 && r.success_rate <= 1 && r.p05_time_s > 0 && r.p05_time_s <= r.median_time_s &&
+         r.median_time_s <= r.p95_time_s && r.p95_time_s <= lim;
+}
+
+optimize::ProxyOptions proxy_options(const CalibrationOptions& o) {
+  optimize::ProxyOptions p;
+  p.n_trials = o.trials;
+  return p;
+}
+
+nlohmann::json row_json(const paper::TableIRow& r) {
+  return {{"success_rate", r.success_rate}, {"median_time_s", r.median_time_s},
+          {"p05_time_s", r.p05_time_s}, {"p95_time_s", r.p95_time_s}};
+}
+
+nlohmann::json settings_json(const CalibrationOptions& o) {
+  nlohmann::json free = nlohmann::json::object();
+  for (int i = 0; i < kNumConstants; ++i) free[kConstantNames[i]] = o.free[i];
+  const optimize::ProxyOptions p = proxy_options(o);
+  return {{"trials", o.trials},
+          {"target_trials", o.target_trials},
+          {"seed", o.seed},
+          {"population", o.population},
+          {"sigma0", o.sigma0},
+          {"start", o.start.ToJson()},
+          {"lower", o.lower.ToJson()},
+          {"upper", o.upper.ToJson()},
+          {"free", free},
+          {"profile_points", o.profile_points},
+          {"profile_halfwidth", o.profile_halfwidth},
+          {"quantile_floor_s", o.quantile_floor_s},
+          {"target_original", row_json(o.target_original)},
+          {"target_optimized", row_json(o.target_optimized)},
+          {"proxy", optimize::vmc_objective_info(p)}};
+}
+
+paper::TableIRow row_from_json(const nlohmann::json& j) {
+  return {j.at("success_rate").get<double>(), j.at("median_time_s").get<double>(),
+          j.at("p05_time_s").get<double>(), j.at("p95_time_s").get<double>()};
+}
+
+nlohmann::json calib_row_json(const CalibrationRow& r) {
+  return {{"trials", r.trials},       {"successes", r.successes}, {"success_rate", r.success_rate},
+          {"median_time_s", r.median}, {"p05_time_s", r.p05},      {"p95_time_s", r.p95},
+          {"se_median_s", r.se_median}, {"se_p05_s", r.se_p05},    {"se_p95_s", r.se_p95}};
+}
+
+CalibrationRow calib_row_from_json(const nlohmann::json& j) {
+  CalibrationRow r;
+  r.trials = j.at("trials").get<long>();
+  r.successes = j.at("successes").get<long>();
+  r.success_rate = j.at("success_rate").get<double>();
+  r.median = j.at("median_time_s").get<double>();
+  r.p05 = j.at("p05_time_s").get<double>();
+  r.p95 = j.at("p95_time_s").get<double>();
+  r.se_median = j.at("se_median_s").get<double>();
+  r.se_p05 = j.at("se_p05_s").get<double>();
+  r.se_p95 = j.at("se_p95_s").get<double>();
+  return r;
+}
+
+nlohmann::json point_json(const CalibrationPoint& p) {
+  return {{"constants", p.constants.ToJson()},
+          {"original", calib_row_json(p.original)},
+          {"optimized", calib_row_json(p.optimized)},
+          {"residuals", p.residuals},
+          {"objective", p.objective}};
+}
+
+CalibrationPoint point_from_json(const nlohmann::json& j) {
+  CalibrationPoint p;
+  p.constants = ModelConstants::FromJson(j.at("constants"));
+  p.original = calib_row_from_json(j.at("original"));
+  p.optimized = calib_row_from_json(j.at("optimized"));
+  p.residuals = j.at("residuals").get<std::array<double, 8>>();
+  p.objective = j.at("objective").get<double>();
+  return p;
+}
+
+nlohmann::json profile_json(const ConstantProfile& p) {
+  return {{"constant", kConstantNames[p.index]}, {"index", p.index},    {"values", p.values},
+          {"objectives", p.objectives},          {"lo", p.lo},          {"hi", p.hi},
+          {"open_low", p.open_low},              {"open_high", p.open_high}};
+}
+
+ConstantProfile profile_from_json(const nlohmann::json& j) {
+  ConstantProfile p;
+  p.index = j.at("index").get<int>();
+  p.values = j.at("values").get<std::vector<double>>();
+  p.objectives = j.at("objectives").get<std::vector<double>>();
+  p.lo = j.at("lo").get<double>();
+  p.hi = j.at("hi").get<double>();
+  p.open_low = j.at("open_low").get<bool>();
+  p.open_high = j.at("open_high").get<bool>();
+  return p;
+}
+
+// One convergence row.
+struct ConvergenceRow {
+  int generation = 0;
+  long evaluations = 0;
+  double best = 0, best_so_far = 0, mean = 0, sigma = 0;
+  ModelConstants best_constants;
+  double wall_s = 0;
+};
+
+nlohmann::json convergence_json(const ConvergenceRow& r) {
+  return {{"generation", r.generation}, {"evaluations", r.evaluations}, {"best", r.best},
+          {"best_so_far", r.best_so_far}, {"mean", r.mean},             {"sigma", r.sigma},
+          {"constants", r.best_constants.ToJson()}, {"wall_s", r.wall_s}};
+}
+
+ConvergenceRow convergence_from_json(const nlohmann::json& j) {
+  ConvergenceRow r;
+  r.generation = j.at("generation").get<int>();
+  r.evaluations = j.at("evaluations").get<long>();
+  r.best = j.at("best").get<double>();
+  r.best_so_far = j.at("best_so_far").get<double>();
+  r.mean = j.at("mean").get<double>();
+  r.sigma = j.at("sigma").get<double>();
+  r.best_constants = ModelConstants::FromJson(j.at("constants"));
+  r.wall_s = j.at("wall_s").get<double>();
+  return r;
+}
+
+std::string num(double x) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.10g", x);
+  return b;
+}
+
+std::string convergence_csv(const std::vector<ConvergenceRow>& rows) {
+  std::string s = std::string(kConvergenceHeader) + "\n";
+  for (const auto& r : rows) {
+    s += std::to_string(r.generation) + "," + std::to_string(r.evaluations) + "," + num(r.best) + "," +
+         num(r.best_so_far) + "," + num(r.mean) + "," + num(r.sigma);
+    for (double c : constants_vector(r.best_constants)) s += "," + num(c);
+    s += "," + num(r.wall_s) + "\n";
+  }
+  return s;
+}
+
+std::string profile_csv(const CalibrationOptions& o, const std::vector<ConstantProfile>& profiles,
+                        double f_fit) {
+  std::string s = std::string(kProfileHeader) + "\n";
+  for (const auto& p : profiles) {
+    for (std::size_t k = 0; k < p.values.size(); ++k) {
+      s += std::string(kConstantNames[p.index]) + "," + num(p.values[k]) + "," +
+           num(to_unit(o, p.index, p.values[k])) + "," + num(p.objectives[k]) + "," +
+           num(p.objectives[k] - f_fit) + "\n";
+    }
+  }
+  return s;
+}
+
+// Walks from the optimum (grid index c) outwards to where the objective first exceeds
+// threshold, interpolating the crossing linearly in the constant's value.
+void plus_one_range(ConstantProfile& p, std::size_t c, double threshold) {
+  const auto& v = p.values;
+  const auto& f = p.objectives;
+  auto cross = [&](std::size_t in, std::size_t out) {
+    const double t = (threshold - f[in]) / (f[out] - f[in]);
+    return v[in] + t * (v[out] - v[in]);
+  };
+  p.lo = v.front();
+  p.open_low = true;
+  for (std::size_t k = c; k-- > 0;) {
+    if (f[k] > threshold) {
+      p.lo = cross(k + 1, k);
+      p.open_low = false;
+      break;
+    }
+  }
+  p.hi = v.back();
+  p.open_high = true;
+  for (std::size_t k = c + 1; k < v.size(); ++k) {
+    if (f[k] > threshold) {
+      p.hi = cross(k - 1, k);
+      p.open_high = false;
+      break;
+    }
+  }
+}
+
+}  // namespace
+
+bool CalibrationOptions::IsValid(std::string* why) const {
+  auto fail = [why](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (trials < 10 || trials > 1000000) return fail("trials must be in [10, 1000000]");
+  if (target_trials < 1) return fail("target_trials must be >= 1");
+  if (generations < 1 || generations > 100000) return fail("generations must be in [1, 100000]");
+  if (population != 0 && (population < 2 || population > 10000)) {
+    return fail("population must be 0 (default) or in [2, 10000]");
+  }
+  if (!(sigma0 > 0 && sigma0 <= 1)) return fail("sigma0 must be in (0, 1]");
+  const ConstantsVector lo = constants_vector(lower), hi = constants_vector(upper),
+                        x0 = constants_vector(start);
+  int n_free = 0;
+  for (int i = 0; i < kNumConstants; ++i) {
+    const std::string name = kConstantNames[i];
+    if (!(std::isfinite(lo[i]) && std::isfinite(hi[i]) && lo[i] > 0)) {
+      return fail("lower." + name + " must be a finite number > 0");
+    }
+    if (!(lo[i] < hi[i])) return fail("lower." + name + " must be < upper." + name);
+    if (!(std::isfinite(x0[i]) && x0[i] >= lo[i] && x0[i] <= hi[i])) {
+      return fail("start." + name + " must lie in [lower." + name + ", upper." + name + "]");
+    }
+    n_free += free[i];
+  }
+  if (!(upper.epsilon < 1)) return fail("upper.epsilon must be < 1 (epsilon lives in (0, 1))");
+  if (n_free == 0) return fail("free must leave at least one constant to fit");
+  if (profile_points < 3 || profile_points > 1001 || profile_points % 2 == 0) {
+    return fail("profile_points must be odd and in [3, 1001]");
+  }
+  if (!(profile_halfwidth > 0 && profile_halfwidth <= 1)) return fail("profile_halfwidth must be in (0, 1]");
+  if (!(std::isfinite(quantile_floor_s) && quantile_floor_s > 0)) return fail("quantile_floor_s must be > 0");
+  if (!valid_row(target_original)) return fail("target_original must have a rate in [0, 1] and 0 < p05 <= median <= p95 <= 20");
+  if (!valid_row(target_optimized)) return fail("target_optimized must have a rate in [0, 1] and 0 < p05 <= median <= p95 <= 20");
+  if (threads < 0 || threads > 1024) return fail("threads must be in [0, 1024]");
+  if (stop_after < 0) return fail("stop_after must be >= 0");
+  if (dir.empty()) return fail("dir must name the run folder");
+  return true;
+}
+
+double to_unit(const CalibrationOptions& o, int i, double v) {
+  const double lo = constants_vector(o.lower)[i], hi = constants_vector(o.upper)[i];
+  // u = (ln v − ln lo) / (ln hi − ln lo) in log scale, else (v − lo) / (hi − lo).
+  return kConstantLogScale[i] ? std::log(v / lo) / std::log(hi / lo) : (v - lo) / (hi - lo);
+}
+
+double from_unit(const CalibrationOptions& o, int i, double u) {
+  const double lo = constants_vector(o.lower)[i], hi = constants_vector(o.upper)[i];
+  return kConstantLogScale[i] ? lo * std::pow(hi / lo, u) : lo + u * (hi - lo);
+}
+
+std::uint64_t calibration_trial_seed(std::uint64_t seed) { return derive_seed(seed, kTrialStream); }
+
+CalibrationRow calibration_row(const std::vector<double>& times, const std::vector<char>& success) {
+  CalibrationRow r;
+  r.trials = static_cast<long>(times.size());
+  for (char s : success) r.successes += s != 0;
+  const double n = static_cast<double>(r.trials);
+  r.success_rate = static_cast<double>(r.successes) / n;
+  // s_q = (x(p + h) − x(p − h)) / 2, h = sqrt(p (1 − p) / n): the sample quantiles one
+  // binomial standard deviation of rank either side of the quantile (distribution-free).
+  auto quantile_and_se = [&](double p, double& q, double& se) {
+    q = percentile(times, 100.0 * p);
+    const double h = std::sqrt(p * (1.0 - p) / n);
+    const double a = percentile(times, 100.0 * std::max(0.0, p - h));
+    const double b = percentile(times, 100.0 * std::min(1.0, p + h));
+    se = 0.5 * (b - a);
+  };
+  quantile_and_se(0.50, r.median, r.se_median);
+  quantile_and_se(0.05, r.p05, r.se_p05);
+  quantile_and_se(0.95, r.p95, r.se_p95);
+  return r;
+}
+
+std::array<double, 4> row_residuals(const CalibrationRow& row, const paper::TableIRow& t, long target_trials,
+                                    double floor_s) {
+  const double n = static_cast<double>(row.trials), m = static_cast<double>(target_trials);
+  // r_p = (p̂ − p) / sqrt(p̄ (1 − p̄) (1/n + 1/m)), the pooled SE of a difference of two
+  // independent proportions; p̄ kept off 0 and 1 so that two perfect rows still have a scale.
+  const double eps = 0.5 / std::max(n, m);
+  const double pbar = std::clamp(0.5 * (row.success_rate + t.success_rate), eps, 1.0 - eps);
+  const double se_p = std::sqrt(pbar * (1.0 - pbar) * (1.0 / n + 1.0 / m));
+  // r_q = (q̂ − q) / sqrt(s_q² (1 + n/m) + δ²): the target's quantile has the sample's SE
+  // scaled to its own size.
+  auto rq = [&](double q_hat, double se, double q) {
+    return (q_hat - q) / std::sqrt(se * se * (1.0 + n / m) + floor_s * floor_s);
+  };
+  return {(row.success_rate - t.success_rate) / se_p, rq(row.median, row.se_median, t.median_time_s),
+          rq(row.p05, row.se_p05, t.p05_time_s), rq(row.p95, row.se_p95, t.p95_time_s)};
+}
+
+std::vector<CalibrationPoint> evaluate_constants(const std::vector<ModelConstants>& candidates,
+                                                 std::uint64_t trial_seed, const CalibrationOptions& o) {
+  std::vector<Model> models;
+  std::vector<VmcOptions> vmc;
+  for (const ModelConstants& c : candidates) {
+    std::string why;
+    if (!c.IsValid(&why)) throw InputError("calibration candidate: " + why);
+    for (const char* body : {"original", "optimized"}) {
+      models.emplace_back(preset_design(body, c.motor()));
+      vmc.push_back(c.vmc());
+    }
+  }
+  const optimize::ProxyOptions po = proxy_options(o);
+  const optimize::ProxyTrialTimes t = optimize::vmc_proxy_trial_times(models, vmc, trial_seed, po, o.threads);
+  const auto n = static_cast<std::size_t>(o.trials);
+  auto slice_row = [&](std::size_t model) {
+    const auto b = static_cast<std::ptrdiff_t>(model * n), e = static_cast<std::ptrdiff_t>((model + 1) * n);
+    return calibration_row(std::vector<double>(t.time.begin() + b, t.time.begin() + e),
+                           std::vector<char>(t.success.begin() + b, t.success.begin() + e));
+  };
+  std::vector<CalibrationPoint> out(candidates.size());
+  for (std::size_t k = 0; k < candidates.size(); ++k) {
+    CalibrationPoint& p = out[k];
+    p.constants = candidates[k];
+    p.original = slice_row(2 * k);
+    p.optimized = slice_row(2 * k + 1);
+    const auto ro = row_residuals(p.original, o.target_original, o.target_trials, o.quantile_floor_s);
+    const auto rf = row_residuals(p.optimized, o.target_optimized, o.target_trials, o.quantile_floor_s);
+    // F = Σ r² summed in a fixed order.
+    p.objective = 0.0;
+    for (int i = 0; i < 4; ++i) {
+      p.residuals[i] = ro[i];
+      p.residuals[4 + i] = rf[i];
+    }
+    for (double r : p.residuals) p.objective += r * r;
+  }
+  return out;
+}
+
+namespace {
+
+// The running state of one calibration (both sessions of a resumed one).
+struct Calibration {
+  const CalibrationOptions& o;
+  std::ostream& log;
+  std::vector<int> free_index;  // constants searched, in kConstantNames order
+  std::vector<ConvergenceRow> history;
+  std::vector<ConstantProfile> profiles;
+  std::optional<CalibrationPoint> best;
+  long evaluations = 0;
+  RunClock clock;
+  int units_this_session = 0;
+
+  Calibration(const CalibrationOptions& opts, std::ostream& l) : o(opts), log(l) {
+    for (int i = 0; i < kNumConstants; ++i) {
+      if (o.free[i]) free_index.push_back(i);
+    }
+  }
+
+  ModelConstants constants_at(const Eigen::VectorXd& u) const {
+    ConstantsVector v = constants_vector(o.start);
+    for (std::size_t k = 0; k < free_index.size(); ++k) v[free_index[k]] = from_unit(o, free_index[k], u[static_cast<long>(k)]);
+    return constants_from_vector(v);
+  }
+
+  void observe(const std::vector<CalibrationPoint>& points) {
+    for (const auto& p : points) {
+      if (!best || p.objective < best->objective) best = p;
+    }
+    evaluations += static_cast<long>(points.size());
+  }
+
+  void write(const nlohmann::json& optimizer) {
+    nlohmann::json hist = nlohmann::json::array(), prof = nlohmann::json::array();
+    for (const auto& r : history) hist.push_back(convergence_json(r));
+    for (const auto& p : profiles) prof.push_back(profile_json(p));
+    nlohmann::json ckpt = {{"format", kFormat.name},
+                           {"version", kFormat.version},
+                           {"settings", settings_json(o)},
+                           {"generations", o.generations},
+                           {"wall_seconds", clock.total()},
+                           {"state",
+                            {{"generation", history.size()},
+                             {"evaluations", evaluations},
+                             {"best", best ? point_json(*best) : nlohmann::json(nullptr)}}},
+                           {"history", hist},
+                           {"profiles", prof},
+                           {"optimizer", optimizer}};
+    checkpoint::write_checkpoint(o.dir, ckpt,
+                                 {{"convergence.csv", convergence_csv(history)},
+                                  {"profile.csv", profile_csv(o, profiles, best ? best->objective : 0.0)}});
+  }
+
+  // After a unit of work is checkpointed: true when stop_after says stop here.
+  bool should_stop() {
+    ++units_this_session;
+    return o.stop_after > 0 && units_this_session >= o.stop_after;
+  }
+};
+
+}  // namespace
+
+CalibrationOptions calibration_options_from_checkpoint(const fs::path& dir) {
+  const nlohmann::json ck = checkpoint::read_checkpoint(dir / "checkpoint.json", kFormat,
+                                                        {"settings", "generations", "state", "history",
+                                                         "profiles", "optimizer"});
+  CalibrationOptions o;
+  try {
+    const nlohmann::json& s = ck.at("settings");
+    o.trials = s.at("trials").get<int>();
+    o.target_trials = s.at("target_trials").get<long>();
+    o.seed = s.at("seed").get<std::uint64_t>();
+    o.population = s.at("population").get<int>();
+    o.sigma0 = s.at("sigma0").get<double>();
+    o.start = ModelConstants::FromJson(s.at("start"), "settings.start");
+    o.lower = ModelConstants::FromJson(s.at("lower"), "settings.lower");
+    o.upper = ModelConstants::FromJson(s.at("upper"), "settings.upper");
+    for (int i = 0; i < kNumConstants; ++i) o.free[i] = s.at("free").at(kConstantNames[i]).get<bool>();
+    o.profile_points = s.at("profile_points").get<int>();
+    o.profile_halfwidth = s.at("profile_halfwidth").get<double>();
+    o.quantile_floor_s = s.at("quantile_floor_s").get<double>();
+    o.target_original = row_from_json(s.at("target_original"));
+    o.target_optimized = row_from_json(s.at("target_optimized"));
+    o.generations = ck.at("generations").get<int>();
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(std::string("--resume: malformed calibration checkpoint settings: ") + e.what());
+  }
+  o.dir = dir;
+  o.resume = true;
+  return o;
+}
+
+CalibrationResult run_calibration(const CalibrationOptions& o, std::ostream& log) {
+  std::string why;
+  if (!o.IsValid(&why)) throw InputError(why);
+  const fs::path& dir = o.dir;
+  std::optional<nlohmann::json> ck;
+  if (o.resume) {
+    ck = checkpoint::read_checkpoint(dir / "checkpoint.json", kFormat,
+                                     {"settings", "generations", "state", "history", "profiles", "optimizer"});
+    checkpoint::require_same_settings(ck->at("settings"), settings_json(o));
+  } else {
+    if (fs::exists(dir / "checkpoint.json")) {
+      throw InputError("--out: '" + dir.string() + "' already holds a run; continue it with --resume " + dir.string());
+    }
+    if (dir.has_parent_path() && !fs::is_directory(dir.parent_path())) {
+      throw InputError("--out: parent folder of '" + dir.string() + "' does not exist");
+    }
+    ensure_output_folder(dir, "--out");
+  }
+  // One writer per run folder, as `fizzy optimize` (common/folder_lock.hpp).
+  const FolderLock lock(dir, o.resume ? "--resume" : "--out");
+
+  Calibration run(o, log);
+  const std::uint64_t trial_seed = calibration_trial_seed(o.seed);
+  const int n = static_cast<int>(run.free_index.size());
+  std::optional<optimize::Cmaes> es;
+  if (ck) {
+    try {
+      run.clock = RunClock(ck->value("wall_seconds", 0.0));
+      for (const auto& r : ck->at("history")) run.history.push_back(convergence_from_json(r));
+      for (const auto& p : ck->at("profiles")) run.profiles.push_back(profile_from_json(p));
+      run.evaluations = ck->at("state").at("evaluations").get<long>();
+      if (!ck->at("state").at("best").is_null()) run.best = point_from_json(ck->at("state").at("best"));
+      es = optimize::Cmaes::from_json(ck->at("optimizer"));
+    } catch (const InputError&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw InputError(std::string("--resume: malformed calibration checkpoint: ") + e.what());
+    }
+    if (es->state().generation != static_cast<int>(run.history.size()) || es->dimension() != n) {
+      throw InputError("--resume: calibration checkpoint's optimizer and history disagree");
+    }
+    if (o.generations < static_cast<int>(run.history.size())) {
+      throw InputError("--generations " + std::to_string(o.generations) + " is below the checkpoint's completed " +
+                       std::to_string(run.history.size()));
+    }
+    if (!run.profiles.empty() && o.generations != static_cast<int>(run.history.size())) {
+      throw InputError("--generations: the checkpoint's search is finished and its profiles begun; it cannot grow");
+    }
+    checkpoint::restore_files(dir, *ck);
+  } else {
+    optimize::CmaesOptions co;
+    co.population = o.population;
+    co.sigma0 = o.sigma0;
+    co.lower.assign(static_cast<std::size_t>(n), 0.0);
+    co.upper.assign(static_cast<std::size_t>(n), 1.0);
+    co.seed = derive_seed(o.seed, kOptimizerStream);
+    Eigen::VectorXd x0(n);
+    for (int k = 0; k < n; ++k) x0[k] = to_unit(o, run.free_index[k], constants_vector(o.start)[run.free_index[k]]);
+    es.emplace(x0, co);
+  }
+  auto result_so_far = [&] {
+    CalibrationResult r;
+    if (run.best) r.best = *run.best;
+    r.profiles = run.profiles;
+    r.generations_done = static_cast<int>(run.history.size());
+    r.evaluations = run.evaluations;
+    r.wall_s = run.clock.total();
+    return r;
+  };
+
+  // 1. CMA-ES over the free constants in the normalized box.
+  while (static_cast<int>(run.history.size()) < o.generations) {
+    const int g = static_cast<int>(run.history.size()) + 1;
+    const std::vector<Eigen::VectorXd> us = es->ask();
+    std::vector<ModelConstants> cands;
+    for (const auto& u : us) cands.push_back(run.constants_at(u));
+    const std::vector<CalibrationPoint> pts = evaluate_constants(cands, trial_seed, o);
+    std::vector<double> fs;
+    for (const auto& p : pts) fs.push_back(p.objective);
+    es->tell(us, fs);
+    run.observe(pts);
+    ConvergenceRow row;
+    row.generation = g;
+    row.evaluations = run.evaluations;
+    row.best = *std::min_element(fs.begin(), fs.end());
+    row.best_so_far = run.best->objective;
+    double sum = 0.0;
+    for (double f : fs) sum += f;
+    row.mean = sum / static_cast<double>(fs.size());
+    row.sigma = es->state().sigma;
+    row.best_constants = run.best->constants;
+    row.wall_s = run.clock.total();
+    run.history.push_back(row);
+    run.write(es->to_json());
+    const ModelConstants& b = run.best->constants;
+    char line[260];
+    std::snprintf(line, sizeof line,
+                  "gen %3d/%d  best %9.3f  best so far %9.3f  mean %9.3f  sigma %.3g  "
+                  "tau_max %.4g no_load_speed %.4g K %.4g epsilon %.3g carrot %.3g  %.1f s\n",
+                  g, o.generations, row.best, row.best_so_far, row.mean, row.sigma, b.tau_max, b.no_load_speed,
+                  b.K, b.epsilon, b.carrot, row.wall_s);
+    log << line << std::flush;
+    if (run.should_stop()) return result_so_far();  // the profiles are still to come
+  }
+
+  // 2. A 1-D profile (slice) of F through the fit per free constant, the others held at the fit.
+  const CalibrationPoint fit = *run.best;
+  for (int k = static_cast<int>(run.profiles.size()); k < n; ++k) {
+    const int i = run.free_index[k];
+    const double uc = to_unit(o, i, constants_vector(fit.constants)[i]);
+    const int half = (o.profile_points - 1) / 2;
+    const double ulo = std::max(0.0, uc - o.profile_halfwidth), uhi = std::min(1.0, uc + o.profile_halfwidth);
+    std::vector<double> us;
+    for (int j = half; j >= 1; --j) {
+      if (ulo < uc) us.push_back(uc - (uc - ulo) * j / half);
+    }
+    const std::size_t centre = us.size();
+    us.push_back(uc);
+    for (int j = 1; j <= half; ++j) {
+      if (uhi > uc) us.push_back(uc + (uhi - uc) * j / half);
+    }
+    std::vector<ModelConstants> cands;
+    for (std::size_t j = 0; j < us.size(); ++j) {
+      ConstantsVector v = constants_vector(fit.constants);
+      if (j != centre) v[i] = from_unit(o, i, us[j]);
+      cands.push_back(constants_from_vector(v));
+    }
+    const std::vector<CalibrationPoint> pts = evaluate_constants(cands, trial_seed, o);
+    run.evaluations += static_cast<long>(pts.size());
+    ConstantProfile prof;
+    prof.index = i;
+    for (const auto& p : pts) {
+      prof.values.push_back(constants_vector(p.constants)[i]);
+      prof.objectives.push_back(p.objective);
+    }
+    plus_one_range(prof, centre, fit.objective + 1.0);
+    run.profiles.push_back(prof);
+    run.write(es->to_json());
+    char line[200];
+    std::snprintf(line, sizeof line, "profile %-13s fit %.4g  within +1: [%s%.4g, %.4g%s]  %.1f s\n",
+                  kConstantNames[i], constants_vector(fit.constants)[i], prof.open_low ? "<=" : "", prof.lo,
+                  prof.hi, prof.open_high ? " (open)" : "", run.clock.total());
+    log << line << std::flush;
+    if (run.should_stop() && k + 1 < n) return result_so_far();
+  }
+
+  // 3. The SPEC set on the same trials, and the fit on a fresh trial set.
+  CalibrationResult r = result_so_far();
+  r.spec = evaluate_constants({ModelConstants{}}, trial_seed, o).at(0);
+  r.held_out = evaluate_constants({fit.constants}, derive_seed(o.seed, kHeldOutStream), o).at(0);
+  r.finished = true;
+  r.wall_s = run.clock.total();
+  write_json_atomic(dir / "calibration.json", r.ToJson(o));
+  if (o.plot) {
+    draw_figure_or_warn((dir / "calibration.png").string(), "plot_calibration.py",
+                        {"--dir", dir.string(), "--out", (dir / "calibration.png").string()});
+  }
+  return r;
+}
+
+nlohmann::json CalibrationResult::ToJson(const CalibrationOptions& o) const {
+  const long m = o.target_trials;
+  auto wilson = [](long k, long n) {
+    const Interval w = wilson_interval(k, n);
+    return nlohmann::json::array({w.lo, w.hi});
+  };
+  auto rows = [&](const CalibrationPoint& p) {
+    nlohmann::json out = nlohmann::json::object();
+    bool within = true;
+    for (int b = 0; b < 2; ++b) {
+      const CalibrationRow& row = b == 0 ? p.original : p.optimized;
+      const paper::TableIRow& t = b == 0 ? o.target_original : o.target_optimized;
+      nlohmann::json j = calib_row_json(row);
+      j["success_wilson95"] = wilson(row.successes, row.trials);
+      nlohmann::json paper = row_json(t);
+      paper["trials"] = m;
+      paper["success_wilson95"] = wilson(std::lround(t.success_rate * static_cast<double>(m)), m);
+      nlohmann::json res = nlohmann::json::object();
+      static const char* keys[4] = {"success_rate", "median_time_s", "p05_time_s", "p95_time_s"};
+      for (int i = 0; i < 4; ++i) {
+        res[keys[i]] = p.residuals[4 * b + i];
+        within = within && std::abs(p.residuals[4 * b + i]) <= kWithinSamplingError;
+      }
+      out[b == 0 ? "original" : "optimized"] = {{"model", j}, {"paper", paper}, {"residuals", res}};
+    }
+    out["objective"] = p.objective;
+    out["within_sampling_error"] = within;
+    return out;
+  };
+  nlohmann::json prof = nlohmann::json::array();
+  for (const auto& p : profiles) {
+    nlohmann::json j = profile_json(p);
+    const double width = to_unit(o, p.index, p.hi) - to_unit(o, p.index, p.lo);
+    j["within_plus_one"] = {p.lo, p.hi};
+    j["within_plus_one_unit_width"] = width;
+    j["determined"] = p.open_low && p.open_high ? "not within the profile grid"
+                      : p.open_low || p.open_high ? "bounded on one side only"
+                                                  : "bounded on both sides";
+    prof.push_back(j);
+  }
+  nlohmann::json residuals = nlohmann::json::object();
+  for (int i = 0; i < 8; ++i) residuals[kResidualNames[i]] = best.residuals[i];
+  return {{"format", "fizzy-calibration-result"},
+          {"constants", best.constants.ToJson()},
+          {"objective", best.objective},
+          {"residuals", residuals},
+          {"within_sampling_error_rule", "every |residual| <= 2"},
+          {"seed", o.seed},
+          {"trial_seed", calibration_trial_seed(o.seed)},
+          {"held_out_trial_seed", derive_seed(o.seed, kHeldOutStream)},
+          {"trials_per_body", o.trials},
+          {"fit", rows(best)},
+          {"spec", {{"constants", spec.constants.ToJson()}, {"rows", rows(spec)}}},
+          {"held_out", rows(held_out)},
+          {"profiles", prof},
+          {"generations", generations_done},
+          {"evaluations", evaluations},
+          {"wall_s", wall_s},
+          {"settings", settings_json(o)}};
+}
+
+std::string CalibrationResult::BriefReport() const {
+  std::ostringstream s;
+  char line[240];
+  std::snprintf(line, sizeof line,
+                "fit: tau_max %.4g N m, no_load_speed %.4g rad/s, K %.4g, epsilon %.3g, carrot %.3g m  "
+                "(objective %.3f; SPEC set %.3f)\n",
+                best.constants.tau_max, best.constants.no_load_speed, best.constants.K, best.constants.epsilon,
+                best.constants.carrot, best.objective, spec.objective);
+  s << line;
+  auto row = [&](const char* name, const CalibrationRow& r) {
+    std::snprintf(line, sizeof line, "  %-9s success %5.1f%%  time %.2f s [%.2f, %.2f]\n", name,
+                  100.0 * r.success_rate, r.median, r.p05, r.p95);
+    s << line;
+  };
+  row("original", best.original);
+  row("optimized", best.optimized);
+  s << "residuals:";
+  for (double r : best.residuals) {
+    std::snprintf(line, sizeof line, " %.2f", r);
+    s << line;
+  }
+  s << "\n" << evaluations << " evaluations in " << generations_done << " generations, " << wall_s << " s\n";
+  return s.str();
+}
+
+}  // namespace fizzy::experiments

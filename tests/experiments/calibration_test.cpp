@@ -1,0 +1,245 @@
+// The calibration of the unpublished constants (experiments/calibration.hpp): the objective
+// is the same bits for any thread count; it is exactly zero at a constant set whose own
+// rows are the targets, and the fit finds that set again from the SPEC's; a stopped and
+// resumed run ends with the uninterrupted run's result; the residual scales; the
+// `--constants` presets and the `fizzy calibrate` contract (exit 2, one line, nothing
+// written).
+#include "experiments/calibration.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <sstream>
+
+#include "common/error.hpp"
+#include "common/io.hpp"
+#include "tests/cli_runner.hpp"
+#include "tests/scratch.hpp"
+
+namespace fizzy::experiments {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A small run: few trials, a short search, 3-point profiles.
+CalibrationOptions tiny(const fs::path& dir) {
+  CalibrationOptions o;
+  o.dir = dir;
+  o.trials = 16;
+  o.population = 4;
+  o.generations = 3;
+  o.profile_points = 3;
+  o.free = {true, false, true, false, false};  // tau_max and K
+  o.threads = 2;
+  o.plot = false;
+  return o;
+}
+
+// The text of a CSV without its last column (wall time, which differs between sessions).
+std::string without_last_column(const std::string& csv) {
+  std::istringstream in(csv);
+  std::string line, out;
+  while (std::getline(in, line)) out += line.substr(0, line.rfind(',')) + "\n";
+  return out;
+}
+
+TEST_CASE("calibration objective: the same bits for any thread count, F = sum of r^2", "[calibration]") {
+  test::ScratchDir scratch("calib_threads");
+  CalibrationOptions o = tiny(scratch.dir);
+  o.trials = 24;
+  ModelConstants other;
+  other.tau_max = 0.07;
+  other.K = 12.0;
+  other.carrot = 2.0;
+  const std::vector<ModelConstants> cands = {ModelConstants{}, other};
+  o.threads = 1;
+  const auto a = evaluate_constants(cands, 5, o);
+  o.threads = 2;
+  const auto b = evaluate_constants(cands, 5, o);
+  o.threads = 3;
+  const auto c = evaluate_constants(cands, 5, o);
+  REQUIRE(a.size() == 2);
+  for (std::size_t k = 0; k < 2; ++k) {
+    CHECK(a[k].objective == b[k].objective);
+    CHECK(a[k].objective == c[k].objective);
+    CHECK(a[k].residuals == b[k].residuals);
+    double f = 0.0;
+    for (double r : a[k].residuals) f += r * r;
+    CHECK(a[k].objective == f);
+  }
+  // A batch of one scores as it does inside a batch (the trial set is common).
+  CHECK(evaluate_constants({other}, 5, o).at(0).objective == a[1].objective);
+  // The two sets do differ (the objective sees the constants).
+  CHECK(a[0].objective != a[1].objective);
+}
+
+TEST_CASE("calibration rows: quantiles and their order-statistic errors, residual scales", "[calibration]") {
+  std::vector<double> t;
+  std::vector<char> s;
+  for (int i = 1; i <= 100; ++i) {
+    t.push_back(i <= 60 ? 0.1 * i : 20.0);
+    s.push_back(i <= 60);
+  }
+  const CalibrationRow r = calibration_row(t, s);
+  CHECK(r.successes == 60);
+  CHECK(r.success_rate == Approx(0.6));
+  CHECK(r.median == Approx(0.5 * (5.0 + 5.1)));
+  // h = sqrt(0.25 / 100) = 0.05: (x(0.55) - x(0.45)) / 2 by numpy's interpolation.
+  CHECK(r.se_median == Approx(0.5 * (5.545 - 4.555)));
+  // The 95 % quantile sits on the 20 s cap, and so do its neighbours: no spread.
+  CHECK(r.p95 == 20.0);
+  CHECK(r.se_p95 == 0.0);
+  // Residuals against a target of the same size: pooled binomial SE, quantile SE with floor.
+  const paper::TableIRow target{0.5, 6.0, 0.5, 20.0};
+  const auto res = row_residuals(r, target, 100, 0.05);
+  const double pbar = 0.55;
+  CHECK(res[0] == Approx(0.1 / std::sqrt(pbar * (1 - pbar) * 0.02)));
+  CHECK(res[1] == Approx((r.median - 6.0) / std::sqrt(2 * r.se_median * r.se_median + 0.0025)));
+  CHECK(res[3] == 0.0);
+}
+
+TEST_CASE("calibration: zero residual at the set whose rows are the targets, and the fit recovers it",
+          "[calibration]") {
+  test::ScratchDir scratch("calib_recover");
+  CalibrationOptions o = tiny(scratch.dir / "run");
+  o.trials = 40;
+  o.population = 6;
+  o.generations = 14;
+  o.sigma0 = 0.25;
+  o.free = {true, false, false, false, false};
+  ModelConstants truth;
+  truth.tau_max = 0.08;
+  o.free = {true, false, true, false, false};
+  truth.K = 12.0;
+  const CalibrationPoint measured = evaluate_constants({truth}, calibration_trial_seed(o.seed), o).at(0);
+  auto as_target = [](const CalibrationRow& r) {
+    return paper::TableIRow{r.success_rate, r.median, r.p05, r.p95};
+  };
+  o.target_original = as_target(measured.original);
+  o.target_optimized = as_target(measured.optimized);
+  o.target_trials = o.trials;
+  // Same trials, same constants: every residual is exactly zero.
+  const CalibrationPoint again = evaluate_constants({truth}, calibration_trial_seed(o.seed), o).at(0);
+  for (double r : again.residuals) CHECK(r == 0.0);
+  CHECK(again.objective == 0.0);
+  // The SPEC set (tau_max 0.2, K 30), where the search starts, is far off ...
+  const double f_spec = evaluate_constants({ModelConstants{}}, calibration_trial_seed(o.seed), o).at(0).objective;
+  CHECK(f_spec > 10.0);
+  // ... and the fit comes back to the truth.
+  std::ostringstream log;
+  const CalibrationResult r = run_calibration(o, log);
+  REQUIRE(r.finished);
+  CHECK(r.best.objective < 1.0);
+  CHECK(r.best.constants.tau_max == Approx(truth.tau_max).epsilon(0.15));
+  CHECK(r.best.constants.K == Approx(truth.K).epsilon(0.5));
+  // The held constants stay at the start.
+  CHECK(r.best.constants.no_load_speed == ModelConstants{}.no_load_speed);
+  CHECK(r.best.constants.epsilon == ModelConstants{}.epsilon);
+  // Profiles of the two fitted constants, each through the fit.
+  REQUIRE(r.profiles.size() == 2);
+  CHECK(r.profiles[0].lo <= r.best.constants.tau_max);
+  CHECK(r.profiles[0].hi >= r.best.constants.tau_max);
+  CHECK(fs::exists(o.dir / "calibration.json"));
+  CHECK(fs::exists(o.dir / "convergence.csv"));
+  CHECK(fs::exists(o.dir / "profile.csv"));
+}
+
+TEST_CASE("calibration: a stopped and resumed run ends with the uninterrupted result", "[calibration]") {
+  test::ScratchDir scratch("calib_resume");
+  std::ostringstream log;
+  const CalibrationOptions a = tiny(scratch.dir / "a");
+  const CalibrationResult whole = run_calibration(a, log);
+  REQUIRE(whole.finished);
+
+  CalibrationOptions b = tiny(scratch.dir / "b");
+  for (int stop : {2, 2}) {  // stop in the search, then in the profiles
+    b.stop_after = stop;
+    CHECK_FALSE(run_calibration(b, log).finished);
+    b = calibration_options_from_checkpoint(b.dir);
+    b.threads = 1;  // the thread count may change on resume
+    b.plot = false;
+  }
+  const CalibrationResult resumed = run_calibration(b, log);
+  REQUIRE(resumed.finished);
+  auto strip = [](nlohmann::json j) {
+    j.erase("wall_s");
+    return j;
+  };
+  CHECK(strip(read_json_file(a.dir / "calibration.json")) == strip(read_json_file(b.dir / "calibration.json")));
+  CHECK(without_last_column(test::slurp(a.dir / "convergence.csv")) ==
+        without_last_column(test::slurp(b.dir / "convergence.csv")));
+  CHECK(test::slurp(a.dir / "profile.csv") == test::slurp(b.dir / "profile.csv"));
+  // A resume with another setting is refused, naming it.
+  CalibrationOptions c = calibration_options_from_checkpoint(b.dir);
+  c.plot = false;
+  c.trials = 17;
+  CHECK_THROWS_WITH(run_calibration(c, log), Catch::Contains("trials 17 (checkpoint: 16)"));
+  // A new run onto a folder holding one is refused.
+  CalibrationOptions d = tiny(a.dir);
+  CHECK_THROWS_AS(run_calibration(d, log), InputError);
+}
+
+TEST_CASE("calibration options: the validity rules name the field", "[calibration]") {
+  CalibrationOptions o;
+  o.dir = "x";
+  std::string why;
+  CHECK(o.IsValid(&why));
+  CalibrationOptions bad = o;
+  bad.lower.tau_max = 3.0;
+  CHECK_FALSE(bad.IsValid(&why));
+  CHECK(why == "lower.tau_max must be < upper.tau_max");
+  bad = o;
+  bad.start.K = 5000.0;
+  CHECK_FALSE(bad.IsValid(&why));
+  CHECK(why.find("start.K") != std::string::npos);
+  bad = o;
+  bad.free = {false, false, false, false, false};
+  CHECK_FALSE(bad.IsValid(&why));
+  bad = o;
+  bad.profile_points = 4;
+  CHECK_FALSE(bad.IsValid(&why));
+  bad = o;
+  bad.upper.epsilon = 1.5;
+  CHECK_FALSE(bad.IsValid(&why));
+  // The unit map is log scale for tau_max and linear for epsilon, and inverts.
+  CHECK(to_unit(o, 0, std::sqrt(o.lower.tau_max * o.upper.tau_max)) == Approx(0.5));
+  CHECK(to_unit(o, 3, 0.5 * (o.lower.epsilon + o.upper.epsilon)) == Approx(0.5));
+  CHECK(from_unit(o, 2, to_unit(o, 2, 37.0)) == Approx(37.0));
+}
+
+TEST_CASE("fizzy calibrate: bad input exits 2 with one line and writes nothing; a tiny run completes",
+          "[calibration][cli]") {
+  test::CliScratch s("calib_cli");
+  const std::string out = s.path("run").string();
+  for (const std::string& bad : std::vector<std::string>{"--out " + out + " --start nope", "--out " + out + " --bounds tau_max=2:0.1",
+        "--out " + out + " --bounds tau=0.1:2", "--out " + out + " --bounds tau_max=a:b",
+        "--out " + out + " --trials 5", "--out " + out + " --generations 0", "--out " + out + " --fix nope",
+        "--out " + out + " --profile-points 4", "--out " + out + " --threads -1", "", "--resume " + out,
+        "--out " + out + " --resume " + out}) {
+    INFO(bad);
+    const test::CliRun r = s.fizzy("calibrate " + bad);
+    CHECK(r.status == 2);
+    CHECK(test::count_lines(r.err) == 1);
+    CHECK_FALSE(fs::exists(out));
+  }
+  const test::CliRun r = s.fizzy("calibrate --out " + out +
+                                 " --trials 10 --population 3 --generations 2 --profile-points 3 --fix no_load_speed "
+                                 "--fix epsilon --fix carrot --fix K --threads 2 --no-plot --json");
+  INFO(r.err);
+  REQUIRE(r.status == 0);
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  CHECK(j.at("constants").at("K") == 30.0);
+  CHECK(j.at("profiles").size() == 1);
+  CHECK(fs::exists(s.path("run/calibration.json")));
+  // The fit is a --constants file for every command.
+  const test::CliRun e =
+      s.fizzy("evaluate --controller vmc --design original --trials 4 --constants " + out + "/calibration.json --json");
+  CHECK(e.status == 0);
+  // --resume refuses a changed setting flag.
+  const test::CliRun again = s.fizzy("calibrate --resume " + out + " --trials 12");
+  CHECK(again.status == 2);
+  CHECK(test::count_lines(again.err) == 1);
+}
+
+}  // namespace
+}  // namespace fizzy::experiments
