@@ -155,7 +155,6 @@ void add_evaluate_command(CLI::App& app) {
       j["design"] = design_to_json(design);
       j["seed"] = a->seed;
       j["backend"] = a->backend;
-      j["constants"] = a->constants;
       if (so.backend == Backend::kAnalytic) j["contact"] = to_string(so.analytic.contact);
       std::cout << j.dump(2) << "\n";
     } else {
