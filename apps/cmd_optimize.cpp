@@ -49,6 +49,7 @@ struct OptimizeArgs {
   // Objective: the VMC proxy (paper) or PPO trained per design (issue 12).
   std::string objective = "vmc";
   std::string contact = "rolling";  // --contact of the VMC proxy's simulator
+  std::string constants = "spec";   // --constants preset (motor of the start design, VMC gains)
   learning::DesignTrainingOptions ppo;
 };
 
@@ -111,6 +112,7 @@ void run_search_mode(const OptimizeArgs& a, const CLI::App& cmd, experiments::Jo
   set("--objective", o.objective, a.objective);
   set("--trials", o.trials, a.trials);
   set("--contact", o.contact, a.contact);
+  set("--constants", o.constants, a.constants);
   set("--ppo-steps", o.ppo_steps, a.ppo.steps);
   set("--ppo-trials", o.ppo_trials, a.ppo.eval_trials);
   set("--ppo-envs", o.ppo_envs, a.ppo.envs);
@@ -173,6 +175,7 @@ void add_optimize_command(CLI::App& app) {
   cmd->add_option("--objective", a->objective, "Design search: vmc (the paper's proxy) or ppo (PPO trained per design)")
       ->capture_default_str();
   add_contact_option(*cmd, a->contact);
+  add_constants_option(*cmd, a->constants);
   cmd->add_option("--ppo-steps", a->ppo.steps, "--objective ppo: training budget per design, steps")->capture_default_str();
   cmd->add_option("--ppo-trials", a->ppo.eval_trials, "--objective ppo: trials of the fixed evaluation set")
       ->capture_default_str();
@@ -181,7 +184,7 @@ void add_optimize_command(CLI::App& app) {
     if (!a->benchmark.empty()) {
       for (const char* f : {"--out", "--resume", "--generations", "--trials", "--threads", "--design",
                             "--fixed-trials", "--clearance", "--stop-after", "--no-plot", "--objective",
-                            "--ppo-steps", "--ppo-trials", "--ppo-envs", "--contact"}) {
+                            "--ppo-steps", "--ppo-trials", "--ppo-envs", "--contact", "--constants"}) {
         if (cmd->count(f) > 0) throw InputError(std::string(f) + " does not apply to --benchmark");
       }
       run_benchmark_mode(*a, *cmd);

@@ -23,7 +23,7 @@ namespace fizzy::apps {
 void add_reproduce_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("reproduce", "Run the paper's pipeline end to end and write DIR/REPORT.md");
   struct Args {
-    std::string budget = "quick", out;
+    std::string budget = "quick", out, constants = "spec";
     std::uint64_t seed = 0;
     int threads = 0;
     bool json = false, skip_validation = false, with_study = false, with_learner = false;
@@ -50,6 +50,10 @@ void add_reproduce_command(CLI::App& app) {
                 "Also run the proxy-fidelity study (fizzy study proxy-fidelity; ~30 min at the quick sizes)");
   cmd->add_flag("--with-learner", a->with_learner,
                 "Also run co-design with the learner in the loop (fizzy codesign --route learner; ~30 min quick)");
+  cmd->add_option("--constants", a->constants,
+                  "Unpublished constants of the evaluate, optimize and train stages: spec, paper-calibrated "
+                  "(docs/calibration.md) or a JSON file")
+      ->capture_default_str();
   cmd->add_flag("--json", a->json, "Print report.json");
   cmd->callback([a] {
     // Every option is checked before any work starts.
@@ -71,6 +75,7 @@ void add_reproduce_command(CLI::App& app) {
     o.study = a->with_study;
     o.learner = a->with_learner;
     o.seed = a->seed;
+    o.constants = a->constants;
     o.threads = a->threads;
     o.out = a->out;
     o.exe = std::filesystem::read_symlink("/proc/self/exe").string();

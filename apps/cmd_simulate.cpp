@@ -16,7 +16,8 @@ namespace fizzy::apps {
 void add_simulate_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("simulate", "Simulate one case (JSON) and write a CSV trajectory");
   struct Args {
-    std::string case_file, output, method = "adams", backend = "analytic", contact = "rolling";
+    std::string case_file, output, method = "adams", backend = "analytic", contact = "rolling",
+                constants = "spec";
     IntegratorOptions opts;
   };
   auto args = std::make_shared<Args>();
@@ -35,6 +36,7 @@ void add_simulate_command(CLI::App& app) {
                   "docs/validation.md defaults)")
       ->capture_default_str();
   add_contact_option(*cmd, args->contact);
+  add_constants_option(*cmd, args->constants);
   cmd->callback([args] {
     IntegratorOptions opts = args->opts;
     opts.method = parse_integration_method(args->method);
@@ -45,7 +47,8 @@ void add_simulate_command(CLI::App& app) {
     if (backend == Backend::kMujoco && opts.contact != ContactModel::kRolling) {
       throw InputError("--contact " + args->contact + " applies to the analytic backend only (MuJoCo has its own contact)");
     }
-    const SimulationCase c = simulation_case_from_json(read_json_file(args->case_file));
+    const SimulationCase c =
+        simulation_case_from_json(read_json_file(args->case_file), constants_preset(args->constants).motor());
     SimulationResult r;
     // Rows are streamed (constant memory for any row count); a failure midway removes the
     // partial file (write_file_atomic).

@@ -57,6 +57,9 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--contact", a->config.contact,
                   "fizzy: analytic contact model, rolling (default) or hybrid (docs/dynamics.md §12); "
                   "on --resume the checkpoint's, and another is refused");
+  cmd->add_option("--constants", a->config.constants,
+                  "fizzy: unpublished motor constants of a preset design: spec (default), paper-calibrated "
+                  "(docs/calibration.md) or a JSON file; on --resume the checkpoint's, and another is refused");
   cmd->add_flag("--no-plot", a->no_plot, "Do not draw training.png (scripts/plot_training.py)");
   cmd->callback([a] {
     learning::TrainConfig c = a->config;

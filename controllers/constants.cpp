@@ -52,6 +52,19 @@ ModelConstants constants_from_vector(const std::array<double, kNumConstants>& v)
 
 ModelConstants constants_preset(const std::string& name) {
   if (name == "spec") return ModelConstants{};
+  if (name == "paper-calibrated") {
+    // `fizzy calibrate --out paper_s1 --trials 500 --seed 1 --population 12 --generations 40
+    // --threads 1`, resumed with `--resume paper_s1 --generations 60` (docs/calibration.md):
+    // the lowest objective of 795 candidates (F = 85.6; the SPEC set scores 62,675 on the
+    // same trials). Not within the rows' sampling error, so not the default.
+    ModelConstants c;
+    c.tau_max = 0.14537320341121163;
+    c.no_load_speed = 10.278097530986937;
+    c.K = 98.79798426245958;
+    c.epsilon = 0.5715617194905206;
+    c.carrot = 0.7386889923252846;
+    return c;
+  }
   if (!std::filesystem::is_regular_file(name)) {
     throw InputError("--constants: '" + name + "' is neither a preset (" + kConstantsPresetNames +
                      ") nor a file");

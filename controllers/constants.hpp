@@ -56,6 +56,6 @@ ModelConstants constants_from_vector(const std::array<double, kNumConstants>& v)
 // "spec", "paper-calibrated" or a JSON file (see above). InputError naming the argument
 // and the allowed names otherwise.
 ModelConstants constants_preset(const std::string& name_or_file);
-inline constexpr const char* kConstantsPresetNames = "spec";
+inline constexpr const char* kConstantsPresetNames = "spec, paper-calibrated";
 
 }  // namespace fizzy

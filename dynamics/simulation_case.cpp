@@ -40,11 +40,11 @@ nlohmann::json state_to_json(const BallState& s) {
           {"motor_rate", s.phidot}};
 }
 
-SimulationCase simulation_case_from_json(const nlohmann::json& j) {
+SimulationCase simulation_case_from_json(const nlohmann::json& j, const MotorConstants& motor) {
   jf::check_keys(j, "case", {"design", "state", "torque_profile", "duration", "dt_out"});
   SimulationCase c;
   if (!j.contains("design")) throw InputError("missing field 'design'");
-  c.design = design_from_json(j.at("design"), "design");
+  c.design = design_from_json(j.at("design"), "design", motor);
   if (!j.contains("state")) throw InputError("missing field 'state'");
   c.state = state_from_json(j.at("state"), "state");
   c.duration = jf::number(j, "", "duration");

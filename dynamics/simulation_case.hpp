@@ -27,7 +27,8 @@ struct SimulationCase {
 // Strict parsing: unknown keys, wrong types, missing fields, non-finite numbers,
 // non-physical designs, a zero quaternion, non-positive duration/dt_out and bad profile
 // times are InputErrors naming the field.
-SimulationCase simulation_case_from_json(const nlohmann::json& j);
+// `motor`: the --constants preset's motor for a "preset" design (design_from_json).
+SimulationCase simulation_case_from_json(const nlohmann::json& j, const MotorConstants& motor = {});
 nlohmann::json state_to_json(const BallState& s);
 BallState state_from_json(const nlohmann::json& j, const std::string& where = "state");
 

@@ -174,8 +174,13 @@ std::string convergence_csv(const std::vector<ConvergenceRow>& rows) {
   for (const auto& r : rows) {
     s += std::to_string(r.generation) + "," + std::to_string(r.evaluations) + "," + num(r.best) + "," +
          num(r.best_so_far) + "," + num(r.mean) + "," + num(r.sigma);
-    for (double c : constants_vector(r.best_constants)) s += "," + num(c);
-    s += "," + num(r.wall_s) + "\n";
+    for (double c : constants_vector(r.best_constants)) {
+      s += ',';  // (not "," + num(c): GCC 12's -Wrestrict false positive on that temporary)
+      s += num(c);
+    }
+    s += ',';
+    s += num(r.wall_s);
+    s += '\n';
   }
   return s;
 }

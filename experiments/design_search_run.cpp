@@ -7,6 +7,7 @@
 #include "common/error.hpp"
 #include "common/folder_lock.hpp"
 #include "common/io.hpp"
+#include "controllers/constants.hpp"
 #include "experiments/design_objectives.hpp"
 #include "experiments/figures.hpp"
 #include "learning/design_training.hpp"
@@ -92,6 +93,8 @@ ResolvedRun resolve(const DesignSearchRunOptions& a) {
       throw InputError("--resume: checkpoint does not describe a VMC-proxy objective");
     } else {
       proxy.n_trials = info.at("trials").get<int>();
+      // The checkpoint's VMC constants; another --constants is named by the diff below.
+      proxy.vmc = optimize::proxy_options_from_info(info).vmc;
       // The checkpoint's contact model (absent: rolling); another --contact is then named
       // by the settings diff below.
       proxy.integrator.contact = optimize::proxy_options_from_info(info).integrator.contact;
@@ -103,7 +106,7 @@ ResolvedRun resolve(const DesignSearchRunOptions& a) {
   } else {
     run.objective = a.objective.value_or("vmc");
     proxy.n_trials = a.trials.value_or(proxy.n_trials);
-    o.base = load_design_arg(a.design.value_or("original"));
+    o.base = load_design_arg(a.design.value_or("original"), constants_preset(a.constants.value_or("spec")).motor());
     o.start = design_params(o.base);
   }
   if (a.ppo_steps) ppo.steps = *a.ppo_steps;
@@ -119,8 +122,9 @@ ResolvedRun resolve(const DesignSearchRunOptions& a) {
   if (a.fixed_trials) o.fixed_trials = *a.fixed_trials;
   if (a.active) o.active = *a.active;
   if (a.clearance) o.clearance = *a.clearance;
+  if (a.constants) proxy.vmc = constants_preset(*a.constants).vmc(proxy.vmc);
   if (a.resume && a.design) {
-    const Design d = load_design_arg(*a.design);
+    const Design d = load_design_arg(*a.design, constants_preset(a.constants.value_or("spec")).motor());
     if (design_to_json(d) != design_to_json(o.base)) {
       throw InputError("--resume: --design conflicts with the checkpoint's start design");
     }

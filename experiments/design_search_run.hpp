@@ -37,6 +37,10 @@ struct DesignSearchRunOptions {
   std::optional<std::string> objective;     // vmc (default) or ppo
   std::optional<int> trials;                // vmc: proxy trials per design (default 20)
   std::optional<std::string> contact;       // vmc: rolling (default) or hybrid (--contact)
+  // --constants spec|paper-calibrated|FILE (controllers/constants.hpp): the start design's
+  // motor (a design file's own motor fields win) and the VMC proxy's K, epsilon, carrot.
+  // Unset: spec, or on resume the checkpoint's (which the settings diff then compares).
+  std::optional<std::string> constants;
   std::optional<std::int64_t> ppo_steps;    // ppo: training budget per design
   std::optional<int> ppo_trials;            // ppo: trials of the fixed evaluation set
   std::optional<int> ppo_envs;              // ppo: vector-environment lanes

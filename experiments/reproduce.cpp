@@ -11,6 +11,7 @@
 #include "common/io.hpp"
 #include "common/paper.hpp"
 #include "common/parallel.hpp"
+#include "controllers/constants.hpp"
 #include "dynamics/design.hpp"
 #include "experiments/figures.hpp"
 #include "experiments/report.hpp"
@@ -98,12 +99,16 @@ bool ReproduceOptions::IsValid(std::string* why) const {
   if (threads < 0) return fail("threads must be >= 0 (0: all cores)");
   if (out.empty()) return fail("out is required");
   if (exe.empty()) return fail("exe (the fizzy executable) is required");
+  if (constants.empty()) return fail("constants must name a preset or a file");
   return true;
 }
 
 ReproduceSummary run_reproduce(const ReproduceOptions& o, std::ostream& log) {
   std::string why;
   if (!o.IsValid(&why)) throw InputError("reproduce: " + why);
+  // Checked before anything is written (a bad name is an input error); a file is passed to
+  // the stages by its absolute path, since they run in their own folders.
+  (void)constants_preset(o.constants);
   const ReproduceBudget& b = o.budget;
   const fs::path out = fs::absolute(o.out);
   if (fs::exists(out) && !fs::is_directory(out)) throw InputError("--out: '" + o.out.string() + "' is a file");
@@ -112,6 +117,11 @@ ReproduceSummary run_reproduce(const ReproduceOptions& o, std::ostream& log) {
 
   const std::string seed = std::to_string(o.seed), threads = std::to_string(o.threads);
   const std::string train_threads = std::to_string(resolve_threads(o.threads));
+  std::vector<std::string> constants_args;
+  if (o.constants != "spec") {
+    const bool file = o.constants != "paper-calibrated";
+    constants_args = {"--constants", file ? fs::absolute(o.constants).string() : o.constants};
+  }
   EngineOptions eo;
   eo.root = out;
   eo.exe = o.exe;
@@ -128,7 +138,9 @@ ReproduceSummary run_reproduce(const ReproduceOptions& o, std::ostream& log) {
     Stage s;
     s.name = "eval_" + ctrl + "_" + body;
     s.args = {"evaluate", "--design", designs.at(body), "--trials", std::to_string(trials),
-              "--seed", seed, "--threads", threads, "--json", "--controller"};
+              "--seed", seed, "--threads", threads, "--json"};
+    s.args.insert(s.args.end(), constants_args.begin(), constants_args.end());
+    s.args.push_back("--controller");
     s.deps = design_deps(body);
     if (ctrl == "vmc") {
       s.args.push_back("vmc");
@@ -157,6 +169,7 @@ ReproduceSummary run_reproduce(const ReproduceOptions& o, std::ostream& log) {
     s.args = {"optimize", "--algorithm", "cmaes", "--population", std::to_string(b.population),
               "--generations", std::to_string(b.generations), "--trials", std::to_string(b.design_trials),
               "--seed", seed, "--threads", threads, "--out", "{dir}", "--json"};
+    s.args.insert(s.args.end(), constants_args.begin(), constants_args.end());
     s.resumable = true;
     s.json_stdout = true;
     s.outputs = {"best_design.json"};
@@ -174,6 +187,7 @@ ReproduceSummary run_reproduce(const ReproduceOptions& o, std::ostream& log) {
       // PPO anneals its learning rate to 0 at the budget (docs/learning.md: 89 % vs 70-81 %
       // success on `original` at 6M steps with the constant rate).
       if (algo == "ppo") s.args.insert(s.args.end(), {"--lr-schedule", "linear"});
+      s.args.insert(s.args.end(), constants_args.begin(), constants_args.end());
       s.deps = design_deps(body);
       s.resumable = true;
       s.outputs = {"policy.json", "progress.csv"};

@@ -46,6 +46,9 @@ struct ReproduceOptions {
   std::string budget_name = "quick";  // reported; `budget` holds the sizes actually used
   ReproduceBudget budget;
   std::uint64_t seed = 0;             // seed of every stage
+  // --constants of the evaluate, optimize and train stages (controllers/constants.hpp); the
+  // stages run without the flag for spec, so that their keys (and cached results) stay.
+  std::string constants = "spec";
   int threads = 0;                    // worker threads for every stage (0: all cores)
   std::filesystem::path out;          // REPORT.md, report.json, figures/, stages/
   std::string exe;                    // the fizzy executable that runs the stages

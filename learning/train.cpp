@@ -17,6 +17,7 @@
 #include "dynamics/design.hpp"
 #include "dynamics/model.hpp"
 #include "learning/fizzy_env.hpp"
+#include "controllers/constants.hpp"
 #include "controllers/evaluation.hpp"
 #include "learning/pendulum.hpp"
 #include "learning/pendulum_eval.hpp"
@@ -255,6 +256,9 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
   }
 
   nlohmann::json checkpoint;
+  // The constants the run is trained under (config.constants, or the checkpoint's).
+  ModelConstants resolved_constants =
+      config_in.constants.empty() ? ModelConstants{} : constants_preset(config_in.constants);
   std::string csv_prefix;
   double wall_before = 0.0;
   long episodes_before = 0;
@@ -283,6 +287,13 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
                          "; resume it with that contact model or start a new run");
       }
       config.contact = ck_contact;
+      // The motor constants likewise (checkpoints from before the flag: the SPEC set).
+      const nlohmann::json ck_constants = c.contains("constants") ? c.at("constants") : ModelConstants{}.ToJson();
+      if (!config_in.constants.empty() && constants_preset(config_in.constants).ToJson() != ck_constants) {
+        throw InputError("--constants " + config_in.constants + ": the run in '" + config.resume.string() +
+                         "' was trained with other constants (" + ck_constants.dump() + ")");
+      }
+      resolved_constants = ModelConstants::FromJson(ck_constants);
       wall_before = checkpoint.at("wall_seconds_total").get<double>();
       episodes_before = checkpoint.at("episodes_total").get<long>();
       if (!checkpoint.at("trainer").is_object()) throw InputError("--resume: checkpoint field 'trainer' must be an object");
@@ -354,7 +365,9 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
   // One const model shared by all envs and the evaluation (const model, mutable data).
   // Loaded before --out is created, so a bad --design leaves no empty folder behind.
   std::unique_ptr<const Model> model;
-  if (config.env == "fizzy") model = std::make_unique<const Model>(load_design_arg(config.design));
+  if (config.env == "fizzy") {
+    model = std::make_unique<const Model>(load_design_arg(config.design, resolved_constants.motor()));
+  }
   ensure_output_folder(config.out, "--out");
   // One writer per run folder: a second `train` on it (or a stage engine's rerun while an
   // orphaned trainer still runs) is refused instead of interleaving checkpoints.
@@ -385,7 +398,7 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
   nlohmann::json run_config = {{"algorithm", config.algorithm}, {"env", config.env},
                                {"design", config.design},       {"seed", config.seed},
                                {"envs", config.envs},           {"options", learner->options()},
-                               {"contact", config.contact}};
+                               {"contact", config.contact},     {"constants", resolved_constants.ToJson()}};
   write_json_atomic(config.out / "config.json", run_config);
 
   std::ostringstream csv;

@@ -41,6 +41,9 @@ struct TrainConfig {
   // fizzy: analytic contact model, rolling | hybrid; empty: rolling, or on --resume the
   // checkpoint's (a different one given with --resume is refused).
   std::string contact;
+  // fizzy: --constants spec|paper-calibrated|FILE (controllers/constants.hpp), the motor of a
+  // preset design; empty: spec, or on resume the checkpoint's (another is refused).
+  std::string constants;
   std::int64_t steps = 0;          // total environment steps (all envs together)
   int envs = 0;                    // 0: default (fizzy 16; pendulum PPO 4, SAC 1)
   std::uint64_t seed = 0;

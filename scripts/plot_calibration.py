@@ -59,7 +59,7 @@ def main():
         pts = [r for r in prof if r["constant"] == name]
         x = [float(r["value"]) for r in pts]
         y = [float(r["objective"]) for r in pts]
-        ax.plot(x, y, "o-", ms=3)
+        ax.semilogy(x, y, "o-", ms=3)  # the 20 s cap of p95 makes a cliff of ~6e4
         ax.axhline(f_fit + 1.0, color="grey", ls="--", lw=1, label="F_fit + 1")
         ax.axvline(cal["constants"][name], color="C3", lw=1, label="fit")
         if LOG.get(name, False):

@@ -21,6 +21,13 @@ TEST_CASE("constants presets: spec is the SPEC set, files parse, bad names are i
   CHECK(spec.K == VmcOptions{}.K);
   CHECK(spec.epsilon == VmcOptions{}.epsilon);
   CHECK(spec.carrot == VmcOptions{}.carrot);
+  // The fitted preset is a valid set (docs/calibration.md gives its run), different from the SPEC's.
+  const ModelConstants cal = constants_preset("paper-calibrated");
+  std::string why;
+  CHECK(cal.IsValid(&why));
+  CHECK(cal.tau_max != spec.tau_max);
+  CHECK(design_error(preset_design("optimized", cal.motor())).empty());
+  CHECK(cal.vmc().IsValid(&why));
   // The SPEC set applied to a design preset is the design preset.
   CHECK(design_to_json(preset_design("original", spec.motor())) == design_to_json(preset_design("original")));
   test::ScratchDir scratch("calib_presets");

@@ -235,6 +235,21 @@ TEST_CASE("fizzy calibrate: bad input exits 2 with one line and writes nothing; 
   const test::CliRun e =
       s.fizzy("evaluate --controller vmc --design original --trials 4 --constants " + out + "/calibration.json --json");
   CHECK(e.status == 0);
+  // An unknown --constants name is bad input on every command that takes it: exit 2, one
+  // line, nothing written.
+  const std::string junk = s.path("junk").string();
+  for (const std::string& bad : std::vector<std::string>{
+           "evaluate --trials 4 --constants nope", "optimize --out " + junk + " --constants nope",
+           "train --algorithm ppo --env fizzy --steps 1000 --out " + junk + " --constants nope",
+           "reproduce --out " + junk + " --constants nope",
+           "simulate --case " + s.write("case.json", R"({"design": {"preset": "original"}, "state": {"position": [0, 0], "quaternion": [1, 0, 0, 0], "motor_angle": 0, "angular_velocity": [0, 0, 0], "motor_rate": 0}, "duration": 0.1, "dt_out": 0.05})").string() +
+               " --output " + junk + " --constants nope"}) {
+    INFO(bad);
+    const test::CliRun r = s.fizzy(bad);
+    CHECK(r.status == 2);
+    CHECK(test::count_lines(r.err) == 1);
+    CHECK_FALSE(fs::exists(junk));
+  }
   // --resume refuses a changed setting flag.
   const test::CliRun again = s.fizzy("calibrate --resume " + out + " --trials 12");
   CHECK(again.status == 2);
