@@ -772,25 +772,9 @@ double HybridIntegrator::model_energy() const { return hybrid_energy(model_, x_)
 
 bool HybridIntegrator::advance(double t_target, const StopFunction* stop) {
   if (options_.integrator.method == IntegrationMethod::kRk4) {
-    // The lane protocol with the scalar right-hand side: the lanes run this same code.
-    begin_advance(t_target, stop);
-    StateVector k;
-    ContactForce cf;
-    bool with_contact = false;
-    while (const StateVector* xs = pending_stage(&with_contact)) {
-      state_derivative(model_, *xs, u_, k, with_contact ? &cf : nullptr);
-      feed_stage(k, with_contact ? &cf : nullptr);
-    }
-    return advance_result();
+    return advance_one_lane(*this, model_, u_, t_target, stop);  // the lanes run this code
   }
-  if (t_target > t_hold_ + 1e-12) {
-    throw std::invalid_argument("advance: target beyond the held command's interval");
-  }
-  if (need_restart_) {
-    x_.segment<4>(kQw).normalize();
-    resolve_mode(t_);  // a command change can make the current mode infeasible
-    sync();
-  }
+  check_target_and_restart(t_target);
   return advance_cvode(t_target, stop);
 }
 
@@ -877,10 +861,7 @@ bool HybridIntegrator::advance_cvode(double t_target, const StopFunction* stop) 
 // as the rolling integrator splits it, so that a rolling run is the rolling model's run;
 // each step's end is checked for events, the earliest crossing located on the step's cubic
 // Hermite interpolant by bisection, the transition applied, and the rest re-planned.
-void HybridIntegrator::begin_advance(double t_target, const StopFunction* stop) {
-  if (options_.integrator.method != IntegrationMethod::kRk4) {
-    throw std::logic_error("begin_advance: the lane protocol is for RK4 only");
-  }
+void HybridIntegrator::check_target_and_restart(double t_target) {
   if (t_target > t_hold_ + 1e-12) {
     throw std::invalid_argument("advance: target beyond the held command's interval");
   }
@@ -889,6 +870,13 @@ void HybridIntegrator::begin_advance(double t_target, const StopFunction* stop) 
     resolve_mode(t_);  // a command change can make the current mode infeasible
     sync();
   }
+}
+
+void HybridIntegrator::begin_advance(double t_target, const StopFunction* stop) {
+  if (options_.integrator.method != IntegrationMethod::kRk4) {
+    throw std::logic_error("begin_advance: the lane protocol is for RK4 only");
+  }
+  check_target_and_restart(t_target);
   need_restart_ = false;
   Rk4Run& r = rk4_;
   r.active = false;

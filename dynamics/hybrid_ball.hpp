@@ -208,6 +208,9 @@ class HybridIntegrator final : public BallSimulator {
     HybridContact c0;
     StateVector xs = StateVector::Zero();
   };
+  // The held command covers t_target (else invalid_argument); after a command change the
+  // quaternion is renormalized and the mode re-resolved (both advance paths start so).
+  void check_target_and_restart(double t_target);
   bool advance_cvode(double t_target, const StopFunction* stop);
   // The RK4 state machine (Rk4Run): the next span or the end of the advance; a step's
   // start; a stage's derivative; the non-rolling stages evaluated here until a rolling

@@ -231,16 +231,7 @@ void Integrator::set_control(double u, double t_hold) {
 
 bool Integrator::advance(double t_target, const StopFunction* stop) {
   if (options_.method == IntegrationMethod::kRk4) {
-    // The lane protocol with the scalar right-hand side: the lanes run this same code.
-    begin_advance(t_target, stop);
-    StateVector k;
-    ContactForce cf;
-    bool with_contact = false;
-    while (const StateVector* xs = pending_stage(&with_contact)) {
-      state_derivative(model_, *xs, u_, k, with_contact ? &cf : nullptr);
-      feed_stage(k, with_contact ? &cf : nullptr);
-    }
-    return advance_result();
+    return advance_one_lane(*this, model_, u_, t_target, stop);  // the lanes run this code
   }
   begin_checks(t_target);
   return advance_cvode(t_target, stop);

@@ -114,4 +114,21 @@ class Integrator final : public BallSimulator {
   friend struct CvodeCallbacks;
 };
 
+
+// One lane run with the scalar right-hand side: what the lanes do for W integrators at once,
+// for one (Integrator and HybridIntegrator's RK4 advance(), so both give the lanes' bits).
+template <class LaneIntegrator>
+bool advance_one_lane(LaneIntegrator& sim, const Model& model, double u, double t_target,
+                      const StopFunction* stop) {
+  sim.begin_advance(t_target, stop);
+  StateVector k;
+  ContactForce cf;
+  bool with_contact = false;
+  while (const StateVector* xs = sim.pending_stage(&with_contact)) {
+    state_derivative(model, *xs, u, k, with_contact ? &cf : nullptr);
+    sim.feed_stage(k, with_contact ? &cf : nullptr);
+  }
+  return sim.advance_result();
+}
+
 }  // namespace fizzy
