@@ -981,7 +981,6 @@ void HybridIntegrator::rk4_end_step(const HybridVector& f1, const HybridContact&
   const bool finite = r.x1.allFinite() && f1.allFinite();
   if (((r.stage_outside && !crossed) || !finite) && r.refine < kMaxRefine) {
     r.refine *= 2;
-    ++rejected_steps_;
     rk4_next_span();
     return;
   }
@@ -1071,7 +1070,6 @@ void HybridIntegrator::rk4_end_step(const HybridVector& f1, const HybridContact&
 // not batch) are evaluated here, until a rolling stage is pending or the advance is over.
 void HybridIntegrator::rk4_run_scalar() {
   Rk4Run& r = rk4_;
-  const Design& d = model_.design();
   while (r.active && mode_ != ContactMode::kRolling) {
     HybridVector xd;
     HybridContact c;
@@ -1082,9 +1080,12 @@ void HybridIntegrator::rk4_run_scalar() {
     const bool check = mode_ == ContactMode::kSliding && r.stage >= 1 && r.stage <= 3;
     hybrid_derivative(model_, r.xs17, u_, mode_, slip_hint_, xd,
                       (with_contact || check) ? &c : nullptr);
-    if (check && !(c.normal >= 0.0 && c.painleve_denominator > options_.painleve_margin &&
-                   (d.mu == 0.0 || c.slip.head<2>().dot(slip_hint_) > options_.stick_speed))) {
-      r.stage_outside = true;
+    if (check) {
+      // The step-end event functions at the stage (lift-off N, stick, Painleve margin):
+      // outside where one has reached zero (N exactly 0 is still inside), or is NaN.
+      double g[kNumEvents];
+      event_values(r.xs17, c, nullptr, g);
+      if (!(g[0] >= 0.0 && g[1] > 0.0 && g[2] > 0.0)) r.stage_outside = true;
     }
     rk4_feed(xd, with_contact ? &c : nullptr);
   }

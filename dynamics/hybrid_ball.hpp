@@ -159,8 +159,6 @@ class HybridIntegrator final : public BallSimulator {
   // The contact quantities of the current mode at the current state.
   HybridContact contact() const;
   long rhs_evaluations() const override { return n_rhs_; }
-  // RK4 steps rejected and retried at half the step since construction (step rejection).
-  long rejected_steps() const { return rejected_steps_; }
   const HybridOptions& options() const { return options_; }
   HybridIntegrator* hybrid_lane_integrator() override {
     return options_.integrator.method == IntegrationMethod::kRk4 ? this : nullptr;
@@ -250,7 +248,6 @@ class HybridIntegrator final : public BallSimulator {
   bool need_restart_ = true;
   ContactEvents events_;
   long n_rhs_ = 0;
-  long rejected_steps_ = 0;  // RK4 steps retried at half the step (Rk4Run::refine)
   Rk4Run rk4_;
   std::unique_ptr<Cvode> cv_;
   friend struct HybridCallbacks;

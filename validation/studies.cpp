@@ -415,7 +415,7 @@ nlohmann::json sensitivity_row_json(const SensitivityRow& r) {
   nlohmann::json row = to_json(r.summary);
   row["tau_max"] = r.tau_max;
   row["no_load_speed"] = no_load_speed_json(r.no_load_speed);
-  row["success_ci95"] = {r.success_ci95.lo, r.success_ci95.hi};
+  row["success_ci95"] = interval_json(r.success_ci95);
   row["distance_to_paper"] = r.distance_to_paper;
   return row;
 }

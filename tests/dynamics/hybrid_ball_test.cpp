@@ -58,6 +58,19 @@ double rel(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
   return (a - b).norm() / std::max(b.norm(), 1e-300);
 }
 
+// A heavy block far out on a light shell, ideal torque source: poses with (G n)_z <= 0
+// for some slip direction exist (the Painleve tests).
+Design heavy_block_design() {
+  Design d = preset_design("original");
+  d.m_s = 0.05;
+  d.m_a = 0.01;
+  d.m_b = 0.3;
+  d.a = 0.0;
+  d.b = 0.045;
+  d.r = 0.05;
+  d.no_load_speed.reset();
+  return d;
+}
 }  // namespace
 
 TEST_CASE("the free-body equations restricted to rolling are the reduced model",
@@ -388,15 +401,8 @@ TEST_CASE("Painleve configurations at the friction limit are detected and flagge
           "[hybrid][painleve]") {
   // A heavy block far out on a light shell at mu = 1: about a fifth of random poses have a
   // direction d with (G n)_z <= 0.
-  Design d = preset_design("original");
-  d.m_s = 0.05;
-  d.m_a = 0.01;
-  d.m_b = 0.3;
-  d.a = 0.0;
-  d.b = 0.045;
-  d.r = 0.05;
+  Design d = heavy_block_design();
   d.mu = 1.0;
-  d.no_load_speed.reset();
   const Model m(d);
   const HybridOptions opts = tight_hybrid();
   Rng rng(1899);
@@ -481,14 +487,7 @@ TEST_CASE("Painleve in sliding: detection flips exactly where (G n)_z crosses ze
   // mu* = 1/|g| along d* = g/|g|, or at mu > mu* within the angle cos a = 1/(mu |g|) of d*.
   // G depends on the pose only, so a pose with |g| > 1 and the slip direction give a
   // state whose denominator crosses zero as mu or d is moved.
-  Design d = preset_design("original");
-  d.m_s = 0.05;
-  d.m_a = 0.01;
-  d.m_b = 0.3;
-  d.a = 0.0;
-  d.b = 0.045;
-  d.r = 0.05;
-  d.no_load_speed.reset();
+  Design d = heavy_block_design();
   const HybridOptions opts = rk4_hybrid(1e-3);
   Rng rng(2026);
   HybridVector h;
