@@ -8,6 +8,7 @@
 #include <thread>
 #include <vector>
 
+#include "common/run_clock.hpp"
 #include "dynamics/design.hpp"
 #include "dynamics/model.hpp"
 #include "learning/network.hpp"
@@ -21,12 +22,7 @@ namespace fizzy::bench {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
 using namespace fizzy::learning;
-
-double seconds(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 // Best of `repeats` timings of one forward + backward pass (batch 256, the paper's
 // network with SAC's action input) in the given precision, microseconds.
@@ -46,7 +42,7 @@ double pass_us(Precision p, int repeats, std::uint64_t seed) {
       net.forward(x, ws);
       net.backward(g, ws, &grad, nullptr);
     }
-    best = std::min(best, seconds(t0) / 20.0 * 1e6);
+    best = std::min(best, seconds_since(t0) / 20.0 * 1e6);
   }
   return best;
 }
@@ -73,7 +69,7 @@ TrainSpeed train_speed(const Options& options, const Model& model, int threads, 
   const auto t0 = Clock::now();
   for (int i = 0; i < iterations; ++i) trainer.iterate();
   TrainSpeed s;
-  s.wall = seconds(t0);
+  s.wall = seconds_since(t0);
   s.steps = trainer.steps() - steps0;
   s.rollout_seconds = trainer.times().rollout_seconds - before.rollout_seconds;
   s.update_seconds = trainer.times().update_seconds - before.update_seconds;
