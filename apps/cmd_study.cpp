@@ -1,5 +1,5 @@
 // fizzy study proxy-fidelity --designs N --ppo-steps S --seed K --out DIR [--resume DIR]
-//                            [--trials 500] [--threads T] [--json] [--no-plot]
+//                            [--trials 500] [--contact rolling|hybrid] [--threads T] [--json] [--no-plot]
 // Under `mpirun -n K` the designs are spread over the ranks (experiments/job_pool.hpp).
 #include <filesystem>
 #include <iostream>
@@ -21,6 +21,7 @@ namespace {
 struct StudyArgs {
   experiments::ProxyFidelityOptions o;
   std::string out, resume;
+  std::string contact = "rolling";
   bool json = false, no_plot = false;
 };
 
@@ -30,7 +31,9 @@ void print_summary(const nlohmann::json& r, std::ostream& out) {
     auto f = [](const nlohmann::json& x) { return x.is_null() ? std::string("n/a") : std::to_string(x.get<double>()).substr(0, 6); };
     return f(i.at("estimate")) + " [" + f(i.at("ci95").at(0)) + ", " + f(i.at("ci95").at(1)) + "]";
   };
-  out << "proxy fidelity over " << s.at("designs") << " designs (VMC proxy vs PPO score, lower is better)\n"
+  const auto& st = r.at("settings");
+  out << "proxy fidelity over " << s.at("designs") << " designs (VMC proxy vs PPO score, lower is better"
+      << (st.contains("contact") ? ", contact " + st.at("contact").get<std::string>() : std::string()) << ")\n"
       << "  Spearman rho  " << ci(s.at("spearman_proxy_ppo")) << "\n"
       << "  Kendall tau_b " << ci(s.at("kendall_proxy_ppo")) << "\n"
       << "  top " << s.at("top_k") << " overlap " << s.at("top_overlap").get<double>() << " (chance "
@@ -58,6 +61,10 @@ void add_study_command(CLI::App& app) {
   cmd->add_option("--proxy-trials", a->o.proxy_trials, "Trials of the VMC proxy (the search's 20)")->capture_default_str();
   cmd->add_option("--bootstrap", a->o.bootstrap, "Bootstrap resamples of the designs")->capture_default_str();
   cmd->add_option("--seed", a->o.seed, "Seed of every random draw")->capture_default_str();
+  cmd->add_option("--contact", a->contact,
+                  "Analytic contact model of the proxy, the VMC rows and PPO (rolling | hybrid; "
+                  "the designs are the same under either)")
+      ->capture_default_str();
   cmd->add_option("--threads", a->o.threads, "Threads per rank (results do not depend on it)")->capture_default_str();
   cmd->add_option("--out", a->out, "Output folder (created)");
   cmd->add_option("--resume", a->resume, "Continue the study in this folder (finished designs are reused)");
@@ -70,6 +77,7 @@ void add_study_command(CLI::App& app) {
       throw InputError("--out and --resume name different folders; a resume writes into its own folder");
     }
     if (a->o.threads == 0) a->o.threads = 1;
+    a->o.contact = parse_contact_model(a->contact);  // InputError naming the allowed values
     std::string why;
     if (!a->o.IsValid(&why)) throw InputError(why);
     const bool resume = !a->resume.empty();

@@ -7,6 +7,7 @@
 #include "common/error.hpp"
 #include "controllers/vmc.hpp"
 #include "dynamics/model.hpp"
+#include "learning/vec_env.hpp"
 #include "optimize/vmc_objective.hpp"
 
 namespace fizzy::experiments {
@@ -29,8 +30,23 @@ nlohmann::json run_ppo_design(const nlohmann::json& job) {
   const Design design = design_from_json(job.at("design"), "job.design");
   const auto training = learning::DesignTrainingOptions::FromJson(job.at("training"));
   const auto trials = random_trials(job.at("trial_seed").get<std::uint64_t>(), training.eval_trials);
-  const learning::DesignTrainingResult r =
-      learning::train_and_score(design, training, job.at("seed").get<std::uint64_t>(), trials, threads_of(job));
+  learning::DesignTrainingResult r;
+  try {
+    r = learning::train_and_score(design, training, job.at("seed").get<std::uint64_t>(), trials, threads_of(job));
+  } catch (const learning::EnvDiverged& e) {
+    // The hybrid contact model's RK4 can still blow up in a rare sliding state
+    // (docs/dynamics.md §12.2); a run on it scores the design as a failure on every trial
+    // (the time limit, as a non-finite evaluation trial counts), saying so, instead of
+    // ending the study. Under the rolling model a divergence stays an error (issue 13: an
+    // ideal torque source), so no rolling record changes.
+    if (training.contact == ContactModel::kRolling) throw;
+    return {{"score", training.task.time_limit},
+            {"summary", nullptr},
+            {"diverged", e.what()},
+            {"steps", nullptr},
+            {"train_seconds", 0.0},
+            {"eval_seconds", 0.0}};
+  }
   return {{"score", r.score},
           {"summary", to_json(r.summary)},
           {"steps", r.steps},
@@ -47,7 +63,10 @@ nlohmann::json run_vmc_row(const nlohmann::json& job) {
   eo.task = proxy.task;
   eo.threads = threads_of(job);
   const VmcOptions vmc = proxy.vmc;
-  const auto results = run_trials(model, [vmc] { return std::make_unique<VmcController>(vmc); }, analytic_simulator(rollout_integrator()),
+  // The row under the proxy's contact model (the record names it when not rolling).
+  IntegratorOptions io = rollout_integrator();
+  io.contact = proxy.integrator.contact;
+  const auto results = run_trials(model, [vmc] { return std::make_unique<VmcController>(vmc); }, analytic_simulator(io),
                                   random_trials(job.at("trial_seed").get<std::uint64_t>(), job.at("trials").get<int>()), eo);
   return {{"proxy_score", proxy_score}, {"summary", to_json(summarize(results))}};
 }

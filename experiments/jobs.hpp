@@ -9,10 +9,14 @@
 //       → {"scores": [...]}   VMC proxy scores of the candidates on the trial set of `seed`
 //   {"kind": "ppo_design", "design": Design, "seed": u64, "trial_seed": u64,
 //    "training": DesignTrainingOptions, "threads": T}
-//       → {"score", "summary", "steps", "train_seconds", "eval_seconds"}
+//       → {"score", "summary", "steps", "train_seconds", "eval_seconds"}; under a contact
+//         model other than rolling, a training whose simulation diverged gives
+//         {"score": time limit, "summary": null, "steps": null, "diverged": message, ...}
 //   {"kind": "vmc_row", "design": Design, "proxy": info, "proxy_seed": u64, "trial_seed": u64,
 //    "trials": n, "threads": T}
 //       → {"proxy_score", "summary"}   the proxy as the search sees it and a Table I VMC row
+// Both VMC jobs run under the contact model of "proxy" (its "contact", absent: rolling), the
+// PPO job trains and scores under the one of "training" (DesignTrainingOptions::contact).
 #include <cstdint>
 #include <vector>
 

@@ -67,9 +67,19 @@ std::vector<DesignParams> latin_hypercube(int n, std::uint64_t seed) {
   return u;
 }
 
+// The proxy of the measurements, under the study's contact model.
 optimize::ProxyOptions proxy_options(const ProxyFidelityOptions& o) {
   optimize::ProxyOptions p;
   p.n_trials = o.proxy_trials;
+  p.integrator.contact = o.contact;
+  return p;
+}
+
+// The proxy of the path search: always the rolling model, so the designs do not depend on
+// the contact model measured.
+optimize::ProxyOptions path_proxy_options(const ProxyFidelityOptions& o) {
+  optimize::ProxyOptions p = proxy_options(o);
+  p.integrator.contact = ContactModel::kRolling;
   return p;
 }
 
@@ -78,10 +88,14 @@ learning::DesignTrainingOptions training_options(const ProxyFidelityOptions& o) 
   t.steps = o.ppo_steps;
   t.envs = o.ppo_envs;
   t.eval_trials = o.trials;
+  t.contact = o.contact;
   return t;
 }
 
-double num(const nlohmann::json& j, const char* k) { return j.at(k).is_null() ? std::nan("") : j.at(k).get<double>(); }
+// A number of a summary, NaN where null (or where the summary is null: a diverged training).
+double num(const nlohmann::json& j, const char* k) {
+  return j.is_null() || j.at(k).is_null() ? std::nan("") : j.at(k).get<double>();
+}
 
 nlohmann::json interval_json(const Interval& i) {
   auto n = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
@@ -111,10 +125,14 @@ bool ProxyFidelityOptions::IsValid(std::string* why) const {
 }
 
 nlohmann::json ProxyFidelityOptions::settings() const {
-  return {{"designs", designs},          {"path_designs", path_designs},  {"path_population", path_population},
-          {"path_generations", path_generations}, {"ppo_steps", ppo_steps}, {"ppo_envs", ppo_envs},
-          {"trials", trials},            {"proxy_trials", proxy_trials},  {"bootstrap", bootstrap},
-          {"top_fraction", top_fraction}, {"seed", seed}};
+  nlohmann::json j = {{"designs", designs},          {"path_designs", path_designs},  {"path_population", path_population},
+                      {"path_generations", path_generations}, {"ppo_steps", ppo_steps}, {"ppo_envs", ppo_envs},
+                      {"trials", trials},            {"proxy_trials", proxy_trials},  {"bootstrap", bootstrap},
+                      {"top_fraction", top_fraction}, {"seed", seed}};
+  // Only when not the default: a rolling study's study.json and result.json are as before
+  // the option, and resuming one of them under hybrid is a difference naming "contact".
+  if (contact != ContactModel::kRolling) j["contact"] = to_string(contact);
+  return j;
 }
 
 std::vector<StudyDesign> proxy_fidelity_designs(const ProxyFidelityOptions& o, JobPool& pool) {
@@ -135,7 +153,7 @@ std::vector<StudyDesign> proxy_fidelity_designs(const ProxyFidelityOptions& o, J
     co.seed = derive_seed(path_seed, 0);
     const DesignParams u0 = optimize::normalize_design(design_params(base));
     optimize::Cmaes es(Eigen::Map<const Eigen::VectorXd>(u0.data(), kNumDesignParams), co);
-    const auto objective = pooled_vmc_objective(base, proxy_options(o), o.threads, pool);
+    const auto objective = pooled_vmc_objective(base, path_proxy_options(o), o.threads, pool);
     std::vector<int> marks;
     for (int k = 1; k <= o.path_designs; ++k) {
       marks.push_back(static_cast<int>(std::lround(static_cast<double>(k) * o.path_generations / o.path_designs)));
@@ -265,7 +283,8 @@ nlohmann::json run_proxy_fidelity(const ProxyFidelityOptions& o, const std::file
 
   const std::vector<StudyDesign> designs = proxy_fidelity_designs(o, pool);
   log << "proxy-fidelity: " << designs.size() << " designs (" << pool.size() << " rank"
-      << (pool.size() > 1 ? "s" : "") << "), PPO " << o.ppo_steps << " steps each\n";
+      << (pool.size() > 1 ? "s" : "") << "), PPO " << o.ppo_steps << " steps each, contact "
+      << to_string(o.contact) << "\n";
   const optimize::ProxyOptions proxy = proxy_options(o);
   const std::uint64_t proxy_seed = derive_seed(o.seed, kProxyStream);
   const std::uint64_t trial_seed = derive_seed(o.seed, kTrialStream);
@@ -320,6 +339,7 @@ nlohmann::json run_proxy_fidelity(const ProxyFidelityOptions& o, const std::file
   std::vector<double> p, v, s;
   std::vector<std::string> labels;
   nlohmann::json records = nlohmann::json::array();
+  nlohmann::json diverged = nlohmann::json::array();  // labels whose PPO training blew up (hybrid only)
   // Wall times are not results (they differ run to run): timing.csv, apart from the
   // byte-reproducible designs.csv and result.json.
   std::ostringstream csv, timing;
@@ -334,12 +354,17 @@ nlohmann::json run_proxy_fidelity(const ProxyFidelityOptions& o, const std::file
     v.push_back(num(vs, "mean_time_s"));
     s.push_back(ppo[i].at("score").get<double>());
     labels.push_back(designs[i].label);
+    nlohmann::json ppo_record = {{"score", s.back()}, {"summary", ps}, {"steps", ppo[i].at("steps")}};
+    if (ppo[i].contains("diverged")) {
+      ppo_record["diverged"] = ppo[i].at("diverged");
+      diverged.push_back(designs[i].label);
+    }
     records.push_back({{"label", designs[i].label},
                        {"group", designs[i].group},
                        {"design", design_to_json(designs[i].design)},
                        {"proxy", p.back()},
                        {"vmc", vs},
-                       {"ppo", {{"score", s.back()}, {"summary", ps}, {"steps", ppo[i].at("steps")}}}});
+                       {"ppo", ppo_record}});
     timing << designs[i].label << "," << fmt(ppo[i].at("train_seconds").get<double>()) << ","
            << fmt(ppo[i].at("eval_seconds").get<double>()) << "\n";
     csv << designs[i].label << "," << designs[i].group;
@@ -353,6 +378,10 @@ nlohmann::json run_proxy_fidelity(const ProxyFidelityOptions& o, const std::file
                            {"settings", settings},
                            {"summary", proxy_fidelity_summary(p, v, s, labels, o)},
                            {"designs", records}};
+  // Designs scored the time limit because their PPO training diverged (jobs.cpp): named, so
+  // that a reader can redo the statistics without them. Not in a rolling study (its
+  // training stops on a divergence instead), whose record is unchanged.
+  if (o.contact != ContactModel::kRolling) result["summary"]["ppo_diverged"] = diverged;
   write_text_atomic(dir / "designs.csv", csv.str());
   write_text_atomic(dir / "timing.csv", timing.str());
   write_json_atomic(dir / "result.json", result);

@@ -17,6 +17,16 @@
 // hypercube over the Table III box (batches of `designs` LHS points are drawn until that
 // many pass the search's clearance rule; the first in draw order are kept).
 //
+// Contact (`contact`, --contact rolling|hybrid): the analytic contact model under which the
+// proxy, the VMC row and PPO's training and score are measured. The designs are the same
+// under either: the path is the search path of the *rolling* proxy, so that a hybrid study
+// scores the bodies of the rolling one, label for label (the LHS does not depend on it).
+// settings() names the contact only when not rolling: a rolling study's files keep their
+// bytes, and a resume under the other model is refused naming "contact". Under hybrid, a
+// design whose PPO training diverges (a non-finite simulation: experiments/jobs.cpp) is
+// scored the time limit, its record says "diverged", and result.json's summary lists such
+// designs ("ppo_diverged") so that the statistics can be redone without them.
+//
 // Seeds (sub-streams of `seed`): 1 LHS, 2 the CMA-ES path, 3 the 20-trial proxy set, 4 the
 // 500-trial set (VMC and PPO see the same trials), PPO training per design as
 // experiments/design_objectives.hpp (ppo_design_seed), 6 the bootstrap.
@@ -38,6 +48,7 @@
 #include <nlohmann/json.hpp>
 
 #include "dynamics/design.hpp"
+#include "dynamics/simulator.hpp"
 #include "experiments/job_pool.hpp"
 
 namespace fizzy::experiments {
@@ -54,6 +65,7 @@ struct ProxyFidelityOptions {
   int bootstrap = 2000;             // resamples of the designs
   double top_fraction = 0.2;        // "top 20 %"
   std::uint64_t seed = 0;
+  ContactModel contact = ContactModel::kRolling;  // of every measurement (not of the designs)
   int threads = 1;                  // per rank; results do not depend on it
 
   bool IsValid(std::string* why = nullptr) const;

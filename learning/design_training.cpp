@@ -42,11 +42,19 @@ bool DesignTrainingOptions::IsValid(std::string* why) const {
   return true;
 }
 
-nlohmann::json DesignTrainingOptions::ToJson() const { return json_fields::fields_to_json(*this); }
+nlohmann::json DesignTrainingOptions::ToJson() const {
+  nlohmann::json j = json_fields::fields_to_json(*this);
+  if (contact != ContactModel::kRolling) j["contact"] = to_string(contact);
+  return j;
+}
 
 DesignTrainingOptions DesignTrainingOptions::FromJson(const nlohmann::json& j) {
   DesignTrainingOptions o;
-  json_fields::fields_from_json(j, "training", o, json_fields::Missing::kRefuse);
+  json_fields::require_object(j, "training");
+  nlohmann::json fields = j;
+  fields.erase("contact");
+  json_fields::fields_from_json(fields, "training", o, json_fields::Missing::kRefuse);
+  if (j.contains("contact")) o.contact = parse_contact_model(json_fields::string(j, "training", "contact"));
   std::string why;
   if (!o.IsValid(&why)) throw InputError(why);
   return o;
@@ -70,7 +78,9 @@ DesignTrainingResult train_and_score(const Design& design, const DesignTrainingO
 
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<std::unique_ptr<Env>> envs;
-  for (int i = 0; i < options.envs; ++i) envs.push_back(std::make_unique<FizzyEnv>(model, options.task));
+  for (int i = 0; i < options.envs; ++i) {
+    envs.push_back(std::make_unique<FizzyEnv>(model, options.task, options.contact));
+  }
   ThreadPool pool(threads < 1 ? 1 : threads);
   VecEnv venv(std::move(envs), derive_seed(seed, kEnvStream), pool);
   PpoTrainer trainer(options.ppo, venv, seed);
@@ -84,10 +94,12 @@ DesignTrainingResult train_and_score(const Design& design, const DesignTrainingO
   EvaluationOptions eo;
   eo.task = options.task;
   eo.threads = threads < 1 ? 1 : threads;
-  // The proxy's integrator (no contact monitor): the score is time to target only, like VMC's.
+  // The proxy's integrator (no contact monitor): the score is time to target only, like VMC's;
+  // under the contact model the policy was trained on.
+  IntegratorOptions io = proxy_integrator();
+  io.contact = options.contact;
   const std::vector<TrialResult> results =
-      run_trials(model, policy_controller_factory(*policy), analytic_simulator(proxy_integrator()),
-                 trials, eo);
+      run_trials(model, policy_controller_factory(*policy), analytic_simulator(io), trials, eo);
   r.score = mean_time_to_target(results, options.task.time_limit);
   r.summary = summarize(results);
   r.eval_seconds = seconds_since(t1);

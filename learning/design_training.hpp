@@ -34,6 +34,10 @@ struct DesignTrainingOptions {
   PpoOptions ppo = measured_ppo_recipe();
   int eval_trials = 100;           // trials of the score (a fixed set, see design_trials)
   TaskOptions task;
+  // The analytic contact model of training and scoring (dynamics/simulator.hpp). Not in
+  // Fields(): ToJson writes "contact" only when not rolling, so a rolling record (and
+  // every cached score from before the option) keeps its bytes and its cache key.
+  ContactModel contact = ContactModel::kRolling;
 
   bool IsValid(std::string* why = nullptr) const;
   // Everything that changes a score, once (common/field_list.hpp); a cached score is reused
@@ -46,8 +50,8 @@ struct DesignTrainingOptions {
                       json_fields::custom("ppo", &F::ppo, &ppo_to_json, &ppo_from_json)};
   }
   nlohmann::json ToJson() const;
-  // Inverse of ToJson (every field required; "ppo" over PpoOptions' defaults); InputError
-  // naming a bad field.
+  // Inverse of ToJson (every field required but "contact", absent: rolling; "ppo" over
+  // PpoOptions' defaults); InputError naming a bad field.
   static DesignTrainingOptions FromJson(const nlohmann::json& j);
 
  private:

@@ -89,7 +89,7 @@ void VecEnv::step(const Eigen::MatrixXd& actions) {
   // without bound) must stop the run, not train the networks on NaN (issue 13).
   for (int i = 0; i < n; ++i) {
     if (std::isfinite(rewards_[i]) && obs_.col(i).allFinite() && (!dones_[i] || final_obs_.col(i).allFinite())) continue;
-    throw std::runtime_error("environment " + std::to_string(i) +
+    throw EnvDiverged("environment " + std::to_string(i) +
                              " diverged (non-finite observation or reward): its simulation blew up; "
                              "for a design without no_load_speed (an ideal torque source) give no_load_speed, "
                              "which bounds the block's speed");

@@ -5,6 +5,7 @@
 // the same for any thread count.
 #include <cstdint>
 #include <memory>
+#include <stdexcept>
 #include <vector>
 
 #include <Eigen/Core>
@@ -15,6 +16,14 @@
 #include "learning/thread_pool.hpp"
 
 namespace fizzy::learning {
+
+// What step() throws when an environment's simulation diverged (a non-finite observation
+// or reward): a run stops rather than train on NaN. Its own type so that a caller that
+// scores a design can tell a blown-up simulator from a failing run (experiments/jobs.cpp).
+class EnvDiverged : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 struct EpisodeRecord {
   double ret = 0.0;  // undiscounted, unnormalized return

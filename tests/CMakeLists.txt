@@ -72,6 +72,7 @@ fizzy_test(experiments_tests
           experiments/figures_test.cpp
           experiments/rank_stats_test.cpp experiments/job_pool_test.cpp experiments/design_search_run_test.cpp
           experiments/cli_test.cpp experiments/codesign_test.cpp experiments/calibration_test.cpp
+          experiments/proxy_fidelity_test.cpp
   LIBS fizzy_experiments)
 target_compile_definitions(experiments_tests PRIVATE FIZZY_EXE="$<TARGET_FILE:fizzy>")
 if(FIZZY_HAVE_MPI)

@@ -4,6 +4,7 @@
 // uninterrupted result, bad input refused (exit 2, one line, nothing written).
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <filesystem>
 #include <sstream>
 #include <string>
@@ -102,6 +103,48 @@ TEST_CASE("fizzy optimize and study refuse a folder another fizzy is writing", "
   }
   // Released (the writer ended): the same command runs.
   CHECK(s.fizzy(kVmcSearch + " --out " + dir.string()).status == 0);
+}
+
+TEST_CASE("study proxy-fidelity --contact: rolling is the default, bytes unchanged; another model on resume is refused",
+          "[cli][experiments][proxy_fidelity]") {
+  CliScratch s("study_contact");
+  const CliRun bad = s.fizzy(kStudy + " --contact soft --out " + s.path("bad").string());
+  CHECK(bad.status == 2);
+  CHECK(count_lines(bad.err) == 1);
+  CHECK(bad.err.find("unknown contact model 'soft'") != std::string::npos);
+  CHECK_FALSE(fs::exists(s.path("bad")));
+  // No flag and --contact rolling: the same files, byte for byte, and the record of a
+  // study from before the flag (no "contact" in study.json).
+  const fs::path plain = s.path("plain"), rolling = s.path("rolling"), hybrid = s.path("hybrid");
+  REQUIRE(s.fizzy(kStudy + " --out " + plain.string()).status == 0);
+  REQUIRE(s.fizzy(kStudy + " --contact rolling --out " + rolling.string()).status == 0);
+  for (const char* f : {"study.json", "result.json", "designs.csv"}) {
+    INFO(f);
+    CHECK(slurp(plain / f) == slurp(rolling / f));
+  }
+  CHECK(slurp(plain / "study.json").find("contact") == std::string::npos);
+  std::vector<std::string> names_plain, names_rolling;
+  for (const auto& e : fs::directory_iterator(plain / "designs")) names_plain.push_back(e.path().filename().string());
+  for (const auto& e : fs::directory_iterator(rolling / "designs")) names_rolling.push_back(e.path().filename().string());
+  std::sort(names_plain.begin(), names_plain.end());
+  std::sort(names_rolling.begin(), names_rolling.end());
+  CHECK(names_plain == names_rolling);
+  // Resumed under the other model: exit 2, one line naming contact, nothing written.
+  const std::string before = slurp(plain / "result.json");
+  const CliRun other = s.fizzy(kStudy + " --contact hybrid --resume " + plain.string());
+  CHECK(other.status == 2);
+  CHECK(count_lines(other.err) == 1);
+  CHECK(other.err.find("contact") != std::string::npos);
+  CHECK(slurp(plain / "result.json") == before);
+  REQUIRE(s.fizzy(kStudy + " --contact hybrid --json --out " + hybrid.string()).status == 0);
+  const CliRun back = s.fizzy(kStudy + " --resume " + hybrid.string());
+  CHECK(back.status == 2);
+  CHECK(count_lines(back.err) == 1);
+  CHECK(back.err.find("contact missing") != std::string::npos);
+  const CliRun same = s.fizzy(kStudy + " --contact hybrid --resume " + hybrid.string());
+  INFO(same.err);
+  CHECK(same.status == 0);
+  CHECK(same.out.find("contact hybrid") != std::string::npos);
 }
 
 #ifdef FIZZY_TEST_MPI

@@ -7,7 +7,9 @@
 #include "common/io.hpp"
 #include "controllers/evaluation.hpp"
 #include "dynamics/design.hpp"
+#include "dynamics/model.hpp"
 #include "learning/design_training.hpp"
+#include "learning/policy_controller.hpp"
 #include "learning/train.hpp"
 
 using namespace fizzy;
@@ -126,4 +128,72 @@ TEST_CASE("Design-training options as records before the field list wrote them l
   j = nlohmann::json::parse(before);
   j["ppo"]["gamma"] = "high";
   CHECK(message(j) == "'ppo.gamma' must be a number");
+}
+
+TEST_CASE("train_and_score under the hybrid contact trains `fizzy train --contact hybrid`'s policy and scores under it",
+          "[learning][design_training][hybrid]") {
+  DesignTrainingOptions o = tiny();
+  o.contact = ContactModel::kHybrid;
+  const auto trials = random_trials(11, o.eval_trials);
+  std::unique_ptr<Policy> policy;
+  const DesignTrainingResult r = train_and_score(preset_design("original"), o, 42, trials, 1, &policy);
+  REQUIRE(policy);
+
+  // The independent path: the training driver with --contact hybrid, same seed and options.
+  const auto dir = std::filesystem::temp_directory_path() / "fizzy_design_training_hybrid_test";
+  std::filesystem::remove_all(dir);
+  TrainConfig c;
+  c.algorithm = "ppo";
+  c.env = "fizzy";
+  c.design = "original";
+  c.steps = o.steps;
+  c.envs = o.envs;
+  c.seed = 42;
+  c.out = dir;
+  c.contact = "hybrid";
+  c.options = o.ppo.ToJson();
+  std::ostringstream log;
+  train(c, log);
+  const auto by_driver = load_policy(dir / "policy.json");
+  std::filesystem::remove_all(dir);
+  for (int k = 0; k < 20; ++k) {
+    Vector obs = Vector::LinSpaced(policy->obs_dim(), -1.0 + 0.1 * k, 1.0 - 0.07 * k);
+    CHECK(policy->act(obs) == by_driver->act(obs));
+  }
+  // Trained on the other model, the policy differs (the hybrid env is not the rolling one).
+  std::unique_ptr<Policy> rolling_policy;
+  train_and_score(preset_design("original"), tiny(), 42, trials, 1, &rolling_policy);
+  bool differs = false;
+  for (int k = 0; k < 20 && !differs; ++k) {
+    Vector obs = Vector::LinSpaced(policy->obs_dim(), -1.0 + 0.1 * k, 1.0 - 0.07 * k);
+    differs = policy->act(obs) != rolling_policy->act(obs);
+  }
+  CHECK(differs);
+
+  // The score is the policy's mean time under the hybrid model (the proxy's integrator),
+  // which the evaluation reports with its mode shares.
+  IntegratorOptions io = proxy_integrator();
+  io.contact = ContactModel::kHybrid;
+  EvaluationOptions eo;
+  const auto results = run_trials(Model(preset_design("original")), policy_controller_factory(*policy),
+                                  analytic_simulator(io), trials, eo);
+  CHECK(r.score == mean_time_to_target(results, o.task.time_limit));
+  CHECK(r.summary.has_modes);
+}
+
+TEST_CASE("Design-training records name the contact model only when it is not rolling",
+          "[learning][design_training][options]") {
+  DesignTrainingOptions o = tiny();
+  const nlohmann::json rolling = o.ToJson();
+  CHECK_FALSE(rolling.contains("contact"));  // the bytes (and cache keys) of every rolling record
+  o.contact = ContactModel::kHybrid;
+  nlohmann::json hybrid = o.ToJson();
+  CHECK(hybrid.at("contact") == "hybrid");
+  CHECK(DesignTrainingOptions::FromJson(hybrid).contact == ContactModel::kHybrid);
+  CHECK(DesignTrainingOptions::FromJson(hybrid).ToJson() == hybrid);
+  CHECK(DesignTrainingOptions::FromJson(rolling).contact == ContactModel::kRolling);
+  hybrid["contact"] = "soft";
+  CHECK_THROWS_WITH(DesignTrainingOptions::FromJson(hybrid), Catch::Contains("unknown contact model 'soft'"));
+  hybrid["contact"] = 3;
+  CHECK_THROWS_AS(DesignTrainingOptions::FromJson(hybrid), InputError);
 }

@@ -1,0 +1,171 @@
+// experiments/proxy_fidelity: the contact model of the study (--contact rolling|hybrid).
+// A rolling study's record is the one from before the option; a hybrid study scores the
+// same designs, and its proxy, VMC rows and PPO scores are the hybrid model's, each equal
+// to the same measurement made directly (the independent path: the library calls the
+// study's jobs stand for); a resume under the other model is refused naming "contact".
+#include <catch2/catch.hpp>
+
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "common/error.hpp"
+#include "common/random.hpp"
+#include "controllers/evaluation.hpp"
+#include "controllers/vmc.hpp"
+#include "dynamics/model.hpp"
+#include "experiments/design_objectives.hpp"
+#include "experiments/job_pool.hpp"
+#include "experiments/jobs.hpp"
+#include "experiments/proxy_fidelity.hpp"
+#include "learning/design_training.hpp"
+#include "learning/vec_env.hpp"
+#include "optimize/vmc_objective.hpp"
+#include "tests/scratch.hpp"
+
+using namespace fizzy;
+using namespace fizzy::experiments;
+
+namespace {
+
+// The CLI tests' small study (tests/experiments/cli_test.cpp kStudy): 5 designs, seconds.
+ProxyFidelityOptions tiny() {
+  ProxyFidelityOptions o;
+  o.designs = 2;
+  o.path_designs = 1;
+  o.path_population = 4;
+  o.path_generations = 1;
+  o.ppo_steps = 128;
+  o.ppo_envs = 2;
+  o.trials = 4;
+  o.proxy_trials = 2;
+  o.bootstrap = 50;
+  o.seed = 2;
+  o.threads = 1;
+  return o;
+}
+
+nlohmann::json run(const ProxyFidelityOptions& o, const std::filesystem::path& dir, bool resume = false) {
+  JobPool pool(run_job);
+  std::ostringstream log;
+  return run_proxy_fidelity(o, dir, resume, /*plot=*/false, pool, log);
+}
+
+std::string resume_error(const ProxyFidelityOptions& o, const std::filesystem::path& dir) {
+  try {
+    run(o, dir, true);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST_CASE("Proxy-fidelity settings name the contact model only when it is not rolling",
+          "[experiments][proxy_fidelity]") {
+  // The record of a default study as written before --contact existed.
+  const ProxyFidelityOptions o;
+  CHECK(o.settings().dump() ==
+        R"({"bootstrap":2000,"designs":24,"path_designs":6,"path_generations":12,"path_population":16,)"
+        R"("ppo_envs":16,"ppo_steps":1000000,"proxy_trials":20,"seed":0,"top_fraction":0.2,"trials":500})");
+  ProxyFidelityOptions h;
+  h.contact = ContactModel::kHybrid;
+  CHECK(h.settings().at("contact") == "hybrid");
+  CHECK(settings_differences(h.settings(), o.settings()) == R"(contact = "hybrid" (checkpoint: missing))");
+  CHECK(settings_differences(o.settings(), h.settings()) == R"(contact missing (checkpoint: "hybrid"))");
+}
+
+TEST_CASE("A hybrid proxy-fidelity study scores the rolling study's designs under the hybrid model",
+          "[experiments][proxy_fidelity][hybrid]") {
+  fizzy::test::ScratchDir s("proxy_fidelity_contact");
+  ProxyFidelityOptions ro = tiny(), ho = tiny();
+  ho.contact = ContactModel::kHybrid;
+  const nlohmann::json rolling = run(ro, s.path("rolling"));
+  const nlohmann::json hybrid = run(ho, s.path("hybrid"));
+
+  // The same designs, label for label (the path is the rolling proxy's in both).
+  const auto& rd = rolling.at("designs");
+  const auto& hd = hybrid.at("designs");
+  REQUIRE(rd.size() == 5);
+  REQUIRE(hd.size() == rd.size());
+  std::size_t diverged = 0;
+  for (std::size_t i = 0; i < rd.size(); ++i) {
+    CHECK(hd[i].at("label") == rd[i].at("label"));
+    CHECK(hd[i].at("design") == rd[i].at("design"));
+    // Only the hybrid model reports mode shares.
+    CHECK_FALSE(rd[i].at("vmc").contains("modes"));
+    CHECK_FALSE(rd[i].at("ppo").at("summary").contains("modes"));
+    CHECK(hd[i].at("vmc").contains("modes"));
+    // A design whose hybrid training blew up is scored the time limit and named (at this
+    // seed lhs_01's, in the model of this writing: the check holds either way).
+    const auto& hp = hd[i].at("ppo");
+    if (hp.contains("diverged")) {
+      CHECK(hp.at("score").get<double>() == 20.0);
+      CHECK(hp.at("summary").is_null());
+      ++diverged;
+    } else {
+      CHECK(hp.at("summary").contains("modes"));
+    }
+  }
+  CHECK(hybrid.at("summary").at("ppo_diverged").size() == diverged);
+  CHECK_FALSE(rolling.at("summary").contains("ppo_diverged"));
+  CHECK_FALSE(rolling.at("settings").contains("contact"));
+  CHECK(hybrid.at("settings").at("contact") == "hybrid");
+
+  // Each measurement of `original` (design 0) is the hybrid model's, made directly.
+  const Design original = preset_design("original");
+  REQUIRE(hd[0].at("label") == "original");
+  const std::uint64_t proxy_seed = derive_seed(ho.seed, 3), trial_seed = derive_seed(ho.seed, 4);
+  optimize::ProxyOptions proxy;
+  proxy.n_trials = ho.proxy_trials;
+  proxy.integrator.contact = ContactModel::kHybrid;
+  const Model model(original);
+  CHECK(hd[0].at("proxy").get<double>() == optimize::vmc_proxy_scores({model}, proxy_seed, proxy, 1).at(0));
+  IntegratorOptions io = rollout_integrator();
+  io.contact = ContactModel::kHybrid;
+  EvaluationOptions eo;
+  const VmcOptions vmc;
+  const auto vmc_results = run_trials(model, [vmc] { return std::make_unique<VmcController>(vmc); },
+                                      analytic_simulator(io), random_trials(trial_seed, ho.trials), eo);
+  CHECK(hd[0].at("vmc") == to_json(summarize(vmc_results)));
+  learning::DesignTrainingOptions t;
+  t.steps = ho.ppo_steps;
+  t.envs = ho.ppo_envs;
+  t.eval_trials = ho.trials;
+  t.contact = ContactModel::kHybrid;
+  const auto ppo = learning::train_and_score(original, t, ppo_design_seed(ho.seed, design_params(original)),
+                                             random_trials(trial_seed, ho.trials), 1);
+  CHECK(hd[0].at("ppo").at("score").get<double>() == ppo.score);
+  // ... and not the rolling model's (the rolling study's own numbers).
+  bool differs = false;
+  for (std::size_t i = 0; i < rd.size(); ++i) differs = differs || hd[i].at("vmc") != rd[i].at("vmc");
+  CHECK(differs);
+
+  // A resume under the other contact model is refused, naming it; under the same one it
+  // trains nothing and writes the same result.
+  CHECK(resume_error(ho, s.path("rolling")) == R"(--resume: settings differ from the study's: contact = "hybrid" (checkpoint: missing))");
+  CHECK(resume_error(ro, s.path("hybrid")) == R"(--resume: settings differ from the study's: contact missing (checkpoint: "hybrid"))");
+  CHECK(run(ho, s.path("hybrid"), true) == hybrid);
+}
+
+TEST_CASE("A PPO design job whose hybrid simulation diverges scores the time limit; under rolling it stays an error",
+          "[experiments][proxy_fidelity][hybrid]") {
+  // An ideal torque source (no no_load_speed) spins the block without bound and RK4 blows
+  // up within the first rollout (issue 13), under either contact model.
+  Design ideal = preset_design("original");
+  ideal.no_load_speed.reset();
+  learning::DesignTrainingOptions t;
+  t.steps = 4096;
+  t.envs = 2;
+  t.eval_trials = 3;
+  CHECK_THROWS_AS(run_job(ppo_design_job(ideal, 1, 2, t, 1)), learning::EnvDiverged);
+  t.contact = ContactModel::kHybrid;
+  const nlohmann::json r = run_job(ppo_design_job(ideal, 1, 2, t, 1));
+  CHECK(r.at("score").get<double>() == t.task.time_limit);
+  CHECK(r.at("summary").is_null());
+  CHECK(r.at("diverged").get<std::string>().find("diverged") != std::string::npos);
+}
