@@ -566,22 +566,40 @@ void HybridIntegrator::painleve_at(double t) {
   }
 }
 
+// Sliding at the Painleve margin ((G n)_z <= 0): with the free normal acceleration of C
+// upward the contact-free solution is consistent (take it); otherwise there is none and the
+// floor stops the slip impulsively (impact without collision, the stick of touchdown()).
+void HybridIntegrator::resolve_painleve(double t) {
+  painleve_at(t);
+  Mat7 M;
+  Vec7 f;
+  free_mass_matrix_and_force(model_, x_, u_, M, f);
+  const Vec3 b = apply_J(model_.design().R, FreeBodyFactor(M).solve(f));
+  if (b.z() >= 0.0) {
+    enter(ContactMode::kFlight, t);
+  } else {
+    stick_impulse(t);
+  }
+}
+
+// Impulsive stick onto rolling (touchdown projection: the momentum about C and the block's
+// axle momentum are unchanged); its energy loss is dissipated work.
+void HybridIntegrator::stick_impulse(double t) {
+  const double E0 = hybrid_energy(model_, x_);
+  const BallState s = from_vector(x_.head<11>());
+  const StateVector xr = touchdown(model_, s.p_WO, s.q_WB, s.phi,
+                                   Vec3(x_[kVx], x_[kVy], x_[kVz]), s.w_WB_W, s.phidot);
+  const double w_motor = x_[kWorkMotor], w_lost = x_[kWorkLost];
+  x_ = hybrid_from_rolling(model_, xr);
+  x_[kWorkMotor] = w_motor;
+  x_[kWorkLost] = w_lost + (E0 - hybrid_energy(model_, x_));
+  enter(ContactMode::kRolling, t);
+}
+
 void HybridIntegrator::resolve_mode(double t) {
   const Design& d = model_.design();
   const double R = d.R;
-  // Impulsive stick onto rolling (touchdown projection: the momentum about C and the
-  // block's axle momentum are unchanged); its energy loss is dissipated work.
-  auto stick = [&]() {
-    const double E0 = hybrid_energy(model_, x_);
-    const BallState s = from_vector(x_.head<11>());
-    const StateVector xr = touchdown(model_, s.p_WO, s.q_WB, s.phi,
-                                     Vec3(x_[kVx], x_[kVy], x_[kVz]), s.w_WB_W, s.phidot);
-    const double w_motor = x_[kWorkMotor], w_lost = x_[kWorkLost];
-    x_ = hybrid_from_rolling(model_, xr);
-    x_[kWorkMotor] = w_motor;
-    x_[kWorkLost] = w_lost + (E0 - hybrid_energy(model_, x_));
-    enter(ContactMode::kRolling, t);
-  };
+  auto stick = [&]() { stick_impulse(t); };
   // Back on the floor (z = R, v_z = 0) after a touchdown: roll if C barely slips, else slide
   // along the slip.
   auto land = [&]() {
@@ -654,19 +672,7 @@ void HybridIntegrator::resolve_mode(double t) {
         hybrid_derivative(model_, x_, u_, mode_, slip_hint_, xd, &c);
         const double speed = c.slip.head<2>().norm();
         if (c.painleve_denominator <= options_.painleve_margin) {
-          painleve_at(t);
-          // (G n)_z <= 0: with the free normal acceleration of C upward the contact-free
-          // solution is consistent (take it); otherwise there is none and the floor stops
-          // the slip impulsively (impact without collision).
-          Mat7 M;
-          Vec7 f;
-          free_mass_matrix_and_force(model_, x_, u_, M, f);
-          const Vec3 b = apply_J(R, FreeBodyFactor(M).solve(f));
-          if (b.z() >= 0.0) {
-            enter(ContactMode::kFlight, t);
-          } else {
-            stick();
-          }
+          resolve_painleve(t);
           continue;
         }
         if (c.normal <= 0.0) {
@@ -789,8 +795,6 @@ void add_mode_time(ContactEvents& ev, ContactMode mode, double dt) {
 // Events at (nearly) one instant beyond this many mean a grazing / Zeno configuration
 // the event logic cannot resolve.
 constexpr int kMaxEventsAtOneTime = 64;
-// RK4 steps are halved at most six times per advance (rk4_step / 64) when rejected.
-constexpr int kMaxRefine = 64;
 }  // namespace
 
 bool HybridIntegrator::advance_cvode(double t_target, const StopFunction* stop) {
@@ -884,12 +888,14 @@ void HybridIntegrator::begin_advance(double t_target, const StopFunction* stop) 
   r.stop = stop;
   r.t_target = t_target;
   r.stuck = 0;
-  r.refine = 1;
+  r.restarts = 0;
+  r.t_restart = -kInf;
+  r.level = 0;
   rk4_next_span();
   rk4_run_scalar();
 }
 
-void HybridIntegrator::rk4_next_span() {
+void HybridIntegrator::rk4_next_span(bool fresh) {
   Rk4Run& r = rk4_;
   if (!(r.t_target - t_ > 1e-14)) {
     t_ = r.t_target;
@@ -898,38 +904,79 @@ void HybridIntegrator::rk4_next_span() {
     return;
   }
   const IntegratorOptions& io = options_.integrator;
-  double h_max = io.rk4_step / r.refine;  // refine = 1 unless a step was rejected
-  double lambda = 0.0;
-  const Design& d = model_.design();
-  if (mode_ == ContactMode::kRolling) {
-    lambda = motor_rate_stiffness(model_, x_.head<11>());
-  } else {
-    const double cdamp = d.tau_max * model_.inv_no_load_speed() + d.motor_damping;
-    if (cdamp > 0.0 && !d.motor_locked) {
-      Mat7 M;
-      Vec7 f;
-      free_mass_matrix_and_force(model_, x_, u_, M, f);
-      lambda = cdamp * FreeBodyFactor(M).solve(Vec7(Vec7::Unit(6)))[6];
+  if (fresh) {
+    double lambda = 0.0;
+    const Design& d = model_.design();
+    if (mode_ == ContactMode::kRolling) {
+      lambda = motor_rate_stiffness(model_, x_.head<11>());
+    } else {
+      const double cdamp = d.tau_max * model_.inv_no_load_speed() + d.motor_damping;
+      if (cdamp > 0.0 && !d.motor_locked) {
+        Mat7 M;
+        Vec7 f;
+        free_mass_matrix_and_force(model_, x_, u_, M, f);
+        lambda = cdamp * FreeBodyFactor(M).solve(Vec7(Vec7::Unit(6)))[6];
+      }
     }
+    r.h_base = io.rk4_step;
+    if (lambda * r.h_base > io.rk4_stiffness_limit) r.h_base = io.rk4_stiffness_limit / lambda;
   }
-  if (lambda * h_max > io.rk4_stiffness_limit) h_max = io.rk4_stiffness_limit / lambda;
-  const double span = r.t_target - t_;
+  // Level L of refinement: steps of h_base / 2^L over the interval being refined.
+  const double h_max = std::ldexp(r.h_base, -r.level);
+  r.t_span_end = r.level > 0 ? r.fine_end[r.level - 1] : r.t_target;
+  const double span = r.t_span_end - t_;
   r.n = std::max(1, static_cast<int>(std::ceil(span / h_max - 1e-9)));
   r.h = span / r.n;
   r.i = 0;
-  r.stage = 0;  // k1 at the span's start, with the contact quantities
   r.active = true;
-  rk4_stage_state(x_);
+  if (fresh) {
+    r.stage = 0;  // k1 at the span's start, with the contact quantities
+    rk4_stage_state(x_);
+  } else {
+    rk4_begin_step();  // x_ is a step end: its derivative is r.k1, its contact r.c0
+  }
+}
+
+// The step [t0, t1] is not trusted: x_ is still its start; the interval is re-done at half
+// the step (two steps), then the plan returns to the step before (rk4_end_step).
+void HybridIntegrator::rk4_reject() {
+  Rk4Run& r = rk4_;
+  r.fine_end[r.level] = r.t1;
+  ++r.level;
+  rk4_next_span(false);
+}
+
+bool HybridIntegrator::rk4_restart_here() {
+  Rk4Run& r = rk4_;
+  r.restarts = (t_ - r.t_restart <= 1e-12) ? r.restarts + 1 : 0;
+  r.t_restart = t_;
+  return r.restarts <= kMaxEventsAtOneTime;
 }
 
 void HybridIntegrator::rk4_begin_step() {
   Rk4Run& r = rk4_;
   r.t0 = t_;
+  r.t1 = (r.i == r.n - 1) ? r.t_span_end : r.t0 + r.h;
   if (mode_ == ContactMode::kSliding && r.c0.slip.head<2>().norm() > 1e-9) {
     slip_hint_ = r.c0.slip.head<2>().normalized();  // reference for this step's stick test
   }
   event_values(x_, r.c0, r.stop, r.g0);
-  r.stage_outside = false;
+  if (mode_ == ContactMode::kSliding && (r.g0[0] < 0.0 || r.g0[2] <= 0.0)) {
+    // A sliding step must start inside the sliding mode's domain (N >= 0, D above the
+    // Painleve margin); resolve_mode() sees to it at every restart and event, and an
+    // accepted step ends inside (else its end shows a crossing). Should a state get here
+    // outside all the same, it is re-resolved (sliding -> flight at N < 0, the Painleve
+    // rule at D <= margin) before it is stepped. (NaN compares false: a non-finite state
+    // is stepped on and ends the trial as a failure; so is a state that does not resolve
+    // after kMaxEventsAtOneTime tries at one instant.)
+    if (rk4_restart_here()) {
+      resolve_mode(t_);
+      sync();
+      r.level = 0;
+      rk4_next_span();
+      return;
+    }
+  }
   rk4_stage_state(x_ + 0.5 * r.h * r.k1);
   r.stage = 1;
 }
@@ -958,7 +1005,6 @@ void HybridIntegrator::rk4_feed(const HybridVector& xd, const HybridContact* c) 
       r.k4 = xd;
       r.x1 = x_ + (h / 6.0) * (r.k1 + 2.0 * r.k2 + 2.0 * r.k3 + r.k4);
       r.x1.segment<4>(kQw).normalize();
-      r.t1 = (r.i == r.n - 1) ? r.t_target : r.t0 + h;
       rk4_stage_state(r.x1);
       r.stage = 4;
       break;
@@ -975,13 +1021,11 @@ void HybridIntegrator::rk4_end_step(const HybridVector& f1, const HybridContact&
   event_values(r.x1, c1, r.stop, g1);
   bool crossed = false;
   for (int e = 0; e < kNumEvents; ++e) crossed |= (r.g0[e] > 0.0 && g1[e] <= 0.0);
-  // A stage outside the mode's domain (its right-hand side is unbounded near D = 0, so the
-  // step end can come back inside with no event seen) or a non-finite end: the step is not
-  // trusted; the rest of the span is re-planned from the step's start at half the step.
+  // A non-finite end is not trusted: the step is re-done at half the step (rk4_reject; the
+  // stages that leave the sliding mode's domain were rejected as they were computed).
   const bool finite = r.x1.allFinite() && f1.allFinite();
-  if (((r.stage_outside && !crossed) || !finite) && r.refine < kMaxRefine) {
-    r.refine *= 2;
-    rk4_next_span();
+  if (!finite && r.level < Rk4Run::kMaxLevel) {
+    rk4_reject();
     return;
   }
   if (!crossed) {
@@ -992,10 +1036,19 @@ void HybridIntegrator::rk4_end_step(const HybridVector& f1, const HybridContact&
     r.c0 = c1;
     if (++r.i < r.n) {
       rk4_begin_step();
-    } else {
-      sync();
-      rk4_next_span();
+      return;
     }
+    if (r.level > 0) {
+      // The end of a refined interval (and of every enclosing one that ends here): the rest
+      // is planned at the step before the rejection, from this step end's derivative.
+      while (r.level > 0 && !(r.fine_end[r.level - 1] - t_ > 1e-14)) --r.level;
+      if (r.level > 0 || r.t_target - t_ > 1e-14) {
+        rk4_next_span(false);
+        return;
+      }
+    }
+    sync();
+    rk4_next_span();
     return;
   }
   // Earliest crossing on the cubic Hermite interpolant of the step, by bisection.
@@ -1063,7 +1116,8 @@ void HybridIntegrator::rk4_end_step(const HybridVector& f1, const HybridContact&
   }
   resolve_mode(t_);
   sync();
-  rk4_next_span();  // re-plan the steps for the rest of the span in the new mode
+  r.level = 0;
+  rk4_next_span();  // re-plan the steps for the rest of the advance in the new mode
 }
 
 // Stages of the sliding and flight modes (the free-body right-hand side, which the lanes do
@@ -1081,11 +1135,37 @@ void HybridIntegrator::rk4_run_scalar() {
     hybrid_derivative(model_, r.xs17, u_, mode_, slip_hint_, xd,
                       (with_contact || check) ? &c : nullptr);
     if (check) {
-      // The step-end event functions at the stage (lift-off N, stick, Painleve margin):
-      // outside where one has reached zero (N exactly 0 is still inside), or is NaN.
+      // The step-end event functions at the stage: past the lift-off boundary where N < 0
+      // (N exactly 0 is still inside), past the stick boundary where the slip along the
+      // step's reference has fallen to the stick speed (only if the step started above it:
+      // a slip that starts from zero starts below it), at the Painleve margin where D is.
       double g[kNumEvents];
       event_values(r.xs17, c, nullptr, g);
-      if (!(g[0] >= 0.0 && g[1] > 0.0 && g[2] > 0.0)) r.stage_outside = true;
+      const bool painleve = !(g[2] > 0.0) || std::isnan(g[0]) || std::isnan(g[1]);
+      const bool left = !(g[0] >= 0.0) || (r.g0[1] > 0.0 && !(g[1] > 0.0));
+      if ((painleve || left) && r.level < Rk4Run::kMaxLevel) {
+        // Rejected whatever the remaining stages give (they are not computed), also when
+        // the step's end would show the event: near D = 0 the right-hand side is unbounded
+        // (N = -b_z/(G n)_z), and an end past it (N = -6e12) put the lift-off it showed at
+        // a slip speed of 1e11 m/s, from where the trial went to NaN.
+        n_rhs_ += r.stage;
+        rk4_reject();
+        continue;
+      }
+      if (painleve && x_.allFinite() && rk4_restart_here()) {
+        // Even a step of rk4_step / 64 meets the Painleve margin: the configuration is
+        // taken as reached at the step's start (at most that step early) and resolved by
+        // the rule of docs/dynamics.md §12 (flight if b_z >= 0, else the stick impulse).
+        n_rhs_ += r.stage;
+        resolve_painleve(t_);
+        resolve_mode(t_);
+        sync();
+        r.level = 0;
+        rk4_next_span();
+        continue;
+      }
+      // At the finest level a stage past lift-off or the stick is taken as it comes: the
+      // step's end shows the event, or the excursion is within rk4_step / 64.
     }
     rk4_feed(xd, with_contact ? &c : nullptr);
   }
@@ -1121,7 +1201,6 @@ void HybridIntegrator::feed_stage(const StateVector& k, const ContactForce* cf) 
         r.x1[i] = x_[i] + c * (r.k1[i] + 2.0 * r.k2[i] + 2.0 * r.k3[i] + r.k4[i]);
       }
       r.x1.segment<4>(kQw).normalize();
-      r.t1 = (r.i == r.n - 1) ? r.t_target : r.t0 + h;
       r.xs = r.x1.head<11>();
       r.stage = 4;
     }

@@ -193,13 +193,27 @@ class HybridIntegrator final : public BallSimulator {
     const StopFunction* stop = nullptr;
     int n = 0, i = 0, stage = 0;
     double h = 0.0, t_target = 0.0, t0 = 0.0, t1 = 0.0;
+    double t_span_end = 0.0;  // t_target, or the end of the interval being refined
     double g0[4] = {1.0, 1.0, 1.0, 1.0};
     int stuck = 0;
-    // Step rejection: a step whose inner stage left the mode's domain (sliding with N < 0 or
-    // D of (H5) at the Painleve margin) while no event is seen at its end, or whose end is
-    // not finite, is retried with the span's steps halved, down to rk4_step / kMaxRefine.
-    bool stage_outside = false;
-    int refine = 1;
+    // The span's step before refinement, min(rk4_step, rk4_stiffness_limit / lambda) with
+    // lambda the stiffness estimate at the span's start.
+    double h_base = 0.0;
+    // Step rejection (docs/dynamics.md §12.2): a step with an inner sliding stage past the
+    // lift-off (N < 0) or stick boundary (the slip reversed against the step's reference)
+    // or at the Painleve margin (D of (H5)), or with a non-finite end, is rejected and the
+    // interval it covered [t0, t1] is re-done at half that step; the steps after that
+    // interval are planned at the step before the rejection again. Nested: level L steps
+    // are h_base / 2^L, fine_end[L - 1] the end of the interval refined at level L; at level
+    // kMaxLevel (rk4_step / 64) a step is accepted, its events located, except that a stage
+    // at the Painleve margin there resolves the Painleve rule at the step's start. An event
+    // re-plans at level 0.
+    static constexpr int kMaxLevel = 6;
+    int level = 0;
+    double fine_end[kMaxLevel] = {};
+    // Re-resolutions of the mode at one instant without an event (rk4_restart_here).
+    int restarts = 0;
+    double t_restart = -std::numeric_limits<double>::infinity();
     HybridVector xs17 = HybridVector::Zero(), k1 = HybridVector::Zero(),
                  k2 = HybridVector::Zero(), k3 = HybridVector::Zero(),
                  k4 = HybridVector::Zero(), x1 = HybridVector::Zero();
@@ -210,10 +224,15 @@ class HybridIntegrator final : public BallSimulator {
   // quaternion is renormalized and the mode re-resolved (both advance paths start so).
   void check_target_and_restart(double t_target);
   bool advance_cvode(double t_target, const StopFunction* stop);
-  // The RK4 state machine (Rk4Run): the next span or the end of the advance; a step's
-  // start; a stage's derivative; the non-rolling stages evaluated here until a rolling
-  // one is pending or the advance is over.
-  void rk4_next_span();
+  // The RK4 state machine (Rk4Run): the next span or the end of the advance (fresh: from a
+  // new state, with its stiffness estimate and k1; otherwise from a step end whose k1 and
+  // the span's h_base are kept, after a rejection or at the end of a refined interval); a
+  // rejected step; a step's start; a stage's derivative; the non-rolling stages evaluated
+  // here until a rolling one is pending or the advance is over.
+  void rk4_next_span(bool fresh = true);
+  void rk4_reject();
+  // Counts re-resolutions at (nearly) one instant; false beyond kMaxEventsAtOneTime.
+  bool rk4_restart_here();
   void rk4_begin_step();
   void rk4_feed(const HybridVector& x_dot, const HybridContact* c);
   void rk4_end_step(const HybridVector& f1, const HybridContact& c1);
@@ -237,6 +256,8 @@ class HybridIntegrator final : public BallSimulator {
   void enter(ContactMode mode, double t);
   void sync();  // x11_ from x_, quaternion normalized, contact constraint imposed
   void painleve_at(double t);
+  void resolve_painleve(double t);  // the Painleve rule of sliding (flight or a stick)
+  void stick_impulse(double t);     // plastic stick onto rolling (touchdown())
 
   const Model& model_;
   HybridOptions options_;

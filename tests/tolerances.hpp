@@ -21,11 +21,17 @@ inline constexpr double kWorkEnergyRel = 1e-8;
 // step, and event states are interpolated: observed ~1e-9, relative to the scale.
 inline constexpr double kHybridInvariantRel = 1e-8;
 // Hybrid RK4 at the rollout step against CVODE Adams (rtol 1e-6), 40 paired VMC trials on
-// `optimized`: the share of time sliding (measured 0.068 apart; ~0.44 before step
+// `optimized`: the share of time sliding (measured 0.079 apart; ~0.44 before step
 // rejection) and the success rate (measured 0.05 apart: the trials that differ are the
 // ones whose hops part; sampling error of a paired difference over 40 trials ~0.05).
 inline constexpr double kHybridModeShareAbs = 0.1;
 inline constexpr double kHybridSuccessAbs = 0.125;
+// Hybrid RK4 at the rollout step sliding within 1 % (0.1 %) of the Painleve margin on the
+// heavy-block design, 0.1 s: |E(t) - E(0) - (motor work - dissipated work)| against
+// max(1 J, E(0)). Fixed-step RK4 there is far from converged (N = -b_z/(G n)_z is stiff
+// near D = 0): measured worst 0.022 over 160 runs; before a step that met the margin was
+// rejected also when its end showed an event, runs went to NaN.
+inline constexpr double kHybridRk4NearPainleveBalance = 0.25;
 // A number written to a CSV with 9 significant digits and read back.
 inline constexpr double kCsvRoundTripRel = 1e-8;
 // A quantity recomputed from a CSV row's (9-digit) state: the rounding of ~11 inputs,

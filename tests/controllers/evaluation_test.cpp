@@ -88,7 +88,7 @@ TEST_CASE("hybrid RK4 at the rollout step follows CVODE on a Painleve-prone body
   // outside the sliding mode's domain (docs/dynamics.md §12.2): the ball chattered in
   // "sliding" ~48 % of the time (CVODE: ~4 %), 19 of 500 trials blew up, and VMC scored
   // 70 % against CVODE's 87 %. Step rejection keeps it near the CVODE answer (measured over
-  // these 40 trials: sliding 11.8 % vs 5.0 %, success 82.5 % vs 87.5 %).
+  // these 40 trials: sliding 12.9 % vs 5.0 %, success 82.5 % vs 87.5 %).
   const Model model(preset_design("optimized"));
   IntegratorOptions rk4 = rollout_integrator();
   rk4.contact = ContactModel::kHybrid;
@@ -102,9 +102,13 @@ TEST_CASE("hybrid RK4 at the rollout step follows CVODE on a Painleve-prone body
   const auto vmc = [] { return std::make_unique<VmcController>(VmcOptions{}); };
   const auto a = run_trials(model, vmc, analytic_simulator(rk4), trials, eo);
   const auto b = run_trials(model, vmc, analytic_simulator(adams), trials, eo);
-  // (Not yet: every trial finite. One of these 40, trial 6, still reaches a sliding state
-  // that leaves the domain at every step down to rk4_step / 64 and then flies off to a
-  // non-finite state at t = 18.2 s; CVODE keeps it finite. docs/dynamics.md §12.2.)
+  // Every trial ends finite. Trial 6 went to NaN at t = 18.2 s: a step that met the
+  // Painleve margin was accepted because its end showed a lift-off (at N = -6e12), and the
+  // event was located on that step's interpolant, at a slip speed of 1e11 m/s. It reaches
+  // the target now, as under CVODE (docs/dynamics.md §12.2).
+  for (const TrialResult& r : a) CHECK(r.final_position.allFinite());
+  CHECK(a[6].success);
+  CHECK(b[6].success);
   const EvaluationSummary sa = summarize(a), sb = summarize(b);
   CHECK(std::abs(sa.sliding_share - sb.sliding_share) < test::kHybridModeShareAbs);
   CHECK(std::abs(sa.success_rate - sb.success_rate) < test::kHybridSuccessAbs);

@@ -558,6 +558,55 @@ TEST_CASE("Painleve in sliding: detection flips exactly where (G n)_z crosses ze
   CHECK_FALSE(ev0.painleve);
 }
 
+TEST_CASE("hybrid RK4 sliding next to the Painleve margin does not blow up",
+          "[hybrid][painleve]") {
+  // Sliding along d* at mu = 0.99 mu* (0.999 mu*): D = 0.01 (0.001 + margin) at the start,
+  // and the pose moves D across the margin within a step or two. A step that meets the
+  // margin is rejected whatever its end shows (the right-hand side is unbounded there),
+  // down to rk4_step / 64, where the Painleve rule is applied at the step's start. Accepting
+  // such a step because its end showed a lift-off put the located event at a garbage state
+  // and the energy went to 1e8 J (docs/dynamics.md §12.2).
+  const Design d = heavy_block_design();
+  Rng rng(2026);
+  int runs = 0, painleve = 0;
+  double worst = 0.0;
+  for (int i = 0; i < 4000 && runs < 160; ++i) {
+    const HybridVector h = hybrid_from_rolling(Model(d), random_state(rng));
+    Mat3 G;
+    Vec3 b;
+    delassus_brute(Model(d), h, 0.0, G, b);
+    const Vec2 g = G.row(2).head<2>().transpose() / G(2, 2);
+    if (!(g.norm() > 1.1 && g.norm() < 3.0)) continue;
+    Design dm = d;
+    dm.mu = (runs % 2 == 0 ? 0.99 : 0.999) / g.norm();
+    const Model m(dm);
+    HybridVector s = h;  // slip of 5 cm/s along d*: v_O = v_C - R e_z x w
+    const Vec3 w(h[kWx], h[kWy], h[kWz]);
+    const Vec2 dir = g.normalized();
+    const Vec3 v = Vec3(0.05 * dir.x(), 0.05 * dir.y(), 0.0) - d.R * Vec3::UnitZ().cross(w);
+    s[kVx] = v.x();
+    s[kVy] = v.y();
+    HybridIntegrator sim(m, rk4_hybrid(0.01));
+    sim.set_control(0.0, 1e9);
+    sim.reset_hybrid(s, ContactMode::kSliding);
+    if (sim.mode() != ContactMode::kSliding) continue;  // N < 0 there: flight at once
+    ++runs;
+    const double E0 = hybrid_energy(m, sim.hybrid_state());
+    sim.set_control(0.0, 0.1);
+    sim.advance(0.1);
+    const HybridVector& x = sim.hybrid_state();
+    REQUIRE(x.allFinite());
+    CHECK(x[kWorkLost] >= 0.0);
+    const double balance = hybrid_energy(m, x) - E0 - (x[kWorkMotor] - x[kWorkLost]);
+    worst = std::max(worst, std::abs(balance) / std::max(1.0, E0));
+    painleve += sim.contact_events().painleve;
+  }
+  INFO("runs " << runs << ", Painleve met in " << painleve << ", worst balance " << worst);
+  REQUIRE(runs == 160);
+  CHECK(painleve >= 20);  // the runs do reach the margin
+  CHECK(worst < kHybridRk4NearPainleveBalance);
+}
+
 TEST_CASE("hybrid: never below the floor, and a reused simulator runs as a fresh one",
           "[hybrid][touchdown]") {
   // Full-range commands at 10 Hz on `original` make the ball lift off at command changes
