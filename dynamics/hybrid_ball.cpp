@@ -436,6 +436,7 @@ bool HybridOptions::IsValid(std::string* why) const {
     return false;
   };
   if (!(stick_speed > 0 && stick_speed < 1e-2)) return fail("stick_speed must be in (0, 0.01) m/s");
+  if (!(rk4_stick_steps >= 0 && rk4_stick_steps <= 16)) return fail("rk4_stick_steps must be in [0, 16]");
   if (!(min_bounce_speed >= 0 && std::isfinite(min_bounce_speed))) {
     return fail("min_bounce_speed must be >= 0");
   }
@@ -679,7 +680,16 @@ void HybridIntegrator::resolve_mode(double t) {
           enter(ContactMode::kFlight, t);
           continue;
         }
-        if (speed <= 10.0 * options_.stick_speed && d.mu > 0.0) {
+        // The slip that ends in the stick: below 10 stick_speed, or (RK4) one that the present
+        // deceleration along the slip, -a_t.d with a_t the tangential slip acceleration
+        // J nu' of (H3), removes within rk4_stick_steps steps.
+        double v_stick = 10.0 * options_.stick_speed;
+        if (options_.integrator.method == IntegrationMethod::kRk4 && speed > 0.0) {
+          const Vec2 a_t(xd[kVx] - R * xd[kWy], xd[kVy] + R * xd[kWx]);
+          const double decel = -a_t.dot(c.slip.head<2>()) / speed;
+          v_stick = std::max(v_stick, options_.rk4_stick_steps * options_.integrator.rk4_step * decel);
+        }
+        if (speed <= v_stick && d.mu > 0.0) {
           if (slip_starting) return;
           stick();
           continue;

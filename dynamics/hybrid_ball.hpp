@@ -116,6 +116,12 @@ struct HybridOptions {
   // Sliding ends (sticking is tested) when the slip speed falls to this, m/s. The residual
   // slip is removed by an impulsive stick (energy loss ~ m stick_speed^2, counted).
   double stick_speed = 1e-6;
+  // RK4 only: sliding also ends in that stick where the slip is at most what its present
+  // deceleration removes in this many rk4_step (at a stick event or a restart). A fixed
+  // step cannot follow a slip that stops within a step (its direction turns as it nears
+  // zero, and the step is refined to rk4_step / 64 to see it), and a time-stepping scheme
+  // sticks it within the step (Moreau). 0: the stick speed alone, as CVODE.
+  double rk4_stick_steps = 1.0;
   // A bounce slower than this ends in contact (plastic), m/s: no Zeno chatter of ever
   // smaller hops (a 1 mm/s hop rises 5e-8 m).
   double min_bounce_speed = 1e-3;

@@ -21,9 +21,10 @@ inline constexpr double kWorkEnergyRel = 1e-8;
 // step, and event states are interpolated: observed ~1e-9, relative to the scale.
 inline constexpr double kHybridInvariantRel = 1e-8;
 // Hybrid RK4 at the rollout step against CVODE Adams (rtol 1e-6), 40 paired VMC trials on
-// `optimized`: the share of time sliding (measured 0.079 apart; ~0.44 before step
-// rejection) and the success rate (measured 0.05 apart: the trials that differ are the
-// ones whose hops part; sampling error of a paired difference over 40 trials ~0.05).
+// `optimized`: the share of time sliding (measured 0.005 apart; 0.079 before RK4's stick
+// rule, ~0.44 before step rejection) and the success rate (measured 0.025 apart: the trials
+// that differ are the ones whose hops part; sampling error of a paired difference over 40
+// trials ~0.05).
 inline constexpr double kHybridModeShareAbs = 0.1;
 inline constexpr double kHybridSuccessAbs = 0.125;
 // Hybrid RK4 at the rollout step sliding within 1 % (0.1 %) of the Painleve margin on the

@@ -88,7 +88,8 @@ TEST_CASE("hybrid RK4 at the rollout step follows CVODE on a Painleve-prone body
   // outside the sliding mode's domain (docs/dynamics.md §12.2): the ball chattered in
   // "sliding" ~48 % of the time (CVODE: ~4 %), 19 of 500 trials blew up, and VMC scored
   // 70 % against CVODE's 87 %. Step rejection keeps it near the CVODE answer (measured over
-  // these 40 trials: sliding 12.9 % vs 5.0 %, success 82.5 % vs 87.5 %).
+  // these 40 trials: sliding 5.5 % vs 5.0 %, success 85.0 % vs 87.5 %; 12.9 % vs 5.0 %
+  // before the RK4 stuck a slip its deceleration stops within a step).
   const Model model(preset_design("optimized"));
   IntegratorOptions rk4 = rollout_integrator();
   rk4.contact = ContactModel::kHybrid;

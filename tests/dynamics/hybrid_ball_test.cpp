@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <string>
 #include <vector>
 
 #include "dynamics/hybrid_ball.hpp"
@@ -565,7 +566,7 @@ TEST_CASE("hybrid RK4 sliding next to the Painleve margin does not blow up",
   // margin is rejected whatever its end shows (the right-hand side is unbounded there),
   // down to rk4_step / 64, where the Painleve rule is applied at the step's start. Accepting
   // such a step because its end showed a lift-off put the located event at a garbage state
-  // and the energy went to 1e8 J (docs/dynamics.md §12.2).
+  // and the runs went to NaN (docs/dynamics.md §12.2).
   const Design d = heavy_block_design();
   Rng rng(2026);
   int runs = 0, painleve = 0;
@@ -586,7 +587,17 @@ TEST_CASE("hybrid RK4 sliding next to the Painleve margin does not blow up",
     const Vec3 v = Vec3(0.05 * dir.x(), 0.05 * dir.y(), 0.0) - d.R * Vec3::UnitZ().cross(w);
     s[kVx] = v.x();
     s[kVy] = v.y();
-    HybridIntegrator sim(m, rk4_hybrid(0.01));
+    // The rejection itself with the stick rule of the stick speed alone (rk4_stick_steps =
+    // 0): with the default one, which sticks a slip its deceleration stops within a step,
+    // most of these starts (N is large near the margin) stick at once. Both end finite.
+    HybridOptions bare = rk4_hybrid(0.01);
+    bare.rk4_stick_steps = 0.0;
+    HybridIntegrator sim(m, bare), with_default(m, rk4_hybrid(0.01));
+    with_default.set_control(0.0, 1e9);
+    with_default.reset_hybrid(s, ContactMode::kSliding);
+    with_default.set_control(0.0, 0.1);
+    with_default.advance(0.1);
+    CHECK(with_default.hybrid_state().allFinite());
     sim.set_control(0.0, 1e9);
     sim.reset_hybrid(s, ContactMode::kSliding);
     if (sim.mode() != ContactMode::kSliding) continue;  // N < 0 there: flight at once
@@ -605,6 +616,19 @@ TEST_CASE("hybrid RK4 sliding next to the Painleve margin does not blow up",
   REQUIRE(runs == 160);
   CHECK(painleve >= 20);  // the runs do reach the margin
   CHECK(worst < kHybridRk4NearPainleveBalance);
+}
+
+TEST_CASE("hybrid options: the RK4 stick rule's step count is checked", "[hybrid]") {
+  HybridOptions o;
+  CHECK(o.IsValid());
+  for (const double bad : {-1.0, 17.0, std::nan("")}) {
+    o.rk4_stick_steps = bad;
+    std::string why;
+    CHECK_FALSE(o.IsValid(&why));
+    CHECK(why.find("rk4_stick_steps") != std::string::npos);
+  }
+  o.rk4_stick_steps = 0.0;  // the stick speed alone
+  CHECK(o.IsValid());
 }
 
 TEST_CASE("hybrid: never below the floor, and a reused simulator runs as a fresh one",
