@@ -963,14 +963,20 @@ bool HybridIntegrator::rk4_restart_here() {
   return r.restarts <= kMaxEventsAtOneTime;
 }
 
-void HybridIntegrator::rk4_begin_step() {
+void HybridIntegrator::rk4_begin_step(const double* g_end) {
   Rk4Run& r = rk4_;
   r.t0 = t_;
   r.t1 = (r.i == r.n - 1) ? r.t_span_end : r.t0 + r.h;
   if (mode_ == ContactMode::kSliding && r.c0.slip.head<2>().norm() > 1e-9) {
     slip_hint_ = r.c0.slip.head<2>().normalized();  // reference for this step's stick test
   }
-  event_values(x_, r.c0, r.stop, r.g0);
+  if (g_end && mode_ != ContactMode::kSliding) {
+    // The previous step's end values at this very state: the same numbers (only sliding's
+    // stick function reads the reference just refreshed).
+    std::copy(g_end, g_end + kNumEvents, r.g0);
+  } else {
+    event_values(x_, r.c0, r.stop, r.g0);
+  }
   if (mode_ == ContactMode::kSliding && (r.g0[0] < 0.0 || r.g0[2] <= 0.0)) {
     // A sliding step must start inside the sliding mode's domain (N >= 0, D above the
     // Painleve margin); resolve_mode() sees to it at every restart and event, and an
@@ -1045,7 +1051,7 @@ void HybridIntegrator::rk4_end_step(const HybridVector& f1, const HybridContact&
     r.k1 = f1;
     r.c0 = c1;
     if (++r.i < r.n) {
-      rk4_begin_step();
+      rk4_begin_step(g1);
       return;
     }
     if (r.level > 0) {

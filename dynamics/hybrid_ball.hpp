@@ -239,7 +239,8 @@ class HybridIntegrator final : public BallSimulator {
   void rk4_reject();
   // Counts re-resolutions at (nearly) one instant; false beyond kMaxEventsAtOneTime.
   bool rk4_restart_here();
-  void rk4_begin_step();
+  // g_end: the event values of the step that ended here, if known (rolling, flight reuse them).
+  void rk4_begin_step(const double* g_end = nullptr);
   void rk4_feed(const HybridVector& x_dot, const HybridContact* c);
   void rk4_end_step(const HybridVector& f1, const HybridContact& c1);
   void rk4_run_scalar();
