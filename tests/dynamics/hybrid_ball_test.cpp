@@ -640,10 +640,15 @@ TEST_CASE("hybrid: never below the floor, and a reused simulator runs as a fresh
   // reset must not carry the last run's slip reference into the new run.
   const Model m(preset_design("original"));
   const double R = m.design().R;
-  // RK4 at the harness's step (CVODE at rtol 1e-12 fails to converge at some of these
-  // full-range starts: not covered here).
-  for (const auto& opts : {rk4_hybrid(0.01), rk4_hybrid(0.002)}) {
+  // RK4 at the harness's step and CVODE at rtol 1e-12. (CVODE's "failure to converge" here
+  // was the reused simulator's first pre-run, advanced before any reset from the all-zero
+  // state, zero quaternion included; it starts from a ball at rest now.)
+  for (const auto& opts : {rk4_hybrid(0.01), rk4_hybrid(0.002), tight_hybrid()}) {
     HybridIntegrator reused(m, opts);
+    StateVector rest = StateVector::Zero();
+    rest[kQw] = 1.0;
+    reused.set_control(0.0, 0.0);
+    reused.reset(rest);
     Rng rng(77);
     long flights = 0;
     for (int run = 0; run < 12; ++run) {
