@@ -18,6 +18,7 @@
 // Field kinds:
 //   field(key, &T::m)            m a double, int, bool, std::string, another integer type
 //                                (whole numbers in its range), std::vector<int>,
+//                                std::vector<double> (finite numbers, any length),
 //                                std::array<double, N>, nlohmann::json (kept as it is), or a
 //                                nested struct (its ToJson() and FromJson(j, where) when it
 //                                has them, else its Fields());
@@ -140,6 +141,13 @@ void read_value(const json& j, const std::string& where, const char* key, M& x, 
       if (!e.is_number_integer()) throw InputError("'" + name + "' must be an array of integers");
       out.push_back(e.get<int>());
     }
+    x = std::move(out);
+  } else if constexpr (std::is_same_v<M, std::vector<double>>) {
+    const json& v = j.at(key);
+    if (!v.is_array()) throw InputError("'" + name + "' must be an array of numbers");
+    std::vector<double> out;
+    out.reserve(v.size());
+    for (std::size_t i = 0; i < v.size(); ++i) out.push_back(as_number(v[i], name + "[" + std::to_string(i) + "]"));
     x = std::move(out);
   } else if constexpr (is_std_array<M>::value) {
     const std::vector<double> v = number_array(j, where, key, x.size());

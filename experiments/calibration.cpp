@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 
 #include "common/checkpoint.hpp"
+#include "common/csv.hpp"
 #include "common/error.hpp"
 #include "common/folder_lock.hpp"
 #include "common/io.hpp"
@@ -48,138 +49,25 @@ optimize::ProxyOptions proxy_options(const CalibrationOptions& o) {
   return p;
 }
 
-nlohmann::json row_json(const paper::TableIRow& r) {
-  return {{"success_rate", r.success_rate}, {"median_time_s", r.median_time_s},
-          {"p05_time_s", r.p05_time_s}, {"p95_time_s", r.p95_time_s}};
-}
-
-nlohmann::json settings_json(const CalibrationOptions& o) {
-  nlohmann::json free = nlohmann::json::object();
-  for (int i = 0; i < kNumConstants; ++i) free[kConstantNames[i]] = o.free[i];
-  const optimize::ProxyOptions p = proxy_options(o);
-  return {{"trials", o.trials},
-          {"target_trials", o.target_trials},
-          {"seed", o.seed},
-          {"population", o.population},
-          {"sigma0", o.sigma0},
-          {"start", o.start.ToJson()},
-          {"lower", o.lower.ToJson()},
-          {"upper", o.upper.ToJson()},
-          {"free", free},
-          {"profile_points", o.profile_points},
-          {"profile_halfwidth", o.profile_halfwidth},
-          {"quantile_floor_s", o.quantile_floor_s},
-          {"target_original", row_json(o.target_original)},
-          {"target_optimized", row_json(o.target_optimized)},
-          {"proxy", optimize::vmc_objective_info(p)}};
-}
-
-paper::TableIRow row_from_json(const nlohmann::json& j) {
-  return {j.at("success_rate").get<double>(), j.at("median_time_s").get<double>(),
-          j.at("p05_time_s").get<double>(), j.at("p95_time_s").get<double>()};
-}
-
-nlohmann::json calib_row_json(const CalibrationRow& r) {
-  return {{"trials", r.trials},       {"successes", r.successes}, {"success_rate", r.success_rate},
-          {"median_time_s", r.median}, {"p05_time_s", r.p05},      {"p95_time_s", r.p95},
-          {"se_median_s", r.se_median}, {"se_p05_s", r.se_p05},    {"se_p95_s", r.se_p95}};
-}
-
-CalibrationRow calib_row_from_json(const nlohmann::json& j) {
-  CalibrationRow r;
-  r.trials = j.at("trials").get<long>();
-  r.successes = j.at("successes").get<long>();
-  r.success_rate = j.at("success_rate").get<double>();
-  r.median = j.at("median_time_s").get<double>();
-  r.p05 = j.at("p05_time_s").get<double>();
-  r.p95 = j.at("p95_time_s").get<double>();
-  r.se_median = j.at("se_median_s").get<double>();
-  r.se_p05 = j.at("se_p05_s").get<double>();
-  r.se_p95 = j.at("se_p95_s").get<double>();
+// A record of the checkpoint, whole (every field, no other keys), or InputError naming where.key.
+template <class T>
+T record_from_json(const nlohmann::json& j, const std::string& where) {
+  T r;
+  json_fields::fields_from_json(j, where, r, json_fields::Missing::kRefuse);
   return r;
-}
-
-nlohmann::json point_json(const CalibrationPoint& p) {
-  return {{"constants", p.constants.ToJson()},
-          {"original", calib_row_json(p.original)},
-          {"optimized", calib_row_json(p.optimized)},
-          {"residuals", p.residuals},
-          {"objective", p.objective}};
-}
-
-CalibrationPoint point_from_json(const nlohmann::json& j) {
-  CalibrationPoint p;
-  p.constants = ModelConstants::FromJson(j.at("constants"));
-  p.original = calib_row_from_json(j.at("original"));
-  p.optimized = calib_row_from_json(j.at("optimized"));
-  p.residuals = j.at("residuals").get<std::array<double, 8>>();
-  p.objective = j.at("objective").get<double>();
-  return p;
-}
-
-nlohmann::json profile_json(const ConstantProfile& p) {
-  return {{"constant", kConstantNames[p.index]}, {"index", p.index},    {"values", p.values},
-          {"objectives", p.objectives},          {"lo", p.lo},          {"hi", p.hi},
-          {"open_low", p.open_low},              {"open_high", p.open_high}};
-}
-
-ConstantProfile profile_from_json(const nlohmann::json& j) {
-  ConstantProfile p;
-  p.index = j.at("index").get<int>();
-  p.values = j.at("values").get<std::vector<double>>();
-  p.objectives = j.at("objectives").get<std::vector<double>>();
-  p.lo = j.at("lo").get<double>();
-  p.hi = j.at("hi").get<double>();
-  p.open_low = j.at("open_low").get<bool>();
-  p.open_high = j.at("open_high").get<bool>();
-  return p;
-}
-
-// One convergence row.
-struct ConvergenceRow {
-  int generation = 0;
-  long evaluations = 0;
-  double best = 0, best_so_far = 0, mean = 0, sigma = 0;
-  ModelConstants best_constants;
-  double wall_s = 0;
-};
-
-nlohmann::json convergence_json(const ConvergenceRow& r) {
-  return {{"generation", r.generation}, {"evaluations", r.evaluations}, {"best", r.best},
-          {"best_so_far", r.best_so_far}, {"mean", r.mean},             {"sigma", r.sigma},
-          {"constants", r.best_constants.ToJson()}, {"wall_s", r.wall_s}};
-}
-
-ConvergenceRow convergence_from_json(const nlohmann::json& j) {
-  ConvergenceRow r;
-  r.generation = j.at("generation").get<int>();
-  r.evaluations = j.at("evaluations").get<long>();
-  r.best = j.at("best").get<double>();
-  r.best_so_far = j.at("best_so_far").get<double>();
-  r.mean = j.at("mean").get<double>();
-  r.sigma = j.at("sigma").get<double>();
-  r.best_constants = ModelConstants::FromJson(j.at("constants"));
-  r.wall_s = j.at("wall_s").get<double>();
-  return r;
-}
-
-std::string num(double x) {
-  char b[40];
-  std::snprintf(b, sizeof b, "%.10g", x);
-  return b;
 }
 
 std::string convergence_csv(const std::vector<ConvergenceRow>& rows) {
   std::string s = std::string(kConvergenceHeader) + "\n";
   for (const auto& r : rows) {
-    s += std::to_string(r.generation) + "," + std::to_string(r.evaluations) + "," + num(r.best) + "," +
-         num(r.best_so_far) + "," + num(r.mean) + "," + num(r.sigma);
+    s += std::to_string(r.generation) + "," + std::to_string(r.evaluations) + "," + csv_number(r.best) + "," +
+         csv_number(r.best_so_far) + "," + csv_number(r.mean) + "," + csv_number(r.sigma);
     for (double c : constants_vector(r.best_constants)) {
-      s += ',';  // (not "," + num(c): GCC 12's -Wrestrict false positive on that temporary)
-      s += num(c);
+      s += ',';  // (not "," + csv_number(c): GCC 12's -Wrestrict false positive on that temporary)
+      s += csv_number(c);
     }
     s += ',';
-    s += num(r.wall_s);
+    s += csv_number(r.wall_s);
     s += '\n';
   }
   return s;
@@ -190,9 +78,9 @@ std::string profile_csv(const CalibrationOptions& o, const std::vector<ConstantP
   std::string s = std::string(kProfileHeader) + "\n";
   for (const auto& p : profiles) {
     for (std::size_t k = 0; k < p.values.size(); ++k) {
-      s += std::string(kConstantNames[p.index]) + "," + num(p.values[k]) + "," +
-           num(to_unit(o, p.index, p.values[k])) + "," + num(p.objectives[k]) + "," +
-           num(p.objectives[k] - f_fit) + "\n";
+      s += std::string(kConstantNames[p.index]) + "," + csv_number(p.values[k]) + "," +
+           csv_number(to_unit(o, p.index, p.values[k])) + "," + csv_number(p.objectives[k]) + "," +
+           csv_number(p.objectives[k] - f_fit) + "\n";
     }
   }
   return s;
@@ -228,6 +116,45 @@ void plus_one_range(ConstantProfile& p, std::size_t c, double threshold) {
 }
 
 }  // namespace
+
+nlohmann::json table_row_to_json(const paper::TableIRow& r) {
+  return {{"success_rate", r.success_rate}, {"median_time_s", r.median_time_s},
+          {"p05_time_s", r.p05_time_s}, {"p95_time_s", r.p95_time_s}};
+}
+
+paper::TableIRow table_row_from_json(const nlohmann::json& j, const std::string& where) {
+  json_fields::check_keys(j, where, {"success_rate", "median_time_s", "p05_time_s", "p95_time_s"});
+  return {json_fields::number(j, where, "success_rate"), json_fields::number(j, where, "median_time_s"),
+          json_fields::number(j, where, "p05_time_s"), json_fields::number(j, where, "p95_time_s")};
+}
+
+nlohmann::json free_constants_to_json(const FreeConstants& f) {
+  nlohmann::json j = nlohmann::json::object();
+  for (int i = 0; i < kNumConstants; ++i) j[kConstantNames[i]] = f[i];
+  return j;
+}
+
+FreeConstants free_constants_from_json(const nlohmann::json& j, const std::string& where) {
+  json_fields::check_keys(j, where, {kConstantNames[0], kConstantNames[1], kConstantNames[2], kConstantNames[3],
+                                     kConstantNames[4]});
+  static_assert(kNumConstants == 5, "the key list above names every constant");
+  FreeConstants f{};
+  for (int i = 0; i < kNumConstants; ++i) {
+    if (!j.contains(kConstantNames[i])) throw InputError("missing field '" + json_fields::join(where, kConstantNames[i]) + "'");
+    json_fields::optional_into(j, where, kConstantNames[i], f[i]);
+  }
+  return f;
+}
+
+nlohmann::json constant_name_to_json(const int& index) { return kConstantNames.at(static_cast<std::size_t>(index)); }
+
+int constant_name_from_json(const nlohmann::json& j, const std::string& where) {
+  for (int i = 0; i < kNumConstants; ++i) {
+    if (j.is_string() && j.get<std::string>() == kConstantNames[i]) return i;
+  }
+  throw InputError("'" + where + "' must be one of " + std::string(kConstantNames[0]) + ", " + kConstantNames[1] +
+                   ", " + kConstantNames[2] + ", " + kConstantNames[3] + ", " + kConstantNames[4]);
+}
 
 bool CalibrationOptions::IsValid(std::string* why) const {
   auto fail = [why](const std::string& m) {
@@ -279,6 +206,12 @@ double to_unit(const CalibrationOptions& o, int i, double v) {
 double from_unit(const CalibrationOptions& o, int i, double u) {
   const double lo = constants_vector(o.lower)[i], hi = constants_vector(o.upper)[i];
   return kConstantLogScale[i] ? lo * std::pow(hi / lo, u) : lo + u * (hi - lo);
+}
+
+nlohmann::json calibration_settings_json(const CalibrationOptions& o) {
+  nlohmann::json j = json_fields::fields_to_json(o);
+  j["proxy"] = optimize::vmc_objective_info(proxy_options(o));
+  return j;
 }
 
 std::uint64_t calibration_trial_seed(std::uint64_t seed) { return derive_seed(seed, kTrialStream); }
@@ -395,17 +328,17 @@ struct Calibration {
 
   void write(const nlohmann::json& optimizer) {
     nlohmann::json hist = nlohmann::json::array(), prof = nlohmann::json::array();
-    for (const auto& r : history) hist.push_back(convergence_json(r));
-    for (const auto& p : profiles) prof.push_back(profile_json(p));
+    for (const auto& r : history) hist.push_back(json_fields::fields_to_json(r));
+    for (const auto& p : profiles) prof.push_back(json_fields::fields_to_json(p));
     nlohmann::json ckpt = {{"format", kFormat.name},
                            {"version", kFormat.version},
-                           {"settings", settings_json(o)},
+                           {"settings", calibration_settings_json(o)},
                            {"generations", o.generations},
                            {"wall_seconds", clock.total()},
                            {"state",
                             {{"generation", history.size()},
                              {"evaluations", evaluations},
-                             {"best", best ? point_json(*best) : nlohmann::json(nullptr)}}},
+                             {"best", best ? json_fields::fields_to_json(*best) : nlohmann::json(nullptr)}}},
                            {"history", hist},
                            {"profiles", prof},
                            {"optimizer", optimizer}};
@@ -429,23 +362,12 @@ CalibrationOptions calibration_options_from_checkpoint(const fs::path& dir) {
                                                          "profiles", "optimizer"});
   CalibrationOptions o;
   try {
-    const nlohmann::json& s = ck.at("settings");
-    o.trials = s.at("trials").get<int>();
-    o.target_trials = s.at("target_trials").get<long>();
-    o.seed = s.at("seed").get<std::uint64_t>();
-    o.population = s.at("population").get<int>();
-    o.sigma0 = s.at("sigma0").get<double>();
-    o.start = ModelConstants::FromJson(s.at("start"), "settings.start");
-    o.lower = ModelConstants::FromJson(s.at("lower"), "settings.lower");
-    o.upper = ModelConstants::FromJson(s.at("upper"), "settings.upper");
-    for (int i = 0; i < kNumConstants; ++i) o.free[i] = s.at("free").at(kConstantNames[i]).get<bool>();
-    o.profile_points = s.at("profile_points").get<int>();
-    o.profile_halfwidth = s.at("profile_halfwidth").get<double>();
-    o.quantile_floor_s = s.at("quantile_floor_s").get<double>();
-    o.target_original = row_from_json(s.at("target_original"));
-    o.target_optimized = row_from_json(s.at("target_optimized"));
+    // The recorded settings, whole; "proxy" follows from them (run_calibration compares it).
+    nlohmann::json s = ck.at("settings");
+    if (s.is_object()) s.erase("proxy");
+    json_fields::fields_from_json(s, "settings", o, json_fields::Missing::kRefuse);
     o.generations = ck.at("generations").get<int>();
-  } catch (const nlohmann::json::exception& e) {
+  } catch (const std::exception& e) {
     throw InputError(std::string("--resume: malformed calibration checkpoint settings: ") + e.what());
   }
   o.dir = dir;
@@ -461,7 +383,7 @@ CalibrationResult run_calibration(const CalibrationOptions& o, std::ostream& log
   if (o.resume) {
     ck = checkpoint::read_checkpoint(dir / "checkpoint.json", kFormat,
                                      {"settings", "generations", "state", "history", "profiles", "optimizer"});
-    checkpoint::require_same_settings(ck->at("settings"), settings_json(o));
+    checkpoint::require_same_settings(ck->at("settings"), calibration_settings_json(o));
   } else {
     if (fs::exists(dir / "checkpoint.json")) {
       throw InputError("--out: '" + dir.string() + "' already holds a run; continue it with --resume " + dir.string());
@@ -481,10 +403,12 @@ CalibrationResult run_calibration(const CalibrationOptions& o, std::ostream& log
   if (ck) {
     try {
       run.clock = RunClock(ck->value("wall_seconds", 0.0));
-      for (const auto& r : ck->at("history")) run.history.push_back(convergence_from_json(r));
-      for (const auto& p : ck->at("profiles")) run.profiles.push_back(profile_from_json(p));
+      for (const auto& r : ck->at("history")) run.history.push_back(record_from_json<ConvergenceRow>(r, "history"));
+      for (const auto& p : ck->at("profiles")) run.profiles.push_back(record_from_json<ConstantProfile>(p, "profiles"));
       run.evaluations = ck->at("state").at("evaluations").get<long>();
-      if (!ck->at("state").at("best").is_null()) run.best = point_from_json(ck->at("state").at("best"));
+      if (!ck->at("state").at("best").is_null()) {
+        run.best = record_from_json<CalibrationPoint>(ck->at("state").at("best"), "state.best");
+      }
       es = optimize::Cmaes::from_json(ck->at("optimizer"));
     } catch (const InputError&) {
       throw;
@@ -625,9 +549,9 @@ nlohmann::json CalibrationResult::ToJson(const CalibrationOptions& o) const {
     for (int b = 0; b < 2; ++b) {
       const CalibrationRow& row = b == 0 ? p.original : p.optimized;
       const paper::TableIRow& t = b == 0 ? o.target_original : o.target_optimized;
-      nlohmann::json j = calib_row_json(row);
+      nlohmann::json j = json_fields::fields_to_json(row);
       j["success_wilson95"] = wilson(row.successes, row.trials);
-      nlohmann::json paper = row_json(t);
+      nlohmann::json paper = table_row_to_json(t);
       paper["trials"] = m;
       paper["success_wilson95"] = wilson(std::lround(t.success_rate * static_cast<double>(m)), m);
       nlohmann::json res = nlohmann::json::object();
@@ -644,7 +568,7 @@ nlohmann::json CalibrationResult::ToJson(const CalibrationOptions& o) const {
   };
   nlohmann::json prof = nlohmann::json::array();
   for (const auto& p : profiles) {
-    nlohmann::json j = profile_json(p);
+    nlohmann::json j = json_fields::fields_to_json(p);
     const double width = to_unit(o, p.index, p.hi) - to_unit(o, p.index, p.lo);
     j["within_plus_one"] = {p.lo, p.hi};
     j["within_plus_one_unit_width"] = width;
@@ -671,7 +595,7 @@ nlohmann::json CalibrationResult::ToJson(const CalibrationOptions& o) const {
           {"generations", generations_done},
           {"evaluations", evaluations},
           {"wall_s", wall_s},
-          {"settings", settings_json(o)}};
+          {"settings", calibration_settings_json(o)}};
 }
 
 std::string CalibrationResult::BriefReport() const {

@@ -38,6 +38,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/field_list.hpp"
 #include "common/paper.hpp"
 #include "controllers/constants.hpp"
 #include "controllers/evaluation.hpp"
@@ -45,6 +46,18 @@
 namespace fizzy::experiments {
 
 using ConstantsVector = std::array<double, kNumConstants>;
+using FreeConstants = std::array<bool, kNumConstants>;
+
+// Converters of the records below (custom fields, common/field_list.hpp): a paper row
+// {success_rate, median_time_s, p05_time_s, p95_time_s} (common/paper.hpp stays free of
+// dependencies), the free flags as {name: bool} over kConstantNames, a constant's index as
+// its name. Readers: every key required, unknown ones refused, naming where.key.
+nlohmann::json table_row_to_json(const paper::TableIRow& r);
+paper::TableIRow table_row_from_json(const nlohmann::json& j, const std::string& where);
+nlohmann::json free_constants_to_json(const FreeConstants& f);
+FreeConstants free_constants_from_json(const nlohmann::json& j, const std::string& where);
+nlohmann::json constant_name_to_json(const int& index);
+int constant_name_from_json(const nlohmann::json& j, const std::string& where);
 // Which constants are searched in log scale (all but epsilon, which lives in (0, 1)).
 inline constexpr std::array<bool, kNumConstants> kConstantLogScale = {true, true, true, false, true};
 
@@ -59,7 +72,7 @@ struct CalibrationOptions {
   ModelConstants start;        // x0 (default: the SPEC set)
   ModelConstants lower{0.02, 2.0, 1.0, 0.01, 0.1};  // bounds (log scale where kConstantLogScale)
   ModelConstants upper{2.0, 200.0, 1000.0, 0.99, 5.0};
-  std::array<bool, kNumConstants> free = {true, true, true, true, true};  // false: held at start
+  FreeConstants free = {true, true, true, true, true};  // false: held at start
   int profile_points = 15;         // per constant, odd so the optimum is one of them
   double profile_halfwidth = 0.15; // of the profile grid around the optimum, normalized units
   double quantile_floor_s = 0.05;  // δ above
@@ -79,6 +92,30 @@ struct CalibrationOptions {
   // profile_halfwidth in (0, 1], quantile_floor_s > 0, targets with rates in [0, 1] and
   // ordered quantiles in (0, 20].
   bool IsValid(std::string* why = nullptr) const;
+
+  // The settings a run records (checkpoint.json and calibration.json "settings") and a
+  // resume must match: all but dir, resume, generations (it may grow; the checkpoint keeps
+  // it beside), threads, stop_after and plot. The record also carries "proxy", the
+  // objective's own record (optimize::vmc_objective_info), which follows from trials.
+  static constexpr auto Fields() {
+    using F = CalibrationOptions;
+    using json_fields::custom;
+    using json_fields::field;
+    return std::tuple{field("trials", &F::trials),
+                      field("target_trials", &F::target_trials),
+                      field("seed", &F::seed),
+                      field("population", &F::population),
+                      field("sigma0", &F::sigma0),
+                      field("start", &F::start),
+                      field("lower", &F::lower),
+                      field("upper", &F::upper),
+                      custom("free", &F::free, &free_constants_to_json, &free_constants_from_json),
+                      field("profile_points", &F::profile_points),
+                      field("profile_halfwidth", &F::profile_halfwidth),
+                      field("quantile_floor_s", &F::quantile_floor_s),
+                      custom("target_original", &F::target_original, &table_row_to_json, &table_row_from_json),
+                      custom("target_optimized", &F::target_optimized, &table_row_to_json, &table_row_from_json)};
+  }
 };
 
 // One body's row and its sampling errors.
@@ -88,6 +125,16 @@ struct CalibrationRow {
   double success_rate = 0.0;
   double median = 0.0, p05 = 0.0, p95 = 0.0;     // s
   double se_median = 0.0, se_p05 = 0.0, se_p95 = 0.0;  // order-statistic SEs s_q, s
+
+  static constexpr auto Fields() {
+    using F = CalibrationRow;
+    using json_fields::field;
+    return std::tuple{field("trials", &F::trials),           field("successes", &F::successes),
+                      field("success_rate", &F::success_rate), field("median_time_s", &F::median),
+                      field("p05_time_s", &F::p05),           field("p95_time_s", &F::p95),
+                      field("se_median_s", &F::se_median),     field("se_p05_s", &F::se_p05),
+                      field("se_p95_s", &F::se_p95)};
+  }
 };
 
 // Rows of the times (failures at the limit) and success flags of one body.
@@ -102,6 +149,14 @@ struct CalibrationPoint {
   CalibrationRow original, optimized;
   std::array<double, 8> residuals{};  // original s, med, p05, p95, then optimized
   double objective = 0.0;              // Σ r²
+
+  static constexpr auto Fields() {
+    using F = CalibrationPoint;
+    using json_fields::field;
+    return std::tuple{field("constants", &F::constants), field("original", &F::original),
+                      field("optimized", &F::optimized), field("residuals", &F::residuals),
+                      field("objective", &F::objective)};
+  }
 };
 
 // The objective at each candidate on the trial set of trial_seed (both bodies, all
@@ -117,6 +172,28 @@ std::uint64_t calibration_trial_seed(std::uint64_t seed);
 double to_unit(const CalibrationOptions& o, int i, double value);
 double from_unit(const CalibrationOptions& o, int i, double u);
 
+// The record a run keeps of its settings (checkpoint.json and calibration.json
+// "settings"): CalibrationOptions::Fields() and "proxy".
+nlohmann::json calibration_settings_json(const CalibrationOptions& o);
+
+// One generation of the search (checkpoint "history", a row of convergence.csv).
+struct ConvergenceRow {
+  int generation = 0;
+  long evaluations = 0;
+  double best = 0, best_so_far = 0, mean = 0, sigma = 0;  // F: generation's best, so far, mean; CMA-ES σ
+  ModelConstants best_constants;                           // the best so far
+  double wall_s = 0;
+
+  static constexpr auto Fields() {
+    using F = ConvergenceRow;
+    using json_fields::field;
+    return std::tuple{field("generation", &F::generation), field("evaluations", &F::evaluations),
+                      field("best", &F::best),             field("best_so_far", &F::best_so_far),
+                      field("mean", &F::mean),             field("sigma", &F::sigma),
+                      field("constants", &F::best_constants), field("wall_s", &F::wall_s)};
+  }
+};
+
 inline constexpr const char* kConvergenceHeader =
     "generation,evaluations,best,best_so_far,mean,sigma,tau_max,no_load_speed,K,epsilon,carrot,wall_s";
 inline constexpr const char* kProfileHeader = "constant,value,unit,objective,delta";
@@ -129,6 +206,20 @@ struct ConstantProfile {
   // the grid's end (the constant is not determined on that side within the grid).
   double lo = 0.0, hi = 0.0;
   bool open_low = false, open_high = false;
+
+  // "constant" (the name) and "index" both record index; a reader takes the name's.
+  static constexpr auto Fields() {
+    using F = ConstantProfile;
+    using json_fields::field;
+    return std::tuple{field("index", &F::index),
+                      json_fields::custom("constant", &F::index, &constant_name_to_json, &constant_name_from_json),
+                      field("values", &F::values),
+                      field("objectives", &F::objectives),
+                      field("lo", &F::lo),
+                      field("hi", &F::hi),
+                      field("open_low", &F::open_low),
+                      field("open_high", &F::open_high)};
+  }
 };
 
 struct CalibrationResult {

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "common/checkpoint.hpp"
+#include "common/csv.hpp"
 #include "common/error.hpp"
 #include "common/io.hpp"
 #include "common/random.hpp"
@@ -46,12 +47,6 @@ DesignParams params_from(const json& j) {
   DesignParams p{};
   for (int k = 0; k < kNumDesignParams; ++k) p[k] = j.at(k).get<double>();
   return p;
-}
-
-std::string csv_number(double x) {
-  std::ostringstream s;
-  s << std::setprecision(10) << x;
-  return s.str();
 }
 
 }  // namespace

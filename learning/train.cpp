@@ -10,6 +10,7 @@
 
 #include "common/checkpoint.hpp"
 #include "common/checks.hpp"
+#include "common/csv.hpp"
 #include "common/error.hpp"
 #include "common/folder_lock.hpp"
 #include "common/io.hpp"
@@ -164,13 +165,6 @@ EvalResult evaluate_policy(const Policy& policy, const TrainConfig& c, const Mod
   r.success_rate = s.success_rate;
   r.median_time = s.median_time;
   return r;
-}
-
-std::string csv_number(double x) {
-  if (!std::isfinite(x)) return "";
-  std::ostringstream o;
-  o << std::setprecision(10) << x;
-  return o.str();
 }
 
 }  // namespace

@@ -64,7 +64,7 @@ add_dependencies(apps_tests fizzy)
 fizzy_test(common_tests
   SOURCES common/checkpoint_test.cpp common/field_list_test.cpp common/folder_lock_test.cpp
           common/json_reader_test.cpp common/run_clock_test.cpp common/random_test.cpp
-          common/parallel_test.cpp common/checks_test.cpp common/io_test.cpp
+          common/parallel_test.cpp common/checks_test.cpp common/io_test.cpp common/csv_test.cpp
   LIBS fizzy_common)
 
 fizzy_test(experiments_tests

@@ -187,3 +187,39 @@ TEST_CASE("field lists: Missing::kRefuse wants every field, nested ones too; Unk
   json_fields::fields_from_json(j, "rec", r, json_fields::Missing::kRefuse, json_fields::Unknown::kIgnore);
   CHECK(json_fields::fields_to_json(r) == json_fields::fields_to_json(Record{}));
 }
+
+namespace {
+struct Series {  // a profile's grid and values: vectors of any length, empty included
+  std::vector<double> values = {0.1, 0.2};
+  std::vector<double> empty;
+  static constexpr auto Fields() {
+    return std::tuple{field("values", &Series::values), field("empty", &Series::empty)};
+  }
+};
+std::string series_message(const nlohmann::json& j) {
+  try {
+    Series s;
+    json_fields::fields_from_json(j, "series", s);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST_CASE("field lists: std::vector<double> of any length, exact round trip, each element checked", "[common]") {
+  Series s;
+  s.values = {0.1, 1.0 / 3.0, -2.5e-300, 7.0};
+  const nlohmann::json j = json_fields::fields_to_json(s);
+  CHECK(j.dump() == R"({"empty":[],"values":[0.1,0.3333333333333333,-2.5e-300,7.0]})");
+  Series back;
+  back.empty = {9.0};  // read over: the file's empty array wins
+  json_fields::fields_from_json(j, "series", back, json_fields::Missing::kRefuse);
+  CHECK(back.values == s.values);  // bit for bit (JSON doubles print round-trip exact)
+  CHECK(back.empty.empty());
+  json_fields::fields_from_json(nlohmann::json::parse(R"({"values": [1, 2]})"), "series", back);
+  CHECK(back.values == std::vector<double>{1.0, 2.0});  // integers in the file read as numbers
+  CHECK(series_message({{"values", 3.0}}) == "'series.values' must be an array of numbers");
+  CHECK(series_message({{"values", {1.0, "x"}}}) == "'series.values[1]' must be a number");
+  CHECK(series_message(nlohmann::json::parse(R"({"values": [1.0, null]})")) == "'series.values[1]' must be a number");
+}

@@ -179,6 +179,81 @@ TEST_CASE("calibration: a stopped and resumed run ends with the uninterrupted re
   CHECK_THROWS_AS(run_calibration(d, log), InputError);
 }
 
+// Records of a checkpoint as the hand-written writers wrote them (this session's binary
+// before the field lists: `fizzy calibrate --trials 20 --population 4 --generations 3
+// --profile-points 3 --stop-after 4`, the first history row and profile, the best point, the
+// settings), byte for byte. The field lists read them and write the same bytes.
+TEST_CASE("calibration records written before the field lists load and write back the same bytes",
+          "[calibration]") {
+  const std::string history =
+      R"({"best":12.510531042010005,"best_so_far":12.510531042010005,"constants":{"K":46.94710282287283,)"
+      R"("carrot":0.5953325005137321,"epsilon":0.5501715399457312,"no_load_speed":6.325383234036676,)"
+      R"("tau_max":0.6379312585159146},"evaluations":4,"generation":1,"mean":46996.80525176679,)"
+      R"("sigma":0.18163271223689312,"wall_s":0.326536727})";
+  const std::string profile =
+      R"({"constant":"tau_max","hi":0.7855165240719066,"index":0,"lo":0.6207002854312507,)"
+      R"("objectives":[30.97775597773778,12.510531042010005,16.812511586949178],"open_high":false,)"
+      R"("open_low":false,"values":[0.31972300269995535,0.6379312585159146,1.272840199657474]})";
+  const std::string best =
+      R"({"constants":{"K":46.94710282287283,"carrot":0.5953325005137321,"epsilon":0.5501715399457312,)"
+      R"("no_load_speed":6.325383234036676,"tau_max":0.6379312585159146},"objective":12.510531042010005,)"
+      R"("optimized":{"median_time_s":5.592304386505175,"p05_time_s":1.7340654750079632,)"
+      R"("p95_time_s":11.684712422639112,"se_median_s":0.7795553023011035,"se_p05_s":1.0324496019181955,)"
+      R"("se_p95_s":4.4079613481599065,"success_rate":0.95,"successes":19,"trials":20},)"
+      R"("original":{"median_time_s":20.0,"p05_time_s":4.389177623066004,"p95_time_s":20.0,)"
+      R"("se_median_s":0.47834896820124406,"se_p05_s":3.216384193667108,"se_p95_s":0.0,"success_rate":0.45,)"
+      R"("successes":9,"trials":20},"residuals":[-0.08806318298990816,0.0,0.9416897426383867,0.0,)"
+      R"(-1.1696040313695115,3.0032783334607918,0.6015329681308019,0.930859869283365]})";
+  const std::string settings =
+      R"({"free":{"K":true,"carrot":true,"epsilon":true,"no_load_speed":true,"tau_max":true},)"
+      R"("lower":{"K":1.0,"carrot":0.1,"epsilon":0.01,"no_load_speed":2.0,"tau_max":0.02},"population":4,)"
+      R"("profile_halfwidth":0.15,"profile_points":3,"proxy":{"name":"vmc_proxy","rk4_step_s":0.01,)"
+      R"("time_limit_s":20.0,"trials":20,"vmc":{"K":30.0,"carrot":1.0,"epsilon":0.5,"stiffen":true}},)"
+      R"("quantile_floor_s":0.05,"seed":1,"sigma0":0.2,"start":{"K":30.0,"carrot":1.0,"epsilon":0.5,)"
+      R"("no_load_speed":20.0,"tau_max":0.2},"target_optimized":{"median_time_s":3.2,"p05_time_s":1.1,)"
+      R"("p95_time_s":7.5,"success_rate":0.994},"target_original":{"median_time_s":20.0,"p05_time_s":1.3,)"
+      R"("p95_time_s":20.0,"success_rate":0.46},"target_trials":500,"trials":20,"upper":{"K":1000.0,)"
+      R"("carrot":5.0,"epsilon":0.99,"no_load_speed":200.0,"tau_max":2.0}})";
+  auto round_trip = [](auto record, const std::string& text) {
+    json_fields::fields_from_json(nlohmann::json::parse(text), "record", record, json_fields::Missing::kRefuse);
+    return json_fields::fields_to_json(record).dump();
+  };
+  CHECK(round_trip(ConvergenceRow{}, history) == history);
+  CHECK(round_trip(ConstantProfile{}, profile) == profile);
+  CHECK(round_trip(CalibrationPoint{}, best) == best);
+  ConstantProfile p;
+  json_fields::fields_from_json(nlohmann::json::parse(profile), "profile", p, json_fields::Missing::kRefuse);
+  CHECK((p.index == 0 && p.values.size() == 3 && p.objectives[1] == 12.510531042010005 && !p.open_low));
+
+  // The settings through the resume path (calibration_options_from_checkpoint).
+  test::ScratchDir scratch("calib_fixture");
+  const nlohmann::json ck = {{"format", "fizzy-calibration"}, {"version", 1},
+                             {"settings", nlohmann::json::parse(settings)}, {"generations", 3},
+                             {"state", nlohmann::json::object()}, {"history", nlohmann::json::array()},
+                             {"profiles", nlohmann::json::array()}, {"optimizer", nlohmann::json::object()}};
+  write_json_atomic(scratch.dir / "checkpoint.json", ck);
+  const CalibrationOptions o = calibration_options_from_checkpoint(scratch.dir);
+  CHECK((o.trials == 20 && o.population == 4 && o.generations == 3 && o.target_optimized.success_rate == 0.994));
+  CHECK(calibration_settings_json(o).dump() == settings);
+
+  // Whole records only, and a constant is named by its name.
+  auto message = [&](const std::string& key, const nlohmann::json& value, bool erase = false) {
+    nlohmann::json j = nlohmann::json::parse(profile);
+    if (erase) j.erase(key); else j[key] = value;
+    try {
+      ConstantProfile q;
+      json_fields::fields_from_json(j, "profiles", q, json_fields::Missing::kRefuse);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  CHECK(message("values", nullptr, true) == "missing field 'profiles.values'");
+  CHECK(message("constant", "mass") == "'profiles.constant' must be one of tau_max, no_load_speed, K, epsilon, carrot");
+  CHECK(message("objectives", {1.0, "x"}) == "'profiles.objectives[1]' must be a number");
+  CHECK(message("extra", 1).rfind("unknown field 'profiles.extra'", 0) == 0);
+}
+
 TEST_CASE("calibration options: the validity rules name the field", "[calibration]") {
   CalibrationOptions o;
   o.dir = "x";
