@@ -155,6 +155,9 @@ void add_evaluate_command(CLI::App& app) {
       j["design"] = design_to_json(design);
       j["seed"] = a->seed;
       j["backend"] = a->backend;
+      // The --constants preset's five values (the design above holds the motor used: a
+      // design file's own motor fields win; for VMC an explicit --vmc-* flag wins).
+      j["constants"] = constants.ToJson();
       if (so.backend == Backend::kAnalytic) j["contact"] = to_string(so.analytic.contact);
       std::cout << j.dump(2) << "\n";
     } else {

@@ -175,6 +175,13 @@ std::optional<Algorithm> algorithm_named(const std::string& name) {
   return std::nullopt;
 }
 
+namespace {
+// A --constants given to a Pendulum-v1 run would be silently ignored: the pendulum has no
+// motor or VMC to take them.
+constexpr const char* kConstantsFizzyOnly =
+    "--constants applies to --env fizzy only (Pendulum-v1 has no motor or VMC constants)";
+}  // namespace
+
 bool TrainConfig::IsValid(std::string* why) const {
   auto fail = [&](const std::string& m) {
     if (why) *why = m;
@@ -199,6 +206,7 @@ bool TrainConfig::IsValid(std::string* why) const {
   if (contact == "hybrid" && env != "fizzy" && resume.empty()) {
     return fail("--contact applies to --env fizzy only");
   }
+  if (!constants.empty() && env != "fizzy" && resume.empty()) return fail(kConstantsFizzyOnly);
   return true;
 }
 
@@ -281,6 +289,7 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
                          "; resume it with that contact model or start a new run");
       }
       config.contact = ck_contact;
+      if (config.env != "fizzy" && !config_in.constants.empty()) throw InputError(kConstantsFizzyOnly);
       // The motor constants likewise (checkpoints from before the flag: the SPEC set).
       const nlohmann::json ck_constants = c.contains("constants") ? c.at("constants") : ModelConstants{}.ToJson();
       if (!config_in.constants.empty() && constants_preset(config_in.constants).ToJson() != ck_constants) {

@@ -21,12 +21,12 @@ import numpy as _np
 
 from . import _fizzy
 from ._fizzy import DESIGN_LOWER, DESIGN_PARAM_NAMES, DESIGN_UPPER, Design, Policy, Rng
-from .envs import OBSERVATION_NAMES, GoalEnv, VectorGoalEnv, as_design
+from .envs import OBSERVATION_NAMES, GoalEnv, VectorGoalEnv, as_design, model_constants, vmc_options_under
 from .spaces import HAVE_GYMNASIUM, Box
 
 __all__ = [
     "Design", "Policy", "Rng", "GoalEnv", "VectorGoalEnv", "Box", "simulate", "to_csv",
-    "evaluate", "vmc_proxy", "trial_seeds", "load_policy", "as_design", "scripts_dir",
+    "evaluate", "vmc_proxy", "trial_seeds", "load_policy", "as_design", "model_constants", "scripts_dir",
     "SIMULATION_COLUMNS", "OBSERVATION_NAMES", "DESIGN_PARAM_NAMES", "DESIGN_LOWER",
     "DESIGN_UPPER", "HAVE_GYMNASIUM",
 ]
@@ -83,7 +83,7 @@ def to_csv(result):
 
 def evaluate(controller="vmc", design="original", trials=500, seed=0, threads=0, backend="analytic",
              *, goals=0, goal_radius=2.0, method="rk4", step=0.01, task=None, return_trials=False,
-             contact="rolling", **vmc_options):
+             contact="rolling", constants="spec", **vmc_options):
     """A Table I row: the controller on `trials` random trials, as `fizzy evaluate --json`.
 
     controller: "vmc" (options K, epsilon, carrot, stiffen as keyword arguments), a policy
@@ -93,20 +93,24 @@ def evaluate(controller="vmc", design="original", trials=500, seed=0, threads=0,
     observations. design: a Design, preset name or file. goals > 0: fixed goals on a circle
     of goal_radius (Figures 2 and 5), `trials` per goal. method/step: the rollout
     integrator (rk4, 0.01 s). contact: "rolling" or "hybrid" (`--contact`). task: a dict
-    of task options. threads: 0 = all cores; the numbers never depend on it.
+    of task options. threads: 0 = all cores; the numbers never depend on it. constants:
+    `--constants` ("spec", "paper-calibrated", a JSON file or a dict): a preset design takes
+    their motor, VMC their K, epsilon and carrot unless given as keywords.
 
     Returns the dict `fizzy evaluate --json` prints (trials, success_rate, median_time_s,
     p05_time_s, p95_time_s, mean_time_s, mean_return, contact_flag_rate, lift_off_rate,
-    friction_rate, controller, design, seed, backend), with identical numbers for the same
-    arguments; with return_trials=True also "trial_results", one dict per trial.
+    friction_rate, controller, design, seed, backend, contact, constants), with identical
+    numbers for the same arguments; with return_trials=True also "trial_results", one dict
+    per trial.
     """
-    d = as_design(design)
+    c = model_constants(constants)
+    d = as_design(design, c)
     return _fizzy.evaluate(controller, d, int(trials), int(seed), int(threads), backend, int(goals),
                            float(goal_radius), method, float(step), dict(task or {}), vmc_options,
-                           bool(return_trials), contact=contact)
+                           bool(return_trials), contact=contact, constants=c)
 
 
-def vmc_proxy(designs, trials=20, seed=0, threads=0, *, base="original", **vmc_options):
+def vmc_proxy(designs, trials=20, seed=0, threads=0, *, base="original", constants="spec", **vmc_options):
     """The design-search score (paper eq. 5, SPEC §6): the mean VMC time to target in s
     (lower is better) over `trials` random trials drawn from `seed`, the same trial set for
     every design (common random numbers), as `fizzy optimize` scores a generation.
@@ -115,14 +119,18 @@ def vmc_proxy(designs, trials=20, seed=0, threads=0, *, base="original", **vmc_o
     parameters (m_s, m_a, m_b, a, r, b; see DESIGN_LOWER/UPPER for the paper's bounds)
     completed with `base`; a non-physical row scores the time limit (20 s) instead of
     raising, as in the search. Returns a float64 array of n scores. Drive it from any
-    optimizer (examples/python/design_search.py).
+    optimizer (examples/python/design_search.py). constants: as `fizzy optimize
+    --constants` (the motor of preset designs and base, VMC's K, epsilon, carrot unless
+    given as keywords).
     """
-    b = as_design(base)
+    c = model_constants(constants)
+    vmc_options = vmc_options_under(c, vmc_options)
+    b = as_design(base, c)
     if isinstance(designs, _np.ndarray) or (isinstance(designs, (list, tuple)) and designs
                                             and not isinstance(designs[0], (Design, str, _os.PathLike, dict))):
         return _fizzy.vmc_proxy_params(b, _np.asarray(designs, dtype=_np.float64), int(trials), int(seed),
                                        int(threads), vmc_options)
-    return _fizzy.vmc_proxy([as_design(x) for x in designs], int(trials), int(seed), int(threads), vmc_options)
+    return _fizzy.vmc_proxy([as_design(x, c) for x in designs], int(trials), int(seed), int(threads), vmc_options)
 
 
 def trial_seeds(seed, n):

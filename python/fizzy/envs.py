@@ -31,20 +31,36 @@ OBSERVATION_NAMES = ("accel_x", "accel_y", "accel_z", "gyro_x", "gyro_y", "gyro_
                      "quat_w", "quat_x", "quat_y", "quat_z", "goal_dx", "goal_dy")
 
 
-def as_design(design):
-    """A Design from a Design, a preset name ('original', 'optimized') or a JSON file path."""
+def model_constants(constants="spec"):
+    """The five constants the paper did not publish (docs/calibration.md) as a dict
+    {tau_max, no_load_speed, K, epsilon, carrot}, from what `--constants` takes: "spec"
+    (the SPEC set), "paper-calibrated" (the fit to the paper's VMC rows), a JSON file (the
+    five numbers or a calibration.json), or a dict of any of them (the others SPEC)."""
+    return _fizzy.model_constants(constants)
+
+
+def as_design(design, constants="spec"):
+    """A Design from a Design, a preset name ('original', 'optimized'), a JSON file path or
+    a design dict, as `--design` under `--constants` reads it: a preset (or a "preset"
+    object) takes the constants' motor (tau_max, no_load_speed) unless it overrides them; a
+    complete design, and a Design object, keep their own."""
     if isinstance(design, _fizzy.Design):
         return design
     if isinstance(design, (str, os.PathLike)):
         name = os.fspath(design)
-        if name in ("original", "optimized"):
-            return _fizzy.Design.preset(name)
-        if os.path.exists(name):
-            return _fizzy.Design.from_file(name)
+        if name in ("original", "optimized") or os.path.exists(name):
+            return _fizzy.load_design(name, constants)
         raise ValueError(f"design: '{name}' is neither a preset (original, optimized) nor a file")
     if isinstance(design, dict):
-        return _fizzy.Design.from_dict(design)
+        return _fizzy.load_design(design, constants)
     raise TypeError(f"design must be a fizzy.Design, a preset name or a file path, not {type(design).__name__}")
+
+
+def vmc_options_under(constants, vmc_options):
+    """VMC's keyword options with K, epsilon and carrot from `constants` unless given (an
+    explicit option wins, as --vmc-* flags win over --constants)."""
+    c = model_constants(constants)
+    return {"K": c["K"], "epsilon": c["epsilon"], "carrot": c["carrot"], **vmc_options}
 
 
 def _check_seed(seed, what="seed"):
@@ -96,16 +112,20 @@ class GoalEnv(_EnvBase):
 
     backend: "analytic" (the reduced model, RK4) or "mujoco" (the reference simulator).
     contact: "rolling" or "hybrid" (the analytic contact model, `--contact`).
+    constants: the unpublished constants (`--constants`): "spec", "paper-calibrated", a
+    JSON file or a dict; a preset design takes their motor, vmc_action() their K, epsilon
+    and carrot (see as_design, model_constants). self.constants holds the five values.
     """ + _SPACE_DOC
 
     metadata = {"render_modes": []}
 
     def __init__(self, design="original", backend="analytic", render_mode=None, contact="rolling",
-                 **task_options):
+                 constants="spec", **task_options):
         if render_mode is not None:
             raise ValueError("GoalEnv has no render modes (use the viewer or the figure scripts)")
         self.render_mode = None
-        self.design = as_design(design)
+        self.constants = model_constants(constants)
+        self.design = as_design(design, self.constants)
         self.backend = backend
         self.contact = contact
         self._core = _fizzy.GoalEnvCore(self.design, task_options, backend, contact)
@@ -157,8 +177,10 @@ class GoalEnv(_EnvBase):
     def vmc_action(self, **vmc_options):
         """The command Virtual Model Control would give now, as an action of shape (1,) in
         float64 (exactly the C++ controller's command). VMC reads the true state, not the
-        observation; options K, epsilon, carrot, stiffen."""
-        return np.array([self._core.vmc_action(vmc_options)], dtype=np.float64)
+        observation; options K, epsilon, carrot, stiffen (K, epsilon, carrot default to the
+        env's constants)."""
+        return np.array([self._core.vmc_action(vmc_options_under(self.constants, vmc_options))],
+                        dtype=np.float64)
 
     @property
     def state(self):
@@ -193,21 +215,24 @@ class VectorGoalEnv(_VectorEnvBase):
     train`), so results do not depend on `threads` (0: all cores). reset(seed=s) restarts
     every stream from s; reset() continues them. info holds arrays (one entry per env) of
     success, distance, time, lift_off, friction_exceeded. Task options as for GoalEnv;
-    contact: "rolling" or "hybrid" (the analytic contact model, `--contact`).
+    contact: "rolling" or "hybrid" (the analytic contact model, `--contact`); constants:
+    as for GoalEnv (the motor of preset designs, as `fizzy train --constants`).
     """ + _SPACE_DOC
 
     metadata = {"autoreset_mode": _NEXT_STEP}
 
-    def __init__(self, num_envs, design="original", seed=0, threads=0, contact="rolling", **task_options):
+    def __init__(self, num_envs, design="original", seed=0, threads=0, contact="rolling", constants="spec",
+                 **task_options):
         if isinstance(num_envs, bool) or not isinstance(num_envs, numbers.Integral) or num_envs < 1:
             raise ValueError(f"num_envs must be an int >= 1, got {num_envs!r}")
         self.num_envs = int(num_envs)
+        self.constants = model_constants(constants)
         if isinstance(design, (list, tuple)):
             if len(design) != self.num_envs:
                 raise ValueError(f"design: a list of {len(design)} designs for {self.num_envs} envs")
-            self.designs = [as_design(d) for d in design]
+            self.designs = [as_design(d, self.constants) for d in design]
         else:
-            self.designs = [as_design(design)] * self.num_envs
+            self.designs = [as_design(design, self.constants)] * self.num_envs
         self._seed = _check_seed(seed)
         if isinstance(threads, bool) or not isinstance(threads, numbers.Integral):
             raise TypeError("threads must be an int")

@@ -23,6 +23,7 @@
 #include "common/random.hpp"
 #include "common/resources.hpp"
 #include "common/run_clock.hpp"
+#include "controllers/constants.hpp"
 #include "controllers/evaluation.hpp"
 #include "controllers/goal_task.hpp"
 #include "controllers/vmc.hpp"
@@ -480,10 +481,34 @@ std::vector<TrialResult> run_trials_callable(const Model& model, const py::funct
   return results;
 }
 
+// ---------------------------------------------------------------------------- constants
+
+// `constants=`: a preset name ("spec", "paper-calibrated"), a JSON file (as --constants
+// FILE) or a dict of any of the five (over the SPEC set), read by the CLI's code.
+ModelConstants model_constants_from(const py::handle& arg) {
+  if (py::isinstance<py::dict>(arg)) return ModelConstants::FromJson(to_json(arg, "constants"), "constants");
+  if (py::isinstance<py::str>(arg) || py::hasattr(arg, "__fspath__")) {
+    return constants_preset(py::str(py::module_::import("os").attr("fspath")(arg)));
+  }
+  throw py::type_error("constants must be a preset name (" + std::string(kConstantsPresetNames) +
+                       "), a JSON file path or a dict, not " + std::string(py::str(py::type::of(arg).attr("__name__"))));
+}
+
+// VMC's options under the constants: K, epsilon and carrot from them unless given (the
+// rule of --vmc-* over --constants), then the strict reader of the given keys.
+VmcOptions vmc_options_under(const ModelConstants& c, const py::dict& vmc_kw) {
+  nlohmann::json j = {{"K", c.K}, {"epsilon", c.epsilon}, {"carrot", c.carrot}};
+  const nlohmann::json given = to_json(vmc_kw, "vmc");
+  if (given.is_object()) j.update(given);  // a dict's keys are strings: always an object
+  return vmc_options_from(j);
+}
+
 py::dict evaluate(const py::object& controller, const Design& design, int n_trials, std::uint64_t seed,
                   int threads, const std::string& backend_name, int goals, double goal_radius,
                   const std::string& method, double step, const py::dict& task_kw,
-                  const py::dict& vmc_kw, bool return_trials, const std::string& contact_name) {
+                  const py::dict& vmc_kw, bool return_trials, const std::string& contact_name,
+                  const py::object& constants_arg) {
+  const ModelConstants constants = model_constants_from(constants_arg);
   if (n_trials < 1) throw py::value_error("trials must be >= 1");
   if (threads < 0) throw py::value_error("threads must be >= 0 (0: all cores)");
   if (goals < 0) throw py::value_error("goals must be >= 0 (0: random targets)");
@@ -516,7 +541,7 @@ py::dict evaluate(const py::object& controller, const Design& design, int n_tria
     std::unique_ptr<learning::Policy> policy;
     ControllerFactory controllers;
     if (controller_name == "vmc") {
-      const VmcOptions vmc = vmc_options_from(to_json(vmc_kw, "vmc"));
+      const VmcOptions vmc = vmc_options_under(constants, vmc_kw);
       controllers = [vmc] { return std::make_unique<VmcController>(vmc); };
     } else {
       if (!std::filesystem::exists(controller_name)) {
@@ -537,6 +562,7 @@ py::dict evaluate(const py::object& controller, const Design& design, int n_tria
   j["design"] = design_to_json(design);
   j["seed"] = seed;
   j["backend"] = backend_name;
+  j["constants"] = constants.ToJson();  // as `fizzy evaluate --json` records them
   if (so.backend == Backend::kAnalytic) j["contact"] = contact_name;
   py::dict out = to_python(j);
   if (return_trials) {
@@ -765,7 +791,23 @@ new validated ones. They compare with == (all fields exactly), hash, print and p
   m.def("evaluate", &evaluate, py::arg("controller"), py::arg("design"), py::arg("trials"), py::arg("seed"),
         py::arg("threads"), py::arg("backend"), py::arg("goals"), py::arg("goal_radius"), py::arg("method"),
         py::arg("step"), py::arg("task"), py::arg("vmc"), py::arg("return_trials"),
-        py::arg("contact") = "rolling");
+        py::arg("contact") = "rolling", py::arg("constants") = "spec");
+  m.def(
+      "model_constants", [](const py::object& arg) { return to_python(model_constants_from(arg).ToJson()); },
+      py::arg("constants"),
+      "The five unpublished constants (tau_max, no_load_speed, K, epsilon, carrot) of a preset name,\n"
+      "a JSON file or a dict, as `--constants` reads them (docs/calibration.md).");
+  m.def(
+      "load_design",
+      [](const py::object& arg, const py::object& constants_arg) {
+        const MotorConstants motor = model_constants_from(constants_arg).motor();
+        if (py::isinstance<py::dict>(arg)) return design_from_json(to_json(arg, "design"), "design", motor);
+        return load_design_arg(py::str(py::module_::import("os").attr("fspath")(arg)), motor);
+      },
+      py::arg("design"), py::arg("constants"),
+      "A preset name, design file or design dict as `--design` reads it under `--constants`: a\n"
+      "preset (or a 'preset' object) takes the constants' motor unless it overrides it; a\n"
+      "complete design keeps its own.");
   m.def("vmc_proxy_params", &vmc_proxy_params, py::arg("base"), py::arg("thetas"), py::arg("trials"),
         py::arg("seed"), py::arg("threads"), py::arg("vmc"));
   m.def("vmc_proxy", &vmc_proxy, py::arg("designs"), py::arg("trials"), py::arg("seed"), py::arg("threads"),

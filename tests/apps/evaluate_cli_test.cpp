@@ -74,6 +74,50 @@ TEST_CASE("train --contact: kept in the checkpoint, a resume under another model
   CHECK(nlohmann::json::parse(fizzy::test::slurp(fs::path(out) / "config.json"))["contact"] == "hybrid");
 }
 
+TEST_CASE("train --constants: refused for the pendulum, which has no motor or VMC constants", "[cli]") {
+  CliScratch s("trainconst");
+  const std::string out = s.path("run").string();
+  for (const std::string& flags : {std::string("--env pendulum --constants paper-calibrated"),
+                                   std::string("--constants spec"),  // --env defaults to pendulum
+                                   std::string("--env pendulum --constants '") + s.path("none.json").string() + "'"}) {
+    INFO(flags);
+    const auto r = s.fizzy("train --algorithm ppo --steps 64 --no-plot --out '" + out + "' " + flags);
+    CHECK(r.status == 2);
+    CHECK(fizzy::test::count_lines(r.err) == 1);
+    CHECK(r.err.find("--constants applies to --env fizzy only") != std::string::npos);
+    CHECK_FALSE(fs::exists(out));  // nothing written
+  }
+  // A pendulum run resumed with --constants: refused too, the checkpoint untouched.
+  s.write("opts.json", R"({"n_steps": 16, "batch_size": 16, "n_epochs": 1})");
+  const std::string opts = " --options '" + s.path("opts.json").string() + "' --no-plot --threads 1";
+  const auto first = s.fizzy("train --algorithm ppo --env pendulum --envs 2 --steps 32 --out '" + out + "'" + opts);
+  INFO(first.err);
+  REQUIRE(first.status == 0);
+  const std::string ck_before = fizzy::test::slurp(fs::path(out) / "checkpoint.json");
+  const auto again = s.fizzy("train --steps 64 --constants paper-calibrated --resume '" + out + "' --out '" + out +
+                             "'" + opts);
+  CHECK(again.status == 2);
+  CHECK(fizzy::test::count_lines(again.err) == 1);
+  CHECK(again.err.find("--constants applies to --env fizzy only") != std::string::npos);
+  CHECK(fizzy::test::slurp(fs::path(out) / "checkpoint.json") == ck_before);
+}
+
+TEST_CASE("evaluate --json records the --constants preset's values", "[cli]") {
+  CliScratch s("evalconst");
+  const std::string base = "evaluate --controller vmc --design original --trials 4 --seed 5 --threads 1 --json";
+  const auto spec = s.fizzy(base);
+  const auto cal = s.fizzy(base + " --constants paper-calibrated");
+  REQUIRE(spec.status == 0);
+  REQUIRE(cal.status == 0);
+  const auto a = nlohmann::json::parse(spec.out), b = nlohmann::json::parse(cal.out);
+  CHECK(a["constants"] == nlohmann::json::parse(
+                             R"({"K": 30.0, "carrot": 1.0, "epsilon": 0.5, "no_load_speed": 20.0, "tau_max": 0.2})"));
+  CHECK(b["constants"]["K"] != a["constants"]["K"]);
+  // The design record holds the motor the trials ran with: the preset's.
+  CHECK(b["design"]["tau_max"] == b["constants"]["tau_max"]);
+  CHECK(b["design"]["no_load_speed"] == b["constants"]["no_load_speed"]);
+}
+
 TEST_CASE("evaluate: trajectories CSV for the figure scripts", "[cli]") {
   CliScratch s("evaltraj");
   const auto r = s.fizzy("evaluate --goals 2 --trials 3 --seed 1 --trajectories '" +

@@ -10,18 +10,34 @@ import fizzy
     ({"K": 20.0, "epsilon": 0.3, "carrot": 0.8}, ["--vmc-k", 20, "--vmc-eps", 0.3, "--vmc-carrot", 0.8]),
     ({"stiffen": False, "goals": 4, "goal_radius": 1.5}, ["--no-stiffen", "--goals", 4, "--goal-radius", 1.5]),
     ({"method": "rk4", "step": 0.005}, ["--method", "rk4", "--step", 0.005]),
+    ({"constants": "paper-calibrated"}, ["--constants", "paper-calibrated"]),
+    ({"constants": "paper-calibrated", "design": "optimized", "K": 20.0},
+     ["--constants", "paper-calibrated", "--design", "optimized", "--vmc-k", 20]),
 ])
 def test_vmc_rows_equal_the_cli(cli_json, py_kwargs, cli_flags):
     trials = 30
     cli = cli_json("evaluate", "--controller", "vmc", "--trials", trials, "--json", *cli_flags)
     py = fizzy.evaluate("vmc", trials=trials, **py_kwargs)
-    assert py == cli  # every field, every number identical
+    assert_same_row(py, cli)
+
+
+def assert_same_row(py, cli):
+    """Both paths report the same row (trials, rates, quantiles, mean time and return,
+    contact flags) and the same record of what ran (controller, design, seed, backend,
+    contact, constants): the same keys, every value identical. A key one side adds must be
+    added to the other (the Python dict is documented as the CLI's)."""
+    assert set(py) == set(cli), f"only in Python: {sorted(set(py) - set(cli))}, only in the CLI: {sorted(set(cli) - set(py))}"
+    for key in cli:
+        assert py[key] == cli[key], key
+    for key in ("success_rate", "median_time_s", "p05_time_s", "p95_time_s", "controller", "design", "seed",
+                "backend", "contact", "constants"):
+        assert key in cli, key
 
 
 def test_policy_file_rows_equal_the_cli(cli_json, fizzy_policy):
     cli = cli_json("evaluate", "--controller", fizzy_policy, "--trials", 20, "--seed", 2, "--json")
-    assert fizzy.evaluate(str(fizzy_policy), trials=20, seed=2) == cli
-    assert fizzy.evaluate(fizzy_policy, trials=20, seed=2) == cli  # a pathlib.Path too
+    assert_same_row(fizzy.evaluate(str(fizzy_policy), trials=20, seed=2), cli)
+    assert_same_row(fizzy.evaluate(fizzy_policy, trials=20, seed=2), cli)  # a pathlib.Path too
     p = fizzy.load_policy(fizzy_policy)
     assert p.algorithm == "ppo" and p.obs_dim == 12 and p.act_dim == 1
     a = p(np.zeros((3, 12)))
