@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <sstream>
+#include <string>
 
 #include "common/error.hpp"
 #include "common/io.hpp"
@@ -29,6 +30,29 @@ DesignTrainingOptions tiny() {
   return o;
 }
 
+// The independent path: the training driver behind `fizzy train` with the same seed (42),
+// envs and options as `o`, under `contact` (empty: rolling); the policy it writes.
+std::unique_ptr<Policy> train_by_driver(const DesignTrainingOptions& o, const std::string& tag,
+                                        const std::string& contact = "") {
+  const auto dir = std::filesystem::temp_directory_path() / ("fizzy_design_training_" + tag);
+  std::filesystem::remove_all(dir);
+  TrainConfig c;
+  c.algorithm = "ppo";
+  c.env = "fizzy";
+  c.design = "original";
+  c.steps = o.steps;
+  c.envs = o.envs;
+  c.seed = 42;
+  c.out = dir;
+  c.contact = contact;
+  c.options = o.ppo.ToJson();
+  std::ostringstream log;
+  train(c, log);
+  auto policy = load_policy(dir / "policy.json");
+  std::filesystem::remove_all(dir);
+  return policy;
+}
+
 }  // namespace
 
 TEST_CASE("train_and_score trains the policy `fizzy train` trains with the same seed",
@@ -39,22 +63,7 @@ TEST_CASE("train_and_score trains the policy `fizzy train` trains with the same 
   const DesignTrainingResult r = train_and_score(preset_design("original"), o, 42, trials, 1, &policy);
   CHECK(r.steps == o.steps);
 
-  // The independent path: the training driver behind `fizzy train`, same seed, envs, options.
-  const auto dir = std::filesystem::temp_directory_path() / "fizzy_design_training_test";
-  std::filesystem::remove_all(dir);
-  TrainConfig c;
-  c.algorithm = "ppo";
-  c.env = "fizzy";
-  c.design = "original";
-  c.steps = o.steps;
-  c.envs = o.envs;
-  c.seed = 42;
-  c.out = dir;
-  c.options = o.ppo.ToJson();
-  std::ostringstream log;
-  train(c, log);
-  const auto by_driver = load_policy(dir / "policy.json");
-  std::filesystem::remove_all(dir);
+  const auto by_driver = train_by_driver(o, "test");
   REQUIRE(policy);
   // Same policy: identical actions on a spread of observations (the policy file prints
   // doubles round-trip exact, so equality is exact).
@@ -139,23 +148,8 @@ TEST_CASE("train_and_score under the hybrid contact trains `fizzy train --contac
   const DesignTrainingResult r = train_and_score(preset_design("original"), o, 42, trials, 1, &policy);
   REQUIRE(policy);
 
-  // The independent path: the training driver with --contact hybrid, same seed and options.
-  const auto dir = std::filesystem::temp_directory_path() / "fizzy_design_training_hybrid_test";
-  std::filesystem::remove_all(dir);
-  TrainConfig c;
-  c.algorithm = "ppo";
-  c.env = "fizzy";
-  c.design = "original";
-  c.steps = o.steps;
-  c.envs = o.envs;
-  c.seed = 42;
-  c.out = dir;
-  c.contact = "hybrid";
-  c.options = o.ppo.ToJson();
-  std::ostringstream log;
-  train(c, log);
-  const auto by_driver = load_policy(dir / "policy.json");
-  std::filesystem::remove_all(dir);
+  // The independent path: the training driver with --contact hybrid.
+  const auto by_driver = train_by_driver(o, "hybrid_test", "hybrid");
   for (int k = 0; k < 20; ++k) {
     Vector obs = Vector::LinSpaced(policy->obs_dim(), -1.0 + 0.1 * k, 1.0 - 0.07 * k);
     CHECK(policy->act(obs) == by_driver->act(obs));
