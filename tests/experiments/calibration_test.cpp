@@ -320,9 +320,9 @@ TEST_CASE("fizzy calibrate: bad input exits 2 with one line and writes nothing; 
            "simulate --case " + s.write("case.json", R"({"design": {"preset": "original"}, "state": {"position": [0, 0], "quaternion": [1, 0, 0, 0], "motor_angle": 0, "angular_velocity": [0, 0, 0], "motor_rate": 0}, "duration": 0.1, "dt_out": 0.05})").string() +
                " --output " + junk + " --constants nope"}) {
     INFO(bad);
-    const test::CliRun r = s.fizzy(bad);
-    CHECK(r.status == 2);
-    CHECK(test::count_lines(r.err) == 1);
+    const test::CliRun refused = s.fizzy(bad);
+    CHECK(refused.status == 2);
+    CHECK(test::count_lines(refused.err) == 1);
     CHECK_FALSE(fs::exists(junk));
   }
   // --resume refuses a changed setting flag.
