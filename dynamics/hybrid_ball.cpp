@@ -956,6 +956,15 @@ void HybridIntegrator::rk4_reject() {
   rk4_next_span(false);
 }
 
+// The mode resolved at t_ (after an event or at a state outside its domain), and the steps
+// for the rest of the advance re-planned in it from the unrefined level.
+void HybridIntegrator::rk4_resolve_and_replan() {
+  resolve_mode(t_);
+  sync();
+  rk4_.level = 0;
+  rk4_next_span();
+}
+
 bool HybridIntegrator::rk4_restart_here() {
   Rk4Run& r = rk4_;
   r.restarts = (t_ - r.t_restart <= 1e-12) ? r.restarts + 1 : 0;
@@ -986,10 +995,7 @@ void HybridIntegrator::rk4_begin_step(const double* g_end) {
     // is stepped on and ends the trial as a failure; so is a state that does not resolve
     // after kMaxEventsAtOneTime tries at one instant.)
     if (rk4_restart_here()) {
-      resolve_mode(t_);
-      sync();
-      r.level = 0;
-      rk4_next_span();
+      rk4_resolve_and_replan();
       return;
     }
   }
@@ -1130,10 +1136,7 @@ void HybridIntegrator::rk4_end_step(const HybridVector& f1, const HybridContact&
     throw std::runtime_error("hybrid contact: events do not resolve at t = " +
                              std::to_string(t_) + " s (grazing contact)");
   }
-  resolve_mode(t_);
-  sync();
-  r.level = 0;
-  rk4_next_span();  // re-plan the steps for the rest of the advance in the new mode
+  rk4_resolve_and_replan();
 }
 
 // Stages of the sliding and flight modes (the free-body right-hand side, which the lanes do
@@ -1174,10 +1177,7 @@ void HybridIntegrator::rk4_run_scalar() {
         // the rule of docs/dynamics.md §12 (flight if b_z >= 0, else the stick impulse).
         n_rhs_ += r.stage;
         resolve_painleve(t_);
-        resolve_mode(t_);
-        sync();
-        r.level = 0;
-        rk4_next_span();
+        rk4_resolve_and_replan();
         continue;
       }
       // At the finest level a stage past lift-off or the stick is taken as it comes: the

@@ -239,6 +239,8 @@ class HybridIntegrator final : public BallSimulator {
   void rk4_reject();
   // Counts re-resolutions at (nearly) one instant; false beyond kMaxEventsAtOneTime.
   bool rk4_restart_here();
+  // resolve_mode() at t_, then re-plan the rest of the advance at the unrefined step.
+  void rk4_resolve_and_replan();
   // g_end: the event values of the step that ended here, if known (rolling, flight reuse them).
   void rk4_begin_step(const double* g_end = nullptr);
   void rk4_feed(const HybridVector& x_dot, const HybridContact* c);
