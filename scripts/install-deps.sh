@@ -12,6 +12,7 @@ PACKAGES=(
   python3-pil ffmpeg    # report animations: matplotlib's Pillow (GIF) and ffmpeg (MP4) writers
   libopenmpi-dev openmpi-bin  # mpirun -n K fizzy optimize/study (optional in CMake; tested with K = 1, 2, 3)
   pybind11-dev python3-dev python3-pytest  # the fizzy Python module and its tests
+  python3-scipy  # statistics of scripts/contact_compare.py and contact_fidelity.py (test_contact_fidelity.py)
   python3-torch  # examples/python/pg_torch.py and its (slow) test: PyTorch learning on VectorGoalEnv
 )
 
