@@ -21,10 +21,9 @@ struct VmcArgs {
   // (the SPEC set by default, which is VmcOptions' defaults).
   VmcOptions options(const ModelConstants& preset = {}) const {
     VmcOptions v = o;
-    if (!k_flag || k_flag->count() == 0) v.K = preset.K;
-    if (!eps_flag || eps_flag->count() == 0) v.epsilon = preset.epsilon;
-    if (!carrot_flag || carrot_flag->count() == 0) v.carrot = preset.carrot;
     v.stiffen = !no_stiffen;
+    auto given = [](const CLI::Option* f) { return f && f->count() > 0; };
+    v = preset.vmc(v, {given(k_flag), given(eps_flag), given(carrot_flag)});
     std::string why;
     if (!v.IsValid(&why)) throw InputError("--vmc-*: " + why);
     return v;

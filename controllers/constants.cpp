@@ -25,15 +25,14 @@ bool ModelConstants::IsValid(std::string* why) const {
   };
   if (!(std::isfinite(tau_max) && tau_max > 0)) return fail("tau_max must be > 0");
   if (!(std::isfinite(no_load_speed) && no_load_speed > 0)) return fail("no_load_speed must be > 0");
-  VmcOptions v = vmc();
-  return v.IsValid(why);
+  return vmc().IsValid(why);
 }
 
-VmcOptions ModelConstants::vmc(VmcOptions base) const {
-  base.K = K;
-  base.epsilon = epsilon;
-  base.carrot = carrot;
-  return base;
+VmcOptions ModelConstants::vmc(VmcOptions v, VmcGiven given) const {
+  if (!given.K) v.K = K;
+  if (!given.epsilon) v.epsilon = epsilon;
+  if (!given.carrot) v.carrot = carrot;
+  return v;
 }
 
 std::array<double, kNumConstants> constants_vector(const ModelConstants& c) {
@@ -57,13 +56,8 @@ ModelConstants constants_preset(const std::string& name) {
     // --threads 1`, resumed with `--resume paper_s1 --generations 60` (docs/calibration.md):
     // the lowest objective of 795 candidates (F = 85.6; the SPEC set scores 62,675 on the
     // same trials). Not within the rows' sampling error, so not the default.
-    ModelConstants c;
-    c.tau_max = 0.14537320341121163;
-    c.no_load_speed = 10.278097530986937;
-    c.K = 98.79798426245958;
-    c.epsilon = 0.5715617194905206;
-    c.carrot = 0.7386889923252846;
-    return c;
+    return constants_from_vector({0.14537320341121163, 10.278097530986937, 98.79798426245958,
+                                  0.5715617194905206, 0.7386889923252846});
   }
   if (!std::filesystem::is_regular_file(name)) {
     throw InputError("--constants: '" + name + "' is neither a preset (" + kConstantsPresetNames +

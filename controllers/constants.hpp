@@ -22,6 +22,11 @@
 
 namespace fizzy {
 
+// Which of VMC's three constants an explicit option set (a --vmc-* flag, a Python keyword).
+struct VmcGiven {
+  bool K = false, epsilon = false, carrot = false;
+};
+
 struct ModelConstants {
   double tau_max = MotorConstants{}.tau_max;              // N m, motor stall torque
   double no_load_speed = MotorConstants{}.no_load_speed;  // rad/s
@@ -42,8 +47,11 @@ struct ModelConstants {
   bool IsValid(std::string* why = nullptr) const;
 
   MotorConstants motor() const { return {tau_max, no_load_speed}; }
-  // `base` with K, epsilon and carrot replaced (stiffen kept).
-  VmcOptions vmc(VmcOptions base = {}) const;
+  // The one rule for VMC's options under the constants: `explicit_options` with K, epsilon
+  // and carrot replaced by these constants' unless `given` says the option was set
+  // explicitly (an explicit option wins, as --vmc-* flags win over --constants); stiffen
+  // kept. The caller checks IsValid (its error names its own flags or keywords).
+  VmcOptions vmc(VmcOptions explicit_options = {}, VmcGiven given = {}) const;
 };
 
 // The constants in a fixed order (the calibration's parameter vector) and back.

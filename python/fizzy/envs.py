@@ -58,9 +58,9 @@ def as_design(design, constants="spec"):
 
 def vmc_options_under(constants, vmc_options):
     """VMC's keyword options with K, epsilon and carrot from `constants` unless given (an
-    explicit option wins, as --vmc-* flags win over --constants)."""
-    c = model_constants(constants)
-    return {"K": c["K"], "epsilon": c["epsilon"], "carrot": c["carrot"], **vmc_options}
+    explicit option wins, as --vmc-* flags win over --constants): the C++ rule,
+    ModelConstants::vmc, so the CLI and Python cannot drift apart."""
+    return _fizzy.vmc_options_under(constants, dict(vmc_options))
 
 
 def _check_seed(seed, what="seed"):

@@ -494,13 +494,15 @@ ModelConstants model_constants_from(const py::handle& arg) {
                        "), a JSON file path or a dict, not " + std::string(py::str(py::type::of(arg).attr("__name__"))));
 }
 
-// VMC's options under the constants: K, epsilon and carrot from them unless given (the
-// rule of --vmc-* over --constants), then the strict reader of the given keys.
+// VMC's options under the constants, by ModelConstants::vmc's rule (a keyword given wins,
+// as --vmc-* flags win over --constants); the given keys through the strict reader.
 VmcOptions vmc_options_under(const ModelConstants& c, const py::dict& vmc_kw) {
-  nlohmann::json j = {{"K", c.K}, {"epsilon", c.epsilon}, {"carrot", c.carrot}};
   const nlohmann::json given = to_json(vmc_kw, "vmc");
-  if (given.is_object()) j.update(given);  // a dict's keys are strings: always an object
-  return vmc_options_from(j);
+  auto has = [&given](const char* key) { return given.is_object() && given.contains(key); };
+  const VmcOptions v = c.vmc(vmc_options_from(given), {has("K"), has("epsilon"), has("carrot")});
+  std::string why;
+  if (!v.IsValid(&why)) throw InputError("vmc options: " + why);
+  return v;
 }
 
 py::dict evaluate(const py::object& controller, const Design& design, int n_trials, std::uint64_t seed,
@@ -797,6 +799,14 @@ new validated ones. They compare with == (all fields exactly), hash, print and p
       py::arg("constants"),
       "The five unpublished constants (tau_max, no_load_speed, K, epsilon, carrot) of a preset name,\n"
       "a JSON file or a dict, as `--constants` reads them (docs/calibration.md).");
+  m.def(
+      "vmc_options_under",
+      [](const py::object& constants_arg, const py::dict& kw) {
+        return to_python(json_fields::fields_to_json(vmc_options_under(model_constants_from(constants_arg), kw)));
+      },
+      py::arg("constants"), py::arg("vmc"),
+      "VMC's options (K, epsilon, carrot, stiffen) under the constants: their K, epsilon and\n"
+      "carrot unless given in `vmc` (a keyword wins, as --vmc-* flags win over --constants).");
   m.def(
       "load_design",
       [](const py::object& arg, const py::object& constants_arg) {

@@ -28,6 +28,19 @@ TEST_CASE("constants presets: spec is the SPEC set, files parse, bad names are i
   CHECK(cal.tau_max != spec.tau_max);
   CHECK(design_error(preset_design("optimized", cal.motor())).empty());
   CHECK(cal.vmc().IsValid(&why));
+  // The rule of --vmc-* over --constants: a given option wins, the others come from the set,
+  // stiffen is kept.
+  VmcOptions mine;
+  mine.K = 7.0;
+  mine.epsilon = 0.9;
+  mine.carrot = 0.3;
+  mine.stiffen = false;
+  const VmcOptions none = cal.vmc(mine);
+  CHECK((none.K == cal.K && none.epsilon == cal.epsilon && none.carrot == cal.carrot && !none.stiffen));
+  const VmcOptions k_eps = cal.vmc(mine, {.K = true, .epsilon = true});
+  CHECK((k_eps.K == 7.0 && k_eps.epsilon == 0.9 && k_eps.carrot == cal.carrot));
+  const VmcOptions carrot = cal.vmc(mine, {.carrot = true});
+  CHECK((carrot.K == cal.K && carrot.epsilon == cal.epsilon && carrot.carrot == 0.3));
   // The SPEC set applied to a design preset is the design preset.
   CHECK(design_to_json(preset_design("original", spec.motor())) == design_to_json(preset_design("original")));
   test::ScratchDir scratch("calib_presets");

@@ -93,6 +93,16 @@ def test_goal_env_under_the_constants_is_evaluate_s_task():
     assert fizzy.GoalEnv().design != env.design
 
 
+def test_vmc_options_under_is_the_cli_rule():
+    # The C++ rule (ModelConstants::vmc): a given keyword wins, the rest from the constants.
+    cal = fizzy.model_constants("paper-calibrated")
+    o = fizzy.vmc_options_under("paper-calibrated", {"K": 5.0, "stiffen": False})
+    assert o == {"K": 5.0, "epsilon": cal["epsilon"], "carrot": cal["carrot"], "stiffen": False}
+    assert fizzy.vmc_options_under(cal, {})["K"] == cal["K"]
+    with pytest.raises(ValueError, match="epsilon"):
+        fizzy.vmc_options_under("spec", {"epsilon": 1.5})
+
+
 def test_vector_env_and_proxy_take_the_constants():
     cal = fizzy.model_constants("paper-calibrated")
     venv = fizzy.VectorGoalEnv(3, design=["original", "optimized", "original"], constants="paper-calibrated")
