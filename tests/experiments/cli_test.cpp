@@ -154,7 +154,9 @@ TEST_CASE("VMC design search: identical results for K = 1, 2, 3 ranks, and resum
   const fs::path ref = s.path("k0");
   REQUIRE(ranks(s, 0, kVmcSearch + " --out " + ref.string()).status == 0);
   for (int k : {1, 2, 3}) {
-    const fs::path d = s.path("k" + std::to_string(k));
+    std::string name = "k";  // not "k" + to_string(k): GCC 12's -Wrestrict false positive there
+    name += std::to_string(k);
+    const fs::path d = s.path(name);
     const CliRun r = ranks(s, k, kVmcSearch + " --json --out " + d.string());
     INFO("K = " << k << ": " << r.err);
     REQUIRE(r.status == 0);
