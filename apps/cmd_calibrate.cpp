@@ -85,19 +85,24 @@ void add_calibrate_command(CLI::App& app) {
                              "Profile half-width around the fit, normalized units")
                  ->capture_default_str()->check(CLI::Range(1e-6, 1.0));
   auto* qf = cmd->add_option("--quantile-floor", a->o.quantile_floor_s,
-                             "Floor of the quantile residuals' scale, s (the paper's rounding)")
+                             "Floor of the quantile residuals' scale, s (the paper's rounding; with --residual "
+                             "censored the half-step around each paper quantile)")
                  ->capture_default_str()->check(CLI::Range(1e-6, 20.0));
+  auto* residual = cmd->add_option("--residual", a->o.residual,
+                                   "Time residuals: quantile (model quantile vs paper's) or censored (model's share "
+                                   "arrived by each paper quantile; docs/calibration.md)")
+                       ->capture_default_str()->check(CLI::IsMember({"quantile", "censored"}));
   cmd->add_option("--threads", a->o.threads, "Worker threads (0: all cores); results do not depend on it")
       ->capture_default_str();
   cmd->add_option("--stop-after", a->o.stop_after, "Stop after K units of work, as if killed (testing resume)")
       ->capture_default_str()->check(CLI::Range(0, 1000000));
   cmd->add_flag("--no-plot", a->no_plot, "Do not draw calibration.png");
   cmd->add_flag("--json", a->json, "Print calibration.json's summary as JSON");
-  cmd->callback([a, trials, seed, gens, pop, sigma, start, bounds, fix, pp, ph, qf] {
+  cmd->callback([a, trials, seed, gens, pop, sigma, start, bounds, fix, pp, ph, qf, residual] {
     if (a->out.empty() == a->resume.empty()) throw InputError("give exactly one of --out DIR and --resume DIR");
     experiments::CalibrationOptions o = a->o;
     if (!a->resume.empty()) {
-      for (CLI::Option* f : {trials, seed, pop, sigma, start, bounds, fix, pp, ph, qf}) {
+      for (CLI::Option* f : {trials, seed, pop, sigma, start, bounds, fix, pp, ph, qf, residual}) {
         if (f->count() > 0) {
           throw InputError(f->get_name() + " cannot change on --resume (the checkpoint's settings are kept)");
         }

@@ -189,6 +189,7 @@ bool CalibrationOptions::IsValid(std::string* why) const {
   }
   if (!(profile_halfwidth > 0 && profile_halfwidth <= 1)) return fail("profile_halfwidth must be in (0, 1]");
   if (!(std::isfinite(quantile_floor_s) && quantile_floor_s > 0)) return fail("quantile_floor_s must be > 0");
+  if (residual != "quantile" && residual != "censored") return fail("residual must be quantile or censored");
   if (!valid_row(target_original)) return fail("target_original must have a rate in [0, 1] and 0 < p05 <= median <= p95 <= 20");
   if (!valid_row(target_optimized)) return fail("target_optimized must have a rate in [0, 1] and 0 < p05 <= median <= p95 <= 20");
   if (threads < 0 || threads > 1024) return fail("threads must be in [0, 1024]");
@@ -210,6 +211,7 @@ double from_unit(const CalibrationOptions& o, int i, double u) {
 
 nlohmann::json calibration_settings_json(const CalibrationOptions& o) {
   nlohmann::json j = json_fields::fields_to_json(o);
+  if (o.residual != "quantile") j["residual"] = o.residual;
   j["proxy"] = optimize::vmc_objective_info(proxy_options(o));
   return j;
 }
@@ -237,14 +239,24 @@ CalibrationRow calibration_row(const std::vector<double>& times, const std::vect
   return r;
 }
 
+namespace {
+
+// r_p's scale: sqrt(p̄ (1 − p̄) (1/n + 1/m)), the pooled SE of a difference of two
+// independent proportions; p̄ = (p̂ + p)/2 kept off 0 and 1 so that two perfect rows still
+// have a scale.
+double success_rate_se(double p_hat, double p, double n, double m) {
+  const double eps = 0.5 / std::max(n, m);
+  const double pbar = std::clamp(0.5 * (p_hat + p), eps, 1.0 - eps);
+  return std::sqrt(pbar * (1.0 - pbar) * (1.0 / n + 1.0 / m));
+}
+
+}  // namespace
+
 std::array<double, 4> row_residuals(const CalibrationRow& row, const paper::TableIRow& t, long target_trials,
                                     double floor_s) {
   const double n = static_cast<double>(row.trials), m = static_cast<double>(target_trials);
-  // r_p = (p̂ − p) / sqrt(p̄ (1 − p̄) (1/n + 1/m)), the pooled SE of a difference of two
-  // independent proportions; p̄ kept off 0 and 1 so that two perfect rows still have a scale.
-  const double eps = 0.5 / std::max(n, m);
-  const double pbar = std::clamp(0.5 * (row.success_rate + t.success_rate), eps, 1.0 - eps);
-  const double se_p = std::sqrt(pbar * (1.0 - pbar) * (1.0 / n + 1.0 / m));
+  // r_p = (p̂ − p) / sqrt(p̄ (1 − p̄) (1/n + 1/m)).
+  const double se_p = success_rate_se(row.success_rate, t.success_rate, n, m);
   // r_q = (q̂ − q) / sqrt(s_q² (1 + n/m) + δ²): the target's quantile has the sample's SE
   // scaled to its own size.
   auto rq = [&](double q_hat, double se, double q) {
@@ -252,6 +264,30 @@ std::array<double, 4> row_residuals(const CalibrationRow& row, const paper::Tabl
   };
   return {(row.success_rate - t.success_rate) / se_p, rq(row.median, row.se_median, t.median_time_s),
           rq(row.p05, row.se_p05, t.p05_time_s), rq(row.p95, row.se_p95, t.p95_time_s)};
+}
+
+std::array<double, 4> censored_residuals(const std::vector<double>& times, const std::vector<char>& success,
+                                         const paper::TableIRow& t, long target_trials, double half_step_s) {
+  const double n = static_cast<double>(times.size()), m = static_cast<double>(target_trials);
+  long successes = 0;
+  for (char s : success) successes += s != 0;
+  const double p_hat = static_cast<double>(successes) / n;
+  // F̂(q) = #{i : success_i and T_i <= q} / n: a failure did not arrive by any q below the
+  // limit, whatever its time.
+  auto cdf = [&](double q) {
+    long k = 0;
+    for (std::size_t i = 0; i < times.size(); ++i) k += (success[i] != 0 && times[i] <= q);
+    return static_cast<double>(k) / n;
+  };
+  // r_k = (F̂(q_k) − p_k) / sqrt(p_k (1 − p_k) (1/n + 1/m)), F̂ averaged at q_k ± the
+  // rounding half-step; a quantile at the limit says only what r_p says: dropped.
+  auto rk = [&](double p_k, double q_k) {
+    if (q_k >= paper::kTimeLimitS) return 0.0;
+    const double f = 0.5 * (cdf(q_k - half_step_s) + cdf(q_k + half_step_s));
+    return (f - p_k) / std::sqrt(p_k * (1.0 - p_k) * (1.0 / n + 1.0 / m));
+  };
+  return {(p_hat - t.success_rate) / success_rate_se(p_hat, t.success_rate, n, m), rk(0.50, t.median_time_s),
+          rk(0.05, t.p05_time_s), rk(0.95, t.p95_time_s)};
 }
 
 std::vector<CalibrationPoint> evaluate_constants(const std::vector<ModelConstants>& candidates,
@@ -269,19 +305,22 @@ std::vector<CalibrationPoint> evaluate_constants(const std::vector<ModelConstant
   const optimize::ProxyOptions po = proxy_options(o);
   const optimize::ProxyTrialTimes t = optimize::vmc_proxy_trial_times(models, vmc, trial_seed, po, o.threads);
   const auto n = static_cast<std::size_t>(o.trials);
-  auto slice_row = [&](std::size_t model) {
+  // One body's trials: its row and its residuals against the target.
+  auto body = [&](std::size_t model, const paper::TableIRow& target, CalibrationRow& row) {
     const auto b = static_cast<std::ptrdiff_t>(model * n), e = static_cast<std::ptrdiff_t>((model + 1) * n);
-    return calibration_row(std::vector<double>(t.time.begin() + b, t.time.begin() + e),
-                           std::vector<char>(t.success.begin() + b, t.success.begin() + e));
+    const std::vector<double> times(t.time.begin() + b, t.time.begin() + e);
+    const std::vector<char> success(t.success.begin() + b, t.success.begin() + e);
+    row = calibration_row(times, success);
+    return o.residual == "censored"
+               ? censored_residuals(times, success, target, o.target_trials, o.quantile_floor_s)
+               : row_residuals(row, target, o.target_trials, o.quantile_floor_s);
   };
   std::vector<CalibrationPoint> out(candidates.size());
   for (std::size_t k = 0; k < candidates.size(); ++k) {
     CalibrationPoint& p = out[k];
     p.constants = candidates[k];
-    p.original = slice_row(2 * k);
-    p.optimized = slice_row(2 * k + 1);
-    const auto ro = row_residuals(p.original, o.target_original, o.target_trials, o.quantile_floor_s);
-    const auto rf = row_residuals(p.optimized, o.target_optimized, o.target_trials, o.quantile_floor_s);
+    const auto ro = body(2 * k, o.target_original, p.original);
+    const auto rf = body(2 * k + 1, o.target_optimized, p.optimized);
     // F = Σ r² summed in a fixed order.
     p.objective = 0.0;
     for (int i = 0; i < 4; ++i) {
@@ -364,7 +403,14 @@ CalibrationOptions calibration_options_from_checkpoint(const fs::path& dir) {
   try {
     // The recorded settings, whole; "proxy" follows from them (run_calibration compares it).
     nlohmann::json s = ck.at("settings");
-    if (s.is_object()) s.erase("proxy");
+    if (s.is_object()) {
+      s.erase("proxy");
+      // Recorded only when not the default "quantile" (older runs never record it).
+      if (s.contains("residual")) {
+        o.residual = s.at("residual").get<std::string>();
+        s.erase("residual");
+      }
+    }
     json_fields::fields_from_json(s, "settings", o, json_fields::Missing::kRefuse);
     o.generations = ck.at("generations").get<int>();
   } catch (const std::exception& e) {

@@ -75,7 +75,14 @@ struct CalibrationOptions {
   FreeConstants free = {true, true, true, true, true};  // false: held at start
   int profile_points = 15;         // per constant, odd so the optimum is one of them
   double profile_halfwidth = 0.15; // of the profile grid around the optimum, normalized units
-  double quantile_floor_s = 0.05;  // δ above
+  double quantile_floor_s = 0.05;  // δ above (the censored residual's rounding half-step)
+  // Which quantile residuals: "quantile" (r_q above) or "censored" (docs/calibration.md, "A
+  // censoring-aware residual"): at each of the paper's quantiles q_k (levels p_k) the
+  // model's share of trials that arrived by q_k, averaged at q_k ± quantile_floor_s,
+  //   r_k = (F̂(q_k) − p_k) / sqrt(p_k (1 − p_k) (1/n + 1/m)),
+  // dropped (0) where q_k is at the time limit (r_p says it). Not in Fields(): recorded
+  // only when "censored" (calibration_settings_json), so runs written before it resume.
+  std::string residual = "quantile";
   // The rows fitted: the paper's VMC rows by default; a test puts in rows measured from a
   // known constant set.
   paper::TableIRow target_original = paper::kTableIOriginalVmc;
@@ -89,7 +96,7 @@ struct CalibrationOptions {
   // The numeric rules (InputError text names the field): trials >= 10, generations >= 1,
   // population 0 or >= 2, sigma0 in (0, 1], 0 < lower < upper (epsilon's within (0, 1)),
   // start inside the bounds, at least one free constant, profile_points odd >= 3,
-  // profile_halfwidth in (0, 1], quantile_floor_s > 0, targets with rates in [0, 1] and
+  // profile_halfwidth in (0, 1], quantile_floor_s > 0, residual quantile|censored, targets with rates in [0, 1] and
   // ordered quantiles in (0, 20].
   bool IsValid(std::string* why = nullptr) const;
 
@@ -143,6 +150,11 @@ CalibrationRow calibration_row(const std::vector<double>& times, const std::vect
 // on target_trials trials.
 std::array<double, 4> row_residuals(const CalibrationRow& row, const paper::TableIRow& target,
                                     long target_trials, double quantile_floor_s);
+// The censored residuals of one body's trials (times, failures at the limit; success flags)
+// in the same order (success, median, p05, p95): r_p as row_residuals, then r_k at the
+// target's quantiles (CalibrationOptions::residual "censored"); half_step_s the rounding.
+std::array<double, 4> censored_residuals(const std::vector<double>& times, const std::vector<char>& success,
+                                         const paper::TableIRow& target, long target_trials, double half_step_s);
 
 struct CalibrationPoint {
   ModelConstants constants;

@@ -98,6 +98,42 @@ TEST_CASE("calibration rows: quantiles and their order-statistic errors, residua
   CHECK(res[3] == 0.0);
 }
 
+TEST_CASE("calibration censored residuals: the share arrived by each paper quantile, no cliff at the cap",
+          "[calibration]") {
+  // 100 trials: 60 arrive at 0.2 i s (i = 1..60), 40 fail at the 20 s limit.
+  std::vector<double> t;
+  std::vector<char> s;
+  for (int i = 1; i <= 100; ++i) {
+    t.push_back(i <= 60 ? 0.2 * i : 20.0);
+    s.push_back(i <= 60);
+  }
+  // Quantiles in the gaps between arrival times (so F̂ is the same at q ± 0.05): F̂(10.1) =
+  // 50/100, F̂(1.1) = 5/100; the p95 at the cap is dropped. Every residual is exactly zero.
+  const paper::TableIRow exact{0.6, 10.1, 1.1, 20.0};
+  for (double r : censored_residuals(t, s, exact, 100, 0.05)) CHECK(r == 0.0);
+  // The median at 6.1 s: 30 of 100 arrived by then, r = (0.3 − 0.5) / sqrt(0.25 (2/100)).
+  const paper::TableIRow early{0.6, 6.1, 1.1, 12.1};
+  const auto r = censored_residuals(t, s, early, 100, 0.05);
+  CHECK(r[1] == Approx(-0.2 / std::sqrt(0.25 * 0.02)));
+  // p95 below the cap is kept: 60 of 100 by 12.1 s against 95 %.
+  CHECK(r[3] == Approx((0.6 - 0.95) / std::sqrt(0.95 * 0.05 * 0.02)));
+  // On a rounding boundary (q = 10.0, an arrival time), F̂ is averaged at q ± 0.05.
+  const auto on = censored_residuals(t, s, paper::TableIRow{0.6, 10.0, 1.1, 20.0}, 100, 0.05);
+  CHECK(on[1] == Approx((0.495 - 0.5) / std::sqrt(0.25 * 0.02)));
+  // No cliff: the last arrival (12.0 s) turned into a failure moves r_p only, by one trial,
+  // and the quantile residuals below it not at all.
+  std::vector<double> t2 = t;
+  std::vector<char> s2 = s;
+  t2[59] = 20.0;
+  s2[59] = 0;
+  const auto r2 = censored_residuals(t2, s2, exact, 100, 0.05);
+  CHECK(r2[0] < 0.0);
+  CHECK(r2[0] > -0.3);
+  CHECK(r2[1] == 0.0);
+  CHECK(r2[2] == 0.0);
+  CHECK(r2[3] == 0.0);
+}
+
 TEST_CASE("calibration: zero residual at the set whose rows are the targets, and the fit recovers it",
           "[calibration]") {
   test::ScratchDir scratch("calib_recover");
@@ -142,6 +178,42 @@ TEST_CASE("calibration: zero residual at the set whose rows are the targets, and
   CHECK(fs::exists(o.dir / "calibration.json"));
   CHECK(fs::exists(o.dir / "convergence.csv"));
   CHECK(fs::exists(o.dir / "profile.csv"));
+  // Under the censored residual the truth scores near zero (its own sample's quantiles are
+  // matched up to a trial of rank and the rounding average) and the SPEC set far from it.
+  CalibrationOptions c = o;
+  c.residual = "censored";
+  const CalibrationPoint at_truth = evaluate_constants({truth}, calibration_trial_seed(c.seed), c).at(0);
+  for (double res : at_truth.residuals) CHECK(std::abs(res) < 0.5);
+  CHECK(evaluate_constants({ModelConstants{}}, calibration_trial_seed(c.seed), c).at(0).objective > 10.0);
+}
+
+TEST_CASE("calibration --residual censored is recorded, resumed, and absent from quantile runs", "[calibration]") {
+  test::ScratchDir scratch("calib_censored");
+  std::ostringstream log;
+  CalibrationOptions a = tiny(scratch.dir / "a");
+  a.residual = "censored";
+  a.stop_after = 1;
+  CHECK_FALSE(run_calibration(a, log).finished);
+  CHECK(read_json_file(a.dir / "checkpoint.json").at("settings").at("residual") == "censored");
+  CalibrationOptions b = calibration_options_from_checkpoint(a.dir);
+  CHECK(b.residual == "censored");
+  b.plot = false;
+  REQUIRE(run_calibration(b, log).finished);
+  // The default run's settings keep the record of runs written before the option.
+  CalibrationOptions q = tiny(scratch.dir / "q");
+  q.stop_after = 1;
+  CHECK_FALSE(run_calibration(q, log).finished);
+  CHECK_FALSE(read_json_file(q.dir / "checkpoint.json").at("settings").contains("residual"));
+  CHECK(calibration_options_from_checkpoint(q.dir).residual == "quantile");
+  // A resume under the other residual is refused, naming it.
+  CalibrationOptions x = calibration_options_from_checkpoint(q.dir);
+  x.residual = "censored";
+  CHECK_THROWS_WITH(run_calibration(x, log), Catch::Contains("residual"));
+  CalibrationOptions bad = tiny(scratch.dir / "bad");
+  bad.residual = "median";
+  std::string why;
+  CHECK_FALSE(bad.IsValid(&why));
+  CHECK(why.find("residual") != std::string::npos);
 }
 
 TEST_CASE("calibration: a stopped and resumed run ends with the uninterrupted result", "[calibration]") {
