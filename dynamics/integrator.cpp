@@ -237,13 +237,13 @@ bool Integrator::advance(double t_target, const StopFunction* stop) {
   return advance_cvode(t_target, stop);
 }
 
-void Integrator::begin_checks(double t_target) {
+void Integrator::begin_checks(double t_target, bool record_start) {
   if (t_target > t_hold_ + 1e-12) {
     throw std::invalid_argument("advance: target beyond the held command's interval");
   }
   if (need_restart_) {
     normalize_quaternion(x_);
-    if (options_.monitor_contact) record_contact(contact_force(model_, x_, u_), t_);
+    if (options_.monitor_contact && record_start) record_contact(contact_force(model_, x_, u_), t_);
   }
 }
 
@@ -335,11 +335,15 @@ void Integrator::begin_advance(double t_target, const StopFunction* stop) {
   if (options_.method != IntegrationMethod::kRk4) {
     throw std::logic_error("begin_advance: the lane protocol is for RK4 only");
   }
-  begin_checks(t_target);
+  // The contact force at the start is recorded by the first step's first stage, at the
+  // same state, command and time (the same bits: the stage's force is contact_force's
+  // computation, and the lanes' is the scalar one's), so it is computed here only when no
+  // step follows.
+  const double span = t_target - t_;
+  begin_checks(t_target, span <= 1e-14);
   need_restart_ = false;
   Rk4Run& r = rk4_;
   r = Rk4Run{};
-  const double span = t_target - t_;
   if (span <= 1e-14) return;
   double h_max = options_.rk4_step;
   const double lambda = motor_rate_stiffness(model_, x_);
@@ -376,27 +380,32 @@ void Integrator::feed_stage(const StateVector& k, const ContactForce* cf) {
     default:
       break;
   }
-  const StateVector& k1 = r.k1;
-  const StateVector& k2 = r.k2;
-  const StateVector& k3 = r.k3;
-  const StateVector& k4 = k;
-  n_rhs_ += 4;
-  StateVector x_new = x_ + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  StateVector x_new = x_ + (h / 6.0) * (r.k1 + 2.0 * r.k2 + 2.0 * r.k3 + k);
   normalize_quaternion(x_new);
+  if (end_step(x_new, r.k1.data(), 1)) {
+    r.stage = 0;
+    r.xs = x_;
+  }
+}
+
+bool Integrator::end_step(const StateVector& x_new, const double* k1, int k1_stride) {
+  Rk4Run& r = rk4_;
+  n_rhs_ += 4;
   const double t0 = t_;
-  const double t1 = (r.i == r.n - 1) ? r.t_target : t0 + h;
+  const double t1 = (r.i == r.n - 1) ? r.t_target : t0 + r.h;
   if (r.stop) {
     const StopFunction& stop = *r.stop;
     const double g_new = stop(x_new);
     if (r.g_prev > 0.0 && g_new <= 0.0) {
       // Cubic Hermite interpolant on [t0, t1]; bisection for the crossing.
-      StateVector f1;
+      StateVector f0, f1;
+      for (int j = 0; j < 11; ++j) f0[j] = k1[j * k1_stride];
       state_derivative(model_, x_new, u_, f1);
       ++n_rhs_;
       const double hh = t1 - t0;
       auto interp = [&](double s) {
         const double s2 = s * s, s3 = s2 * s;
-        StateVector xi = (2 * s3 - 3 * s2 + 1) * x_ + (s3 - 2 * s2 + s) * hh * k1 +
+        StateVector xi = (2 * s3 - 3 * s2 + 1) * x_ + (s3 - 2 * s2 + s) * hh * f0 +
                          (-2 * s3 + 3 * s2) * x_new + (s3 - s2) * hh * f1;
         normalize_quaternion(xi);
         return xi;
@@ -410,18 +419,14 @@ void Integrator::feed_stage(const StateVector& k, const ContactForce* cf) {
       t_ = t0 + hi * hh;
       r.hit = true;
       r.active = false;
-      return;
+      return false;
     }
     r.g_prev = g_new;
   }
   x_ = x_new;
   t_ = t1;
-  if (++r.i == r.n) {
-    r.active = false;
-  } else {
-    r.stage = 0;
-    r.xs = x_;
-  }
+  if (++r.i == r.n) r.active = false;
+  return r.active;
 }
 
 }  // namespace fizzy

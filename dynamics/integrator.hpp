@@ -86,6 +86,18 @@ class Integrator final : public BallSimulator {
   void feed_stage(const StateVector& x_dot, const ContactForce* cf = nullptr);
   bool advance_result() const { return rk4_.hit; }
 
+  // The same advance one whole RK4 step at a time, for the structure-of-arrays lanes
+  // (dynamics/lanes.cpp), which form the stages, the combination and the quaternion
+  // normalization of four integrators together in the order feed_stage() does. Between
+  // begin_advance() and the end of the advance: rk4_active(), the step rk4_step_size(),
+  // and per step the first stage's contact force (stage_contact, when monitor_contact)
+  // and the step's end (end_step: x_new normalized, k1 the first stage's derivative with
+  // k1_stride doubles between entries). end_step returns rk4_active().
+  bool rk4_active() const { return rk4_.active; }
+  double rk4_step_size() const { return rk4_.h; }
+  void stage_contact(const ContactForce& cf) { record_contact(cf, t_); }
+  bool end_step(const StateVector& x_new, const double* k1, int k1_stride);
+
  private:
   struct Cvode;  // SUNDIALS handles
   // One RK4 advance in progress (lane protocol above).
@@ -97,7 +109,7 @@ class Integrator final : public BallSimulator {
     StateVector xs = StateVector::Zero(), k1 = StateVector::Zero(),
                 k2 = StateVector::Zero(), k3 = StateVector::Zero();
   };
-  void begin_checks(double t_target);
+  void begin_checks(double t_target, bool record_start = true);
   bool advance_cvode(double t_target, const StopFunction* stop);
   void record_contact(const ContactForce& cf, double t);
   void set_roots(const StopFunction* stop);

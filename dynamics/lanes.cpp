@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "dynamics/hybrid_ball.hpp"
+#include "dynamics/lanes_soa.hpp"
 #include "dynamics/rhs_kernel.hpp"
 
 namespace fizzy {
@@ -149,9 +150,67 @@ void run_lanes_of(std::span<In* const> lanes) {
     }
   }
 }
+
+// Up to kLaneWidth unbraked integrators with an advance in progress, whole RK4 steps at a
+// time in structure-of-arrays form (detail::Rk4Soa): the four stages, the combination and
+// the normalization in AVX2, then each lane's step end (contact record, stop event, time)
+// in its own integrator. A lane whose advance ends drops out of the steps; unused lanes
+// repeat lane 0 and are never stepped.
+void run_soa_group(Integrator* const* group, int n) {
+  detail::Rk4Soa s;
+  bool want_force = false;
+  for (int i = 0; i < kLaneWidth; ++i) {
+    const Integrator& in = *group[i < n ? i : 0];
+    const kernel::Consts<double> c = kernel::constants_of(in.model());
+    const double* cd = reinterpret_cast<const double*>(&c);
+    for (int j = 0; j < 16; ++j) s.c[j][i] = cd[j];
+    s.uc[i] = std::clamp(in.control(), -1.0, 1.0);
+    s.h[i] = in.rk4_step_size();
+    for (int j = 0; j < 11; ++j) s.x[j][i] = in.state()[j];
+    if (i < n) want_force = want_force || in.options().monitor_contact;
+  }
+  s.live = (1 << n) - 1;
+  StateVector x_new;
+  while (s.live != 0) {
+    detail::rk4_step_lanes_avx2(s, want_force);
+    for (int i = 0; i < n; ++i) {
+      if (!(s.live & (1 << i))) continue;
+      Integrator& in = *group[i];
+      if (in.options().monitor_contact) {
+        in.stage_contact(contact_from_force(in.model(), Vec3(s.F[0][i], s.F[1][i], s.F[2][i])));
+      }
+      for (int j = 0; j < 11; ++j) x_new[j] = s.x[j][i];
+      if (!in.end_step(x_new, &s.k1[0][i], kLaneWidth)) s.live &= ~(1 << i);
+    }
+  }
+}
 }  // namespace
 
-void run_lanes(std::span<Integrator* const> lanes) { run_lanes_of(lanes); }
+void run_lanes(std::span<Integrator* const> lanes) {
+  if (!use_avx2()) {
+    run_lanes_of(lanes);
+    return;
+  }
+  // Braked motors take the kernel's other solve: they run through the stage protocol.
+  thread_local std::vector<Integrator*> braked;
+  braked.clear();
+  Integrator* group[kLaneWidth];
+  int n = 0;
+  for (Integrator* in : lanes) {
+    if (!in->rk4_active()) continue;
+    if (in->model().design().motor_locked) {
+      braked.push_back(in);
+      continue;
+    }
+    group[n++] = in;
+    if (n == kLaneWidth) {
+      run_soa_group(group, n);
+      n = 0;
+    }
+  }
+  if (n > 0) run_soa_group(group, n);
+  if (!braked.empty()) run_lanes_of(std::span<Integrator* const>(braked));
+}
 void run_lanes(std::span<HybridIntegrator* const> lanes) { run_lanes_of(lanes); }
 
 }  // namespace fizzy

@@ -31,6 +31,7 @@ inline P4 clamp_value(P4 v, P4 lo, P4 hi) {
 }  // namespace
 }  // namespace fizzy::kernel
 
+#include "dynamics/lanes_soa.hpp"
 #include "dynamics/rhs_kernel.hpp"
 
 namespace fizzy::detail {
@@ -72,6 +73,77 @@ void rhs_lanes_avx2(const double* const* consts, const double* const* x, const d
       for (int i = 0; i < 4; ++i) F[3 * i + j] = out[i];
     }
   }
+}
+
+namespace {
+inline P4 load(const double* p) { return _mm256_load_pd(p); }
+inline void store(double* p, P4 v) { _mm256_store_pd(p, v.v); }
+
+// One right-hand side of the four lanes at X (the stage state): the derivative into K and,
+// with F, the contact force. cos and sin of phi lane by lane through libm, as the scalar
+// path takes them, for the live lanes only (the others' results are not used).
+inline void stage(const kernel::Consts<P4>& c, P4 uc, const P4* X, int live, P4* K,
+                  kernel::V3<P4>* F) {
+  alignas(32) double ph[4], cs[4] = {1.0, 1.0, 1.0, 1.0}, sn[4] = {0.0, 0.0, 0.0, 0.0};
+  store(ph, X[6]);
+  for (int i = 0; i < 4; ++i) {
+    if (live & (1 << i)) {
+      cs[i] = std::cos(ph[i]);
+      sn[i] = std::sin(ph[i]);
+    }
+  }
+  const kernel::Kin<P4> k = kernel::kinematics(c, X, load(cs), load(sn));
+  P4 acc[4];
+  kernel::accelerations(c, k, uc, acc);
+  kernel::state_rates(c, k, X, acc, K);
+  if (F) *F = kernel::contact_force(c, k, acc);
+}
+}  // namespace
+
+void rk4_step_lanes_avx2(Rk4Soa& s, bool want_force) {
+  kernel::Consts<P4> c;
+  P4* cv = reinterpret_cast<P4*>(&c);
+  for (int j = 0; j < 16; ++j) cv[j] = load(s.c[j]);
+  const P4 uc = load(s.uc), h = load(s.h);
+  // Integrator::feed_stage's Eigen expressions entry by entry, in their order:
+  // x_s = x + (0.5 h) k, and x_new = x + (h / 6) (((k1 + 2 k2) + 2 k3) + k4).
+  const P4 half_h = P4(0.5) * h, sixth_h = h / P4(6.0), two(2.0);
+  P4 X[11], XS[11], K[11], sum[11];
+  for (int j = 0; j < 11; ++j) X[j] = load(s.x[j]);
+  kernel::V3<P4> F;
+  stage(c, uc, X, s.live, K, want_force ? &F : nullptr);
+  for (int j = 0; j < 11; ++j) {
+    store(s.k1[j], K[j]);
+    sum[j] = K[j];
+    XS[j] = X[j] + half_h * K[j];
+  }
+  if (want_force) {
+    store(s.F[0], F.x);
+    store(s.F[1], F.y);
+    store(s.F[2], F.z);
+  }
+  stage(c, uc, XS, s.live, K, nullptr);
+  for (int j = 0; j < 11; ++j) {
+    sum[j] = sum[j] + two * K[j];
+    XS[j] = X[j] + half_h * K[j];
+  }
+  stage(c, uc, XS, s.live, K, nullptr);
+  for (int j = 0; j < 11; ++j) {
+    sum[j] = sum[j] + two * K[j];
+    XS[j] = X[j] + h * K[j];
+  }
+  stage(c, uc, XS, s.live, K, nullptr);
+  for (int j = 0; j < 11; ++j) XS[j] = X[j] + sixth_h * (sum[j] + K[j]);
+  // normalize_quaternion: Eigen's SSE2 reduction sums (qw^2 + qy^2) + (qx^2 + qz^2), then
+  // divides each entry by the square root, only where that sum is > 0.
+  const P4 z = (XS[2] * XS[2] + XS[4] * XS[4]) + (XS[3] * XS[3] + XS[5] * XS[5]);
+  const __m256d pos = _mm256_cmp_pd(z.v, _mm256_setzero_pd(), _CMP_GT_OQ);
+  const P4 norm = _mm256_sqrt_pd(z.v);
+  for (int j = 2; j < 6; ++j) XS[j] = _mm256_blendv_pd(XS[j].v, (XS[j] / norm).v, pos);
+  // The live lanes move to the step's end; the others keep their (finite) state.
+  const __m256d live = _mm256_castsi256_pd(_mm256_set_epi64x(
+      (s.live & 8) ? -1 : 0, (s.live & 4) ? -1 : 0, (s.live & 2) ? -1 : 0, (s.live & 1) ? -1 : 0));
+  for (int j = 0; j < 11; ++j) store(s.x[j], _mm256_blendv_pd(X[j].v, XS[j].v, live));
 }
 
 }  // namespace fizzy::detail
