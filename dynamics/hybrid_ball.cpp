@@ -600,7 +600,6 @@ void HybridIntegrator::stick_impulse(double t) {
 void HybridIntegrator::resolve_mode(double t) {
   const Design& d = model_.design();
   const double R = d.R;
-  auto stick = [&]() { stick_impulse(t); };
   // Back on the floor (z = R, v_z = 0) after a touchdown: roll if C barely slips, else slide
   // along the slip.
   auto land = [&]() {
@@ -609,7 +608,7 @@ void HybridIntegrator::resolve_mode(double t) {
     const Vec3 s = slip_velocity(model_, x_);
     const double speed = s.head<2>().norm();
     if (speed <= 10.0 * options_.stick_speed && d.mu > 0.0) {
-      stick();
+      stick_impulse(t);
     } else {
       if (speed > 0.0) slip_hint_ = s.head<2>() / speed;
       enter(ContactMode::kSliding, t);
@@ -691,7 +690,7 @@ void HybridIntegrator::resolve_mode(double t) {
         }
         if (speed <= v_stick && d.mu > 0.0) {
           if (slip_starting) return;
-          stick();
+          stick_impulse(t);
           continue;
         }
         if (speed > 0.0) slip_hint_ = c.slip.head<2>() / speed;  // the stick event's reference
