@@ -138,6 +138,7 @@ std::vector<TrialResult> run_trials(const Model& model, const ControllerFactory&
         report();
         return true;
       };
+      jobs.observe = false;  // after_tick reads the state and the contact record, not obs
       run_in_lanes(n, nt, options.lanes, jobs);
       return results;
     }

@@ -99,17 +99,17 @@ GoalTask::Tick GoalTask::begin_step(double u) {
   const double t1 = std::min(sim_->time() + options_.control_dt, options_.time_limit);
   sim_->set_control(u, t1);
   last_u_ = u;
-  // Squared distance minus radius^2: smooth, and zero exactly on the success circle.
-  const Vec2 target = target_;
-  const double r2 = options_.success_radius * options_.success_radius;
-  arrive_ = [target, r2](const StateVector& x) {
-    const double dx = x[kX] - target.x(), dy = x[kY] - target.y();
-    return dx * dx + dy * dy - r2;
+  // Squared distance minus radius^2: smooth, and zero exactly on the success circle. Only
+  // `this` is captured: it fits std::function's inline storage, so a tick allocates nothing
+  // (the target and the radius do not change within an episode).
+  arrive_ = [this](const StateVector& x) {
+    const double dx = x[kX] - target_.x(), dy = x[kY] - target_.y();
+    return dx * dx + dy * dy - options_.success_radius * options_.success_radius;
   };
   return {t1, &arrive_};
 }
 
-StepResult GoalTask::finish_step(bool arrived) {
+StepResult GoalTask::finish_step(bool arrived, bool observe) {
   StepResult res;
   res.success = arrived;
   res.distance = distance();
@@ -119,7 +119,11 @@ StepResult GoalTask::finish_step(bool arrived) {
   res.truncated = !res.success && res.time >= options_.time_limit - 1e-9;
   res.done = res.success || res.truncated;
   done_ = res.done;
-  res.obs = observation();
+  if (observe) {
+    res.obs = observation();
+  } else {
+    res.obs.setZero();
+  }
   return res;
 }
 

@@ -71,12 +71,14 @@ class GoalTask {
   // applies u and says how far the simulator must advance and with which stop function;
   // finish_step() takes what that advance returned. step(u) is
   // finish_step(simulator().advance(tick.t_end, tick.stop)) after tick = begin_step(u).
+  // With observe false the result's obs is left zero (a caller that never reads it, such
+  // as the evaluation harness and the design-search proxy, skips the IMU model per tick).
   struct Tick {
     double t_end = 0.0;
     const StopFunction* stop = nullptr;
   };
   Tick begin_step(double u);
-  StepResult finish_step(bool arrived);
+  StepResult finish_step(bool arrived, bool observe = true);
   BallSimulator& simulator() { return *sim_; }
   const BallSimulator& simulator() const { return *sim_; }
 

@@ -21,7 +21,7 @@ bool lane_capable(GoalTask& task) {
 }
 
 void step_lanes(std::span<GoalTask* const> tasks, std::span<const double> u,
-                std::span<StepResult> out) {
+                std::span<StepResult> out, bool observe) {
   if (u.size() != tasks.size() || out.size() != tasks.size()) {
     throw std::invalid_argument("step_lanes: tasks, commands and results differ in number");
   }
@@ -51,7 +51,7 @@ void step_lanes(std::span<GoalTask* const> tasks, std::span<const double> u,
   std::size_t ir = 0, ih = 0;
   for (std::size_t i = 0; i < tasks.size(); ++i) {
     const bool arrived = kind[i] ? hybrid[ih++]->advance_result() : rolling[ir++]->advance_result();
-    out[i] = tasks[i]->finish_step(arrived);
+    out[i] = tasks[i]->finish_step(arrived, observe);
   }
 }
 
@@ -95,7 +95,7 @@ void run_in_lanes(long n_jobs, int threads, int lanes, const LaneJobs& jobs) {
       }
       if (live.empty()) return;
       steps.resize(live.size());
-      step_lanes(tasks, u, steps);
+      step_lanes(tasks, u, steps, jobs.observe);
       for (std::size_t j = 0; j < live.size(); ++j) {
         Slot& s = *live[j];
         if (jobs.after(s.job, s.lane, *s.task, u[j], steps[j])) refill(s);

@@ -13,9 +13,10 @@ namespace fizzy {
 // True when the task's simulator can run in lanes (the analytic RK4 integrator).
 bool lane_capable(GoalTask& task);
 
-// out[i] = tasks[i]->step(u[i]) for every i; every task must be lane_capable.
+// out[i] = tasks[i]->step(u[i]) for every i; every task must be lane_capable. With observe
+// false the results' obs are left zero (GoalTask::finish_step).
 void step_lanes(std::span<GoalTask* const> tasks, std::span<const double> u,
-                std::span<StepResult> out);
+                std::span<StepResult> out, bool observe = true);
 
 // The callbacks of run_in_lanes. `lane` is a lane of one worker, unique over all workers
 // (worker * lanes + its own index), so a caller can keep one task and controller per lane.
@@ -27,6 +28,8 @@ struct LaneJobs {
   std::function<double(long job, int lane, GoalTask& task)> command;
   // After the tick: true when the job is over (its result then recorded by the callee).
   std::function<bool(long job, int lane, GoalTask& task, double u, const StepResult& step)> after;
+  // Whether `after` reads step.obs; false skips the observation (the IMU model) per tick.
+  bool observe = true;
 };
 
 // Jobs 0 .. n_jobs-1 on `threads` workers (resolve_threads), each keeping `lanes` jobs in

@@ -916,8 +916,9 @@ void HybridIntegrator::rk4_next_span(bool fresh) {
   if (fresh) {
     double lambda = 0.0;
     const Design& d = model_.design();
+    r.h_base = io.rk4_step;
     if (mode_ == ContactMode::kRolling) {
-      lambda = motor_rate_stiffness(model_, x_.head<11>());
+      r.h_base = stiffness_limited_step(model_, x_.head<11>(), io.rk4_step, io.rk4_stiffness_limit);
     } else {
       const double cdamp = d.tau_max * model_.inv_no_load_speed() + d.motor_damping;
       if (cdamp > 0.0 && !d.motor_locked) {
@@ -927,7 +928,6 @@ void HybridIntegrator::rk4_next_span(bool fresh) {
         lambda = cdamp * FreeBodyFactor(M).solve(Vec7(Vec7::Unit(6)))[6];
       }
     }
-    r.h_base = io.rk4_step;
     if (lambda * r.h_base > io.rk4_stiffness_limit) r.h_base = io.rk4_stiffness_limit / lambda;
   }
   // Level L of refinement: steps of h_base / 2^L over the interval being refined.

@@ -345,9 +345,7 @@ void Integrator::begin_advance(double t_target, const StopFunction* stop) {
   Rk4Run& r = rk4_;
   r = Rk4Run{};
   if (span <= 1e-14) return;
-  double h_max = options_.rk4_step;
-  const double lambda = motor_rate_stiffness(model_, x_);
-  if (lambda * h_max > options_.rk4_stiffness_limit) h_max = options_.rk4_stiffness_limit / lambda;
+  const double h_max = stiffness_limited_step(model_, x_, options_.rk4_step, options_.rk4_stiffness_limit);
   r.n = std::max(1, static_cast<int>(std::ceil(span / h_max - 1e-9)));
   r.h = span / r.n;
   r.t_target = t_target;

@@ -181,6 +181,19 @@ inline void ldlt_solve4(const Sym4<T>& M, T* b) {
   b[0] = b[0] / d0 - l10 * b[1] - l20 * b[2] - l30 * b[3];
 }
 
+// The last pivot d3 of ldlt_solve4's factorization ((M^-1)_33 = 1 / d3).
+template <class T>
+inline T ldlt_last_pivot4(const Sym4<T>& M) {
+  const T d0 = M.m00;
+  const T l10 = M.m01 / d0, l20 = M.m02 / d0, l30 = M.m03 / d0;
+  const T d1 = M.m11 - l10 * M.m01;
+  const T l21 = (M.m12 - l20 * M.m01) / d1;
+  const T d2 = M.m22 - l20 * M.m02 - l21 * l21 * d1;
+  const T l31 = (M.m13 - l30 * M.m01) / d1;
+  const T l32 = (M.m23 - l30 * M.m02 - l31 * l21 * d1) / d2;
+  return M.m33 - l30 * M.m03 - l31 * l31 * d1 - l32 * l32 * d2;
+}
+
 // Same for the leading 3 x 3 block (braked motor).
 template <class T>
 inline void ldlt_solve3(const Sym4<T>& M, T* b) {

@@ -155,6 +155,27 @@ double motor_rate_stiffness(const Model& m, const StateVector& x) {
   return c * M.llt().solve(Vec4::UnitW())[3];
 }
 
+double motor_rate_stiffness_estimate(const Model& m, const StateVector& x) {
+  const Design& d = m.design();
+  const double c = d.tau_max * m.inv_no_load_speed() + d.motor_damping;
+  if (c <= 0.0 || d.motor_locked) return 0.0;
+  const kernel::Consts<double> k = kernel::constants_of(m);
+  kernel::Sym4<double> M;
+  double f[4];
+  kernel::assemble(k, kin_of(k, x), M, f);
+  return c / kernel::ldlt_last_pivot4(M);
+}
+
+double stiffness_limited_step(const Model& m, const StateVector& x, double h, double limit) {
+  // The two lambdas differ by rounding only (~1e-15 relative for these well-conditioned
+  // 4 x 4 matrices; the test bounds it by 1e-9): below (1 - 1e-6) limit the exact one is
+  // below the limit too, and the step is h either way.
+  constexpr double kScreen = 1.0 - 1e-6;
+  if (motor_rate_stiffness_estimate(m, x) * h <= kScreen * limit) return h;
+  const double lambda = motor_rate_stiffness(m, x);
+  return lambda * h > limit ? limit / lambda : h;
+}
+
 double kinetic_energy(const Model& m, const StateVector& x) {
   const Kinematics k = kinematics(m, x);
   Mat4 M;

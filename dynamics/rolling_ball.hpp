@@ -98,6 +98,14 @@ void state_derivative(const Model& m, const StateVector& x, double u, StateVecto
 // the one stiff eigenvalue of the reduced system (1/s). Explicit integrators must keep
 // lambda h small; for light blocks (small m_b r^2) it reaches thousands per second.
 double motor_rate_stiffness(const Model& m, const StateVector& x);
+// The same lambda from the right-hand side's own LDL^T (c / d_44, (M^-1)_44 being 1 / d_44):
+// equal to motor_rate_stiffness up to rounding (tested: 1e-9 relative), at a third of the
+// cost (no Eigen Kinematics, no LLT), for a screen that needs no exact bits.
+double motor_rate_stiffness_estimate(const Model& m, const StateVector& x);
+// The RK4 step allowed at x: h when lambda h <= limit, limit / lambda otherwise, lambda =
+// motor_rate_stiffness (its bits fix the step count, so they are kept). Where the estimate
+// says lambda h is below the limit by far more than rounding, lambda is not computed.
+double stiffness_limited_step(const Model& m, const StateVector& x, double h, double limit);
 
 // Total energy: kinetic (1/2 nu^T M nu) plus potential with the floor at zero height.
 double energy(const Model& m, const StateVector& x);

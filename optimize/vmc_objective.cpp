@@ -69,6 +69,7 @@ ProxyTrialTimes vmc_proxy_trial_times(const std::vector<Model>& models, const st
       out.success[static_cast<std::size_t>(j)] = step.success;
       return true;
     };
+    jobs.observe = false;  // VMC reads the state; the proxy only the time
     run_in_lanes(nd * nt, workers, options.lanes, jobs);
   } else {
     parallel_for(nd * nt, threads, [&](long j, int) {

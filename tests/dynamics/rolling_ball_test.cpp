@@ -250,3 +250,32 @@ TEST_CASE("touchdown keeps the angular momentum about the contact point and matc
     REQUIRE(rel_err(again.segment<4>(kWx), x.segment<4>(kWx)) < kFormulationRel);
   }
 }
+
+TEST_CASE("the stiffness screen: the LDL^T estimate is lambda to rounding, and the step is lambda's",
+          "[rolling_ball]") {
+  // stiffness_limited_step trusts the estimate only below (1 - 1e-6) of the limit, so the
+  // two lambdas must agree far better than 1e-6; kRoundoffRel (1e-12) shows they do.
+  Rng rng(16);
+  double worst = 0.0;
+  for (int i = 0; i < 4000; ++i) {
+    Design d = random_design(rng, i % 2 == 0);
+    if (i % 3 == 0) d.motor_damping = rng.uniform(0.0, 0.01);
+    if (i % 5 == 0) d.m_b *= 0.01;  // light blocks: the stiff cases
+    const Model m(d);
+    const StateVector x = random_state(rng, 3.0, 10.0);
+    const double exact = motor_rate_stiffness(m, x), estimate = motor_rate_stiffness_estimate(m, x);
+    if (exact == 0.0) {
+      REQUIRE(estimate == 0.0);
+      continue;
+    }
+    worst = std::max(worst, std::abs(estimate - exact) / exact);
+    REQUIRE(std::abs(estimate - exact) <= kRoundoffRel * exact);
+    // The step: h, or limit / lambda with the exact lambda's bits.
+    for (const double h : {0.001, 0.005, 0.01, 1.0 / exact, 0.02}) {
+      const double limit = 1.0;
+      const double want = exact * h > limit ? limit / exact : h;
+      REQUIRE(stiffness_limited_step(m, x, h, limit) == want);
+    }
+  }
+  WARN("worst relative difference of the stiffness estimate: " << worst);
+}
