@@ -441,6 +441,7 @@ bool HybridOptions::IsValid(std::string* why) const {
     return fail("min_bounce_speed must be >= 0");
   }
   if (!(painleve_margin >= 0 && painleve_margin < 1)) return fail("painleve_margin must be in [0, 1)");
+  if (!(rk4_energy_tol > 0)) return fail("rk4_energy_tol must be > 0 (infinity: no energy test)");
   return true;
 }
 
@@ -1048,6 +1049,19 @@ void HybridIntegrator::rk4_end_step(const HybridVector& f1, const HybridContact&
   if (!finite && r.level < Rk4Run::kMaxLevel) {
     rk4_reject();
     return;
+  }
+  // Nor is a sliding or flight step that breaks the energy balance (HybridOptions::
+  // rk4_energy_tol): |ΔB| > tol (m g R + T(x0)), B = E + W_lost − W_motor. Rolling steps are
+  // the rolling model's (stiffness-limited, smooth) and are not tested, so they keep its bits.
+  if (mode_ != ContactMode::kRolling && r.level < Rk4Run::kMaxLevel &&
+      std::isfinite(options_.rk4_energy_tol)) {
+    const Design& d = model_.design();
+    auto balance = [&](const HybridVector& x) { return hybrid_energy(model_, x) + x[kWorkLost] - x[kWorkMotor]; };
+    const double scale = model_.m_total() * d.g * d.R + hybrid_kinetic_energy(model_, x_);
+    if (!(std::abs(balance(r.x1) - balance(x_)) <= options_.rk4_energy_tol * scale)) {
+      rk4_reject();
+      return;
+    }
   }
   if (!crossed) {
     add_mode_time(events_, mode_, r.t1 - r.t0);

@@ -128,6 +128,15 @@ struct HybridOptions {
   // Sliding is a Painleve configuration where (G n)_z / G_zz <= this (the normal force
   // would be unbounded or negative there).
   double painleve_margin = 1e-3;
+  // RK4 only: a sliding or flight step is rejected (re-done at half the step, to rk4_step /
+  // 64) when its end breaks the energy balance E + W_lost − W_motor, conserved by the exact
+  // flow, by more than this share of the step start's energy scale m g R + T. A fixed step
+  // can go unstable where sliding starts (a slip from rest whose direction the stages turn):
+  // a found-body step made 120 J from 0.55 J and the trial went to NaN. The balance error of
+  // a sound step is ~1e-6 of the scale; 0.1 is a guard against such instability, not an
+  // accuracy control (tighter values move trials toward CVODE's at more refinement:
+  // docs/dynamics.md §12.2 "Energy test"), and leaves every published row's bits as they were.
+  double rk4_energy_tol = 0.1;
   bool IsValid(std::string* why = nullptr) const;
 };
 

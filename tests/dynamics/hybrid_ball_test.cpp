@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -618,6 +619,42 @@ TEST_CASE("hybrid RK4 sliding next to the Painleve margin does not blow up",
   CHECK(worst < kHybridRk4NearPainleveBalance);
 }
 
+TEST_CASE("hybrid RK4: a sliding start whose fixed step goes unstable is re-stepped by the energy test",
+          "[hybrid][sliding]") {
+  // The found body (docs/validation/found_quick_design.json) at t = 2.6 s of a GoalEnv episode
+  // under random +-1 commands (episode 48 of numpy's default_rng(1), docs/dynamics.md §12.3
+  // "Session 8"): rolling, then the command turns from +1 to -1 and the ball starts sliding.
+  // The first sliding step (8.3 ms, the stiffness-limited step) made the balance
+  // E + W_lost - W_motor jump from 0.55 J to 120 J, and the trial went to NaN within 30 ms.
+  const Design d = design_from_json(nlohmann::json{
+      {"R", 0.1}, {"a", 0.0034916028712456792}, {"b", 0.006639893085677792}, {"g", 9.81},
+      {"m_a", 0.02744869818939226}, {"m_b", 0.2801633658916852}, {"m_s", 0.064168074163812}, {"mu", 1.0},
+      {"no_load_speed", 20.0}, {"r", 0.046442825856160025}, {"shell_inertia", "solid"}, {"tau_max", 0.2}});
+  const Model m(d);
+  StateVector x;
+  x << 0.8864507036746664, 0.39249103947563413, 0.03224392135615903, 0.007850381237444666, 0.6851889975394193,
+      -0.7276089187887476, -12.256189370998028, 17.596839928717834, 0.31015187934005545, -0.3254171457248075,
+      3.5420198089085275;
+  auto run = [&](double energy_tol) {
+    HybridOptions o = rk4_hybrid(0.01);
+    o.rk4_energy_tol = energy_tol;
+    HybridIntegrator sim(m, o);
+    const double t0 = 2.600000000000001, t1 = t0 + 0.1;  // the tick as GoalTask steps it
+    sim.set_control(1.0, t0);
+    sim.reset(x, t0);
+    const double B0 = hybrid_energy(m, sim.hybrid_state());
+    sim.set_control(-1.0, t1);
+    sim.advance(t1);
+    const HybridVector& h = sim.hybrid_state();
+    return std::pair{h.allFinite(), hybrid_energy(m, h) + h[kWorkLost] - h[kWorkMotor] - B0};
+  };
+  // Without the test (the code before it) the tick ends non-finite: the case is the bug's.
+  CHECK_FALSE(run(std::numeric_limits<double>::infinity()).first);
+  const auto [finite, balance] = run(HybridOptions{}.rk4_energy_tol);
+  REQUIRE(finite);
+  CHECK(std::abs(balance) < kHybridRk4NearPainleveBalance);
+}
+
 TEST_CASE("hybrid options: the RK4 stick rule's step count is checked", "[hybrid]") {
   HybridOptions o;
   CHECK(o.IsValid());
@@ -629,6 +666,13 @@ TEST_CASE("hybrid options: the RK4 stick rule's step count is checked", "[hybrid
   }
   o.rk4_stick_steps = 0.0;  // the stick speed alone
   CHECK(o.IsValid());
+  for (const double bad : {0.0, -1.0, std::nan("")}) {
+    HybridOptions e;
+    e.rk4_energy_tol = bad;
+    std::string why;
+    CHECK_FALSE(e.IsValid(&why));
+    CHECK(why.find("rk4_energy_tol") != std::string::npos);
+  }
 }
 
 TEST_CASE("hybrid: never below the floor, and a reused simulator runs as a fresh one",
