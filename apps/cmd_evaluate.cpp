@@ -92,9 +92,7 @@ void add_evaluate_command(CLI::App& app) {
     SimulatorOptions so;
     so.backend = parse_backend(a->backend);
     so.analytic = a->rollout.options();
-    if (so.backend == Backend::kMujoco && so.analytic.contact != ContactModel::kRolling) {
-      throw InputError("--contact " + a->rollout.contact + " applies to the analytic backend only (MuJoCo has its own contact)");
-    }
+    check_contact_for_mujoco(so.backend == Backend::kMujoco, a->rollout.contact_flag, a->rollout.contact);
     std::string why;
     if (!so.IsValid(&why)) throw InputError("--backend: " + why);
     // The policy is loaded once and shared read-only by every worker's controller.

@@ -48,7 +48,7 @@ struct OptimizeArgs {
   bool no_plot = false;
   // Objective: the VMC proxy (paper) or PPO trained per design (issue 12).
   std::string objective = "vmc";
-  std::string contact = "rolling";  // --contact of the VMC proxy's simulator
+  std::string contact = to_string(kTaskContactModel);  // --contact of the objective's simulator
   std::string constants = "spec";   // --constants preset (motor of the start design, VMC gains)
   learning::DesignTrainingOptions ppo;
 };

@@ -23,7 +23,7 @@ namespace fizzy::apps {
 void add_reproduce_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("reproduce", "Run the paper's pipeline end to end and write DIR/REPORT.md");
   struct Args {
-    std::string budget = "quick", out, constants = "spec";
+    std::string budget = "quick", out, constants = "spec", contact = to_string(kTaskContactModel);
     std::uint64_t seed = 0;
     int threads = 0;
     bool json = false, skip_validation = false, with_study = false, with_learner = false;
@@ -54,6 +54,10 @@ void add_reproduce_command(CLI::App& app) {
                   "Unpublished constants of the evaluate, optimize and train stages: spec, paper-calibrated "
                   "(docs/calibration.md) or a JSON file")
       ->capture_default_str();
+  cmd->add_option("--contact", a->contact,
+                  "Analytic contact model of every stage: hybrid (the task's default) or rolling (the "
+                  "reduced model, as every report before the default changed; docs/dynamics.md §12)")
+      ->capture_default_str();
   cmd->add_flag("--json", a->json, "Print report.json");
   cmd->callback([a] {
     // Every option is checked before any work starts.
@@ -76,6 +80,7 @@ void add_reproduce_command(CLI::App& app) {
     o.learner = a->with_learner;
     o.seed = a->seed;
     o.constants = a->constants;
+    o.contact = a->contact;
     o.threads = a->threads;
     o.out = a->out;
     o.exe = std::filesystem::read_symlink("/proc/self/exe").string();

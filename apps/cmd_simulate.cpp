@@ -16,7 +16,7 @@ namespace fizzy::apps {
 void add_simulate_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("simulate", "Simulate one case (JSON) and write a CSV trajectory");
   struct Args {
-    std::string case_file, output, method = "adams", backend = "analytic", contact = "rolling",
+    std::string case_file, output, method = "adams", backend = "analytic", contact = to_string(kTaskContactModel),
                 constants = "spec";
     IntegratorOptions opts;
   };
@@ -35,18 +35,16 @@ void add_simulate_command(CLI::App& app) {
                   "Simulator: analytic (reduced model, the options above) or mujoco (reference, "
                   "docs/validation.md defaults)")
       ->capture_default_str();
-  add_contact_option(*cmd, args->contact);
+  const CLI::Option* contact_flag = add_contact_option(*cmd, args->contact);
   add_constants_option(*cmd, args->constants);
-  cmd->callback([args] {
+  cmd->callback([args, contact_flag] {
     IntegratorOptions opts = args->opts;
     opts.method = parse_integration_method(args->method);
     opts.contact = parse_contact_model(args->contact);
     std::string why;
     if (!opts.IsValid(&why)) throw InputError("--rtol/--atol/--step: " + why);
     const Backend backend = parse_backend(args->backend);
-    if (backend == Backend::kMujoco && opts.contact != ContactModel::kRolling) {
-      throw InputError("--contact " + args->contact + " applies to the analytic backend only (MuJoCo has its own contact)");
-    }
+    check_contact_for_mujoco(backend == Backend::kMujoco, contact_flag, args->contact);
     const SimulationCase c =
         simulation_case_from_json(read_json_file(args->case_file), constants_preset(args->constants).motor());
     SimulationResult r;

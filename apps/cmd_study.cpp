@@ -10,6 +10,7 @@
 
 #include "apps/commands.hpp"
 #include "common/error.hpp"
+#include "common/io.hpp"
 #include "experiments/job_pool.hpp"
 #include "experiments/jobs.hpp"
 #include "experiments/proxy_fidelity.hpp"
@@ -21,7 +22,7 @@ namespace {
 struct StudyArgs {
   experiments::ProxyFidelityOptions o;
   std::string out, resume;
-  std::string contact = "rolling";
+  std::string contact = to_string(kTaskContactModel);
   bool json = false, no_plot = false;
 };
 
@@ -61,16 +62,17 @@ void add_study_command(CLI::App& app) {
   cmd->add_option("--proxy-trials", a->o.proxy_trials, "Trials of the VMC proxy (the search's 20)")->capture_default_str();
   cmd->add_option("--bootstrap", a->o.bootstrap, "Bootstrap resamples of the designs")->capture_default_str();
   cmd->add_option("--seed", a->o.seed, "Seed of every random draw")->capture_default_str();
-  cmd->add_option("--contact", a->contact,
-                  "Analytic contact model of the proxy, the VMC rows and PPO (rolling | hybrid; "
-                  "the designs are the same under either)")
-      ->capture_default_str();
+  const CLI::Option* contact_flag =
+      cmd->add_option("--contact", a->contact,
+                      "Analytic contact model of the proxy, the VMC rows and PPO (hybrid, the task's default | "
+                      "rolling; the designs are the same under either; on --resume the study's)")
+          ->capture_default_str();
   cmd->add_option("--threads", a->o.threads, "Threads per rank (results do not depend on it)")->capture_default_str();
   cmd->add_option("--out", a->out, "Output folder (created)");
   cmd->add_option("--resume", a->resume, "Continue the study in this folder (finished designs are reused)");
   cmd->add_flag("--json", a->json, "Print result.json's summary as JSON");
   cmd->add_flag("--no-plot", a->no_plot, "Skip the scatter figure");
-  cmd->callback([a] {
+  cmd->callback([a, contact_flag] {
     namespace fs = std::filesystem;
     if (a->out.empty() && a->resume.empty()) throw InputError("study proxy-fidelity: give --out DIR (or --resume DIR)");
     if (!a->out.empty() && !a->resume.empty() && fs::path(a->out) != fs::path(a->resume)) {
@@ -82,6 +84,16 @@ void add_study_command(CLI::App& app) {
     if (!a->o.IsValid(&why)) throw InputError(why);
     const bool resume = !a->resume.empty();
     const fs::path dir = resume ? fs::path(a->resume) : fs::path(a->out);
+    // A resume without --contact continues under the study's own model (absent from its
+    // settings: rolling, as every study from before the hybrid default), not the new default.
+    if (resume && contact_flag->count() == 0 && fs::exists(dir / "study.json")) {
+      try {
+        const nlohmann::json then = read_json_file(dir / "study.json");
+        a->o.contact = parse_contact_model(then.at("settings").value("contact", std::string("rolling")));
+      } catch (const std::exception&) {
+        // unreadable or not a study: run_proxy_fidelity refuses it naming the file
+      }
+    }
     experiments::run_with_ranks(experiments::run_job, [&](experiments::JobPool& pool) {
       const nlohmann::json r = experiments::run_proxy_fidelity(a->o, dir, resume, !a->no_plot, pool, std::cerr);
       if (a->json) {

@@ -55,8 +55,9 @@ void add_train_command(CLI::App& app) {
                   "Episodes (pendulum) or goal-task trials (fizzy) per evaluation, also run at the end")
       ->capture_default_str();
   cmd->add_option("--contact", a->config.contact,
-                  "fizzy: analytic contact model, rolling (default) or hybrid (docs/dynamics.md §12); "
-                  "on --resume the checkpoint's, and another is refused");
+                  "fizzy: analytic contact model, hybrid (default, the task's) or rolling (docs/dynamics.md §12); "
+                  "on --resume the checkpoint's (rolling for a checkpoint from before the option), and another "
+                  "is refused");
   cmd->add_option("--constants", a->config.constants,
                   "fizzy: unpublished motor constants of a preset design: spec (default), paper-calibrated "
                   "(docs/calibration.md) or a JSON file; on --resume the checkpoint's, and another is refused");

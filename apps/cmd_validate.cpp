@@ -6,6 +6,7 @@
 #include <string>
 
 #include "apps/commands.hpp"
+#include "apps/common_options.hpp"
 #include "common/error.hpp"
 #include "dynamics/design.hpp"
 #include "validation/crossval.hpp"
@@ -84,8 +85,11 @@ void add_stats(CLI::App& parent) {
   cmd->add_option("--bootstrap", a->bootstrap, "Bootstrap resamples for the median CI")
       ->capture_default_str()->check(CLI::Range(100, 100000));
   cmd->add_option("--out", *out, "Folder for stats.json")->capture_default_str();
+  auto contact = std::make_shared<std::string>(to_string(a->contact));
+  add_contact_option(*cmd, *contact);
   cmd->add_flag("--json", *json, "Print as JSON");
-  cmd->callback([a, out, json] {
+  cmd->callback([a, out, json, contact] {
+    a->contact = parse_contact_model(*contact);  // before anything is written
     require_folder(*out);
     const StatsStudy s = run_stats_study(*a);
     write_outputs(s, *out);

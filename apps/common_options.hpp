@@ -52,18 +52,32 @@ inline void add_constants_option(CLI::App& cmd, std::string& name) {
 }
 
 // --contact rolling|hybrid (dynamics/simulator.hpp ContactModel), checked when used so
-// that a bad value is the one-line input error of parse_contact_model.
-inline void add_contact_option(CLI::App& cmd, std::string& contact) {
-  cmd.add_option("--contact", contact,
-                 "Analytic contact model: rolling (reduced model; lift-off and slip only flagged) "
-                 "or hybrid (rolls, slides and flies; docs/dynamics.md §12)")
+// that a bad value is the one-line input error of parse_contact_model. `contact` holds the
+// default shown by --help (the task's, kTaskContactModel, unless a command keeps another);
+// the returned option's count() says whether the user gave the flag.
+inline CLI::Option* add_contact_option(CLI::App& cmd, std::string& contact) {
+  return cmd
+      .add_option("--contact", contact,
+                  "Analytic contact model: hybrid (rolls, slides and flies; the task's default, "
+                  "docs/dynamics.md §12) or rolling (the reduced model; lift-off and slip only flagged)")
       ->capture_default_str();
+}
+
+// --contact with --backend mujoco: MuJoCo's contact is its own, so the analytic model's flag
+// does not apply. Only an explicit non-rolling request is refused (a mistake, not a no-op);
+// without the flag, or with `--contact rolling` (what MuJoCo is compared against since
+// before the hybrid model), the MuJoCo run goes ahead.
+inline void check_contact_for_mujoco(bool mujoco, const CLI::Option* flag, const std::string& contact) {
+  if (mujoco && flag && flag->count() > 0 && parse_contact_model(contact) != ContactModel::kRolling) {
+    throw InputError("--contact " + contact + " applies to the analytic backend only (MuJoCo has its own contact)");
+  }
 }
 
 struct RolloutArgs {
   IntegratorOptions o = rollout_integrator();
   std::string method = to_string(rollout_integrator().method);
-  std::string contact = to_string(ContactModel::kRolling);
+  std::string contact = to_string(kTaskContactModel);
+  const CLI::Option* contact_flag = nullptr;  // set by add_rollout_options
   IntegratorOptions options() const {
     IntegratorOptions v = o;
     v.method = parse_integration_method(method);
@@ -79,7 +93,7 @@ inline void add_rollout_options(CLI::App& cmd, RolloutArgs& a) {
   cmd.add_option("--step", a.o.rk4_step, "RK4 step, s")->capture_default_str();
   cmd.add_option("--rtol", a.o.rtol, "CVODE relative tolerance")->capture_default_str();
   cmd.add_option("--atol", a.o.atol, "CVODE absolute tolerance")->capture_default_str();
-  add_contact_option(cmd, a.contact);
+  a.contact_flag = add_contact_option(cmd, a.contact);
 }
 
 // Rules every flag of every subcommand obeys, applied once to the whole command tree after

@@ -92,6 +92,7 @@ BenchReport hybrid_section(const BenchConfig& config) {
   const Model model(preset_design("original"));
   const std::vector<TrialSpec> trials = random_trials(config.seed, 20);
   IntegratorOptions rolling = proxy_integrator(), hybrid = proxy_integrator();
+  rolling.contact = ContactModel::kRolling;  // both explicit: the task's default is hybrid
   hybrid.contact = ContactModel::kHybrid;
   // The rolling and hybrid proxies as the search runs them (SIMD lanes), and the hybrid one
   // on one lane (the path it took before it ran in lanes), interleaved so that a load

@@ -77,6 +77,14 @@ Timing proxy_ms(const Design& d, int trials, int lanes, int threads, int repeats
   return best_median_ms(repeats, [&] { optimize::vmc_proxy_scores(models, seed, po, threads); });
 }
 
+// The sections here time the reduced rolling model's SIMD lanes (docs/performance.md), as
+// before the task's default became hybrid (`fizzy bench --only hybrid` times that one).
+IntegratorOptions rolling() {
+  IntegratorOptions o = rollout_integrator();
+  o.contact = ContactModel::kRolling;
+  return o;
+}
+
 Timing evaluate_ms(const Model& m, int trials, int lanes, int threads, int repeats,
                    std::uint64_t seed) {
   EvaluationOptions eo;
@@ -84,8 +92,7 @@ Timing evaluate_ms(const Model& m, int trials, int lanes, int threads, int repea
   eo.threads = threads;
   const auto specs = random_trials(seed, trials);
   return best_median_ms(repeats, [&] {
-           run_trials(m, [] { return std::make_unique<VmcController>(); },
-                      analytic_simulator(rollout_integrator()), specs, eo);
+           run_trials(m, [] { return std::make_unique<VmcController>(); }, analytic_simulator(rolling()), specs, eo);
          });
 }
 
@@ -93,7 +100,7 @@ Timing evaluate_ms(const Model& m, int trials, int lanes, int threads, int repea
 double env_steps_per_s(const Model& m, bool lanes, int threads, int repeats, std::uint64_t seed) {
   learning::ThreadPool pool(threads);
   std::vector<std::unique_ptr<learning::Env>> envs;
-  for (int i = 0; i < 16; ++i) envs.push_back(std::make_unique<learning::FizzyEnv>(m));
+  for (int i = 0; i < 16; ++i) envs.push_back(std::make_unique<learning::FizzyEnv>(m, TaskOptions{}, ContactModel::kRolling));
   learning::VecEnv v(std::move(envs), seed, pool);
   v.set_lanes(lanes);
   v.reset();

@@ -57,7 +57,8 @@ struct TrainSpeed {
 template <class Trainer, class Options>
 TrainSpeed train_speed(const Options& options, const Model& model, int threads, int iterations,
                        int warmup, std::uint64_t seed) {
-  const EnvFactory factory = make_env_factory("fizzy", &model);
+  // The rolling model, as docs/learning.md's and docs/performance.md's steps/s were measured.
+  const EnvFactory factory = make_env_factory("fizzy", &model, ContactModel::kRolling);
   std::vector<std::unique_ptr<Env>> envs;
   for (int i = 0; i < 16; ++i) envs.push_back(factory());
   ThreadPool pool(threads);

@@ -65,13 +65,16 @@ BenchReport mujoco_section(const BenchConfig& config) {
   const Design design = preset_design("original");
   const Model model(design);
   SimulatorOptions analytic, matched, mujoco;
-  analytic.backend = Backend::kAnalytic;  // rollout_integrator(): RK4 at its default step
+  analytic.backend = Backend::kAnalytic;  // rollout_integrator(): RK4 at its default step,
+  // on the reduced rolling model (the ratios in docs/validation.md are that model's)
+  analytic.analytic.contact = ContactModel::kRolling;
   mujoco.backend = Backend::kMujoco;
   const std::vector<ValidationCase> cases = standard_cases(design, config.seed, 5.0);
   const double err_mj = max_error(cases, mujoco);
   const double err_an = max_error(cases, analytic);
   // Halve the analytic step until it is at least as accurate as MuJoCo.
   matched.backend = Backend::kAnalytic;
+  matched.analytic.contact = ContactModel::kRolling;
   double err_matched = err_an;
   while (err_matched > err_mj && matched.analytic.rk4_step > 1e-4) {
     matched.analytic.rk4_step *= 0.5;

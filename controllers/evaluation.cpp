@@ -22,6 +22,7 @@ IntegratorOptions rollout_integrator() {
   IntegratorOptions o;
   o.method = IntegrationMethod::kRk4;
   o.rk4_step = 0.01;
+  o.contact = kTaskContactModel;  // the task's contact model (hybrid), not IntegratorOptions'
   return o;
 }
 

@@ -23,7 +23,8 @@ using SimulatorFactory = std::function<std::unique_ptr<BallSimulator>(const Mode
 SimulatorFactory analytic_simulator(const IntegratorOptions& options);
 
 // The integrator used for bulk rollouts (evaluation, design search, training): RK4 at a
-// step chosen by the accuracy sweep in docs/vmc.md.
+// step chosen by the accuracy sweep in docs/vmc.md, under the task's contact model
+// (kTaskContactModel: hybrid; IntegratorOptions{} alone is the reduced rolling model's).
 IntegratorOptions rollout_integrator();
 // The same without the contact monitor: the design-search proxy (optimize/vmc_objective.hpp)
 // scores time to target only.

@@ -34,7 +34,7 @@ class TrajectoryRecorder {
   // With contact = kHybrid the recorder also keeps the simulator's centre motion
   // (BallSimulator::centre_motion) after every tick, and the CSV gains the mode columns.
   TrajectoryRecorder(const Model& model, const TaskOptions& task, const std::vector<TrialSpec>& trials,
-                     ContactModel contact = ContactModel::kRolling);
+                     ContactModel contact = kTaskContactModel);
 
   // For EvaluationOptions::on_tick. Each trial's slot is written only by the worker that
   // runs it, so the observer is safe with any thread count.

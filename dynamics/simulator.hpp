@@ -25,6 +25,14 @@ enum class ContactModel { kRolling, kHybrid };
 // "rolling" | "hybrid"; anything else is an InputError naming the allowed values.
 ContactModel parse_contact_model(const std::string& name);
 std::string to_string(ContactModel m);
+// The contact model of the goal-reaching task, in this one place (docs/dynamics.md §12.4,
+// docs/architecture.md): the task's integrators (rollout_integrator(), proxy_integrator() in
+// controllers/evaluation.hpp, hence the evaluation harness, the design-search proxy, the
+// learning env), every `fizzy` command's `--contact` default and the Python module's use it.
+// The hybrid model met issue 15's two conditions (tracks MuJoCo, proxy <= 1.5x rolling).
+// IntegratorOptions{} itself stays the integrator of the reduced rolling model, and a file
+// written without a "contact" field (before the hybrid model) means rolling.
+inline constexpr ContactModel kTaskContactModel = ContactModel::kHybrid;
 
 // The motion of the shell centre O that the reduced state leaves out: the contact mode,
 // the height z of O and its velocity v_O (world). Rolling: z = R, v_O = w x R e_z.

@@ -46,6 +46,11 @@ bool valid_row(const paper::TableIRow& r) {
 optimize::ProxyOptions proxy_options(const CalibrationOptions& o) {
   optimize::ProxyOptions p;
   p.n_trials = o.trials;
+  // The rolling model, not the task's hybrid default: the calibration was fitted and
+  // published under it (docs/calibration.md), and its settings record no contact model, so a
+  // run resumed by a newer binary must not change model. A `--contact` for calibrate is
+  // future work (docs/architecture.md).
+  p.integrator.contact = ContactModel::kRolling;
   return p;
 }
 

@@ -409,6 +409,7 @@ json run_codesign(const CodesignOptions& o, std::ostream& log) {
     so.stop_after = stop;
     optimize::ProxyOptions proxy;
     proxy.n_trials = b.proxy_trials;
+    proxy.integrator.contact = learning::codesign_integrator().contact;  // rolling: same record as before
     so.objective_info = optimize::vmc_objective_info(proxy);
     const int threads = o.threads;
     so.on_generation = [&log](const optimize::GenerationRecord& r, int total) {
@@ -489,6 +490,7 @@ json run_codesign(const CodesignOptions& o, std::ostream& log) {
                 learning::TrainConfig c;
                 c.algorithm = "ppo";
                 c.env = "fizzy";
+                c.contact = to_string(learning::codesign_integrator().contact);
                 c.design = found_file.string();
                 c.steps = fresh_steps;
                 c.envs = envs;
@@ -524,7 +526,7 @@ json run_codesign(const CodesignOptions& o, std::ostream& log) {
                 EvaluationOptions eo;
                 eo.task = task;
                 eo.threads = threads;
-                const SimulatorFactory sim = analytic_simulator(rollout_integrator());
+                const SimulatorFactory sim = analytic_simulator(learning::codesign_integrator());
                 json rows;
                 const auto fresh = learning::load_policy(fresh_policy);
                 const auto rf = run_trials(model, learning::policy_controller_factory(*fresh), sim, trials, eo);

@@ -140,7 +140,7 @@ ResolvedRun resolve(const DesignSearchRunOptions& a) {
     o.objective_info = optimize::vmc_objective_info(proxy);
   } else {
     if (a.trials) throw InputError("--trials applies to --objective vmc (use --ppo-trials)");
-    if (a.contact) throw InputError("--contact applies to --objective vmc only");
+    if (a.contact) ppo.contact = parse_contact_model(*a.contact);
     if (!ppo.IsValid(&why)) throw InputError(why);
     o.objective_info = ppo_objective_info(ppo);
   }

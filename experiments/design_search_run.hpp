@@ -36,7 +36,9 @@ struct DesignSearchRunOptions {
   std::optional<std::string> design;        // start design: preset or JSON file (default original)
   std::optional<std::string> objective;     // vmc (default) or ppo
   std::optional<int> trials;                // vmc: proxy trials per design (default 20)
-  std::optional<std::string> contact;       // vmc: rolling (default) or hybrid (--contact)
+  // --contact of the objective (VMC proxy or PPO): absent, the task's (hybrid) for a new
+  // run and the checkpoint's for a resume (rolling if its record names none).
+  std::optional<std::string> contact;
   // --constants spec|paper-calibrated|FILE (controllers/constants.hpp): the start design's
   // motor (a design file's own motor fields win) and the VMC proxy's K, epsilon, carrot.
   // Unset: spec, or on resume the checkpoint's (which the settings diff then compares).

@@ -129,8 +129,9 @@ nlohmann::json ProxyFidelityOptions::settings() const {
                       {"path_generations", path_generations}, {"ppo_steps", ppo_steps}, {"ppo_envs", ppo_envs},
                       {"trials", trials},            {"proxy_trials", proxy_trials},  {"bootstrap", bootstrap},
                       {"top_fraction", top_fraction}, {"seed", seed}};
-  // Only when not the default: a rolling study's study.json and result.json are as before
-  // the option, and resuming one of them under hybrid is a difference naming "contact".
+  // Only when not rolling: a rolling study's study.json and result.json are as before the
+  // option (absent reads as rolling), and resuming one under hybrid is a difference naming
+  // "contact".
   if (contact != ContactModel::kRolling) j["contact"] = to_string(contact);
   return j;
 }

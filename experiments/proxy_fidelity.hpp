@@ -65,7 +65,7 @@ struct ProxyFidelityOptions {
   int bootstrap = 2000;             // resamples of the designs
   double top_fraction = 0.2;        // "top 20 %"
   std::uint64_t seed = 0;
-  ContactModel contact = ContactModel::kRolling;  // of every measurement (not of the designs)
+  ContactModel contact = kTaskContactModel;  // of every measurement (not of the designs)
   int threads = 1;                  // per rank; results do not depend on it
 
   bool IsValid(std::string* why = nullptr) const;

@@ -109,6 +109,7 @@ ReproduceSummary run_reproduce(const ReproduceOptions& o, std::ostream& log) {
   // Checked before anything is written (a bad name is an input error); a file is passed to
   // the stages by its absolute path, since they run in their own folders.
   (void)constants_preset(o.constants);
+  const ContactModel contact = parse_contact_model(o.contact);
   const ReproduceBudget& b = o.budget;
   const fs::path out = fs::absolute(o.out);
   if (fs::exists(out) && !fs::is_directory(out)) throw InputError("--out: '" + o.out.string() + "' is a file");
@@ -122,6 +123,13 @@ ReproduceSummary run_reproduce(const ReproduceOptions& o, std::ostream& log) {
     const bool file = o.constants != "paper-calibrated";
     constants_args = {"--constants", file ? fs::absolute(o.constants).string() : o.constants};
   }
+  // Explicit for either model (the keys of a pre-hybrid-default cache had no flag and were
+  // rolling; they now differ, so such a cache reruns instead of passing for hybrid).
+  const std::vector<std::string> contact_args = {"--contact", to_string(contact)};
+  auto add_model_args = [&](Stage& s) {
+    s.args.insert(s.args.end(), constants_args.begin(), constants_args.end());
+    s.args.insert(s.args.end(), contact_args.begin(), contact_args.end());
+  };
   EngineOptions eo;
   eo.root = out;
   eo.exe = o.exe;
@@ -139,7 +147,7 @@ ReproduceSummary run_reproduce(const ReproduceOptions& o, std::ostream& log) {
     s.name = "eval_" + ctrl + "_" + body;
     s.args = {"evaluate", "--design", designs.at(body), "--trials", std::to_string(trials),
               "--seed", seed, "--threads", threads, "--json"};
-    s.args.insert(s.args.end(), constants_args.begin(), constants_args.end());
+    add_model_args(s);
     s.args.push_back("--controller");
     s.deps = design_deps(body);
     if (ctrl == "vmc") {
@@ -169,7 +177,7 @@ ReproduceSummary run_reproduce(const ReproduceOptions& o, std::ostream& log) {
     s.args = {"optimize", "--algorithm", "cmaes", "--population", std::to_string(b.population),
               "--generations", std::to_string(b.generations), "--trials", std::to_string(b.design_trials),
               "--seed", seed, "--threads", threads, "--out", "{dir}", "--json"};
-    s.args.insert(s.args.end(), constants_args.begin(), constants_args.end());
+    add_model_args(s);
     s.resumable = true;
     s.json_stdout = true;
     s.outputs = {"best_design.json"};
@@ -187,12 +195,13 @@ ReproduceSummary run_reproduce(const ReproduceOptions& o, std::ostream& log) {
       // PPO anneals its learning rate to 0 at the budget (docs/learning.md: 89 % vs 70-81 %
       // success on `original` at 6M steps with the constant rate).
       if (algo == "ppo") s.args.insert(s.args.end(), {"--lr-schedule", "linear"});
-      s.args.insert(s.args.end(), constants_args.begin(), constants_args.end());
+      add_model_args(s);
       s.deps = design_deps(body);
       s.resumable = true;
       s.outputs = {"policy.json", "progress.csv"};
       s.finished = [steps = steps](const fs::path& d) { return training_finished(d, steps); };
-      s.weight = algo == "ppo" ? steps / 33000.0 : steps / 1700.0;  // measured steps/s, 2 cores
+      // Measured steps/s on 2 cores: PPO ~33,000 rolling, ~13,000 hybrid; SAC ~1,700.
+      s.weight = algo == "ppo" ? steps / (contact == ContactModel::kHybrid ? 13000.0 : 33000.0) : steps / 1700.0;
       p.add(s);
     }
   }
@@ -213,6 +222,7 @@ ReproduceSummary run_reproduce(const ReproduceOptions& o, std::ostream& log) {
     s.name = "validation";
     s.args = {"validate", "stats", "--trials", std::to_string(b.validation_trials), "--seed", seed,
               "--threads", threads, "--out", "{dir}", "--json"};
+    s.args.insert(s.args.end(), contact_args.begin(), contact_args.end());  // of the analytic side
     s.json_stdout = true;
     s.weight = 0.13 * b.validation_trials;
     p.add(s);
@@ -252,6 +262,7 @@ ReproduceSummary run_reproduce(const ReproduceOptions& o, std::ostream& log) {
   json report;
   report["budget"] = o.budget_name;
   report["seed"] = o.seed;
+  report["contact"] = to_string(contact);
   report["sizes"] = {{"eval_trials", b.eval_trials}, {"population", b.population},
                      {"generations", b.generations}, {"design_trials", b.design_trials},
                      {"ppo_steps", b.ppo_steps},     {"sac_steps", b.sac_steps},
@@ -265,6 +276,10 @@ ReproduceSummary run_reproduce(const ReproduceOptions& o, std::ostream& log) {
   std::ostringstream md;
   md << "# Fizzy pipeline report (`--budget " << o.budget_name << "`, seed " << o.seed << ")\n\n"
      << "Every number here is also in `report.json`; each stage's own output is in `stages/`.\n"
+     << "Contact model of every analytic simulation: `" << to_string(contact) << "`"
+     << (contact == ContactModel::kHybrid ? " (rolls, slides and flies; the task's default)"
+                                          : " (the reduced rolling model; lift-off and slip only flagged)")
+     << ", docs/dynamics.md §12.\n"
      << "Sizes: " << b.eval_trials << " trials per Table I row; CMA-ES " << b.population << " x "
      << b.generations << " x " << b.design_trials << " trials; PPO " << b.ppo_steps << " and SAC "
      << b.sac_steps << " environment steps per agent (the paper: " << paper::kTableITrials << "; "
@@ -380,7 +395,8 @@ ReproduceSummary run_reproduce(const ReproduceOptions& o, std::ostream& log) {
                 percent(r.value("contact_flag_rate", 0.0))});
       }
     }
-    md << "## Validation: analytic model vs MuJoCo (VMC, " << b.validation_trials << " paired trials per design)\n\n"
+    md << "## Validation: analytic model (" << to_string(contact) << ") vs MuJoCo (VMC, " << b.validation_trials
+       << " paired trials per design)\n\n"
        << tv.str() << "\nPaired comparison and every setting: `report.json` (`validation`).\n\n";
   }
   if (o.study) {

@@ -18,6 +18,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "dynamics/simulator.hpp"
+
 namespace fizzy::experiments {
 
 // Sizes of one pipeline run.
@@ -49,6 +51,11 @@ struct ReproduceOptions {
   // --constants of the evaluate, optimize and train stages (controllers/constants.hpp); the
   // stages run without the flag for spec, so that their keys (and cached results) stay.
   std::string constants = "spec";
+  // --contact of every stage that simulates (evaluate, optimize, train, validate stats,
+  // study, codesign): passed explicitly, so that it enters every stage key and a folder
+  // cached under one model (a run from before the default changed was rolling) is never
+  // reused under the other. Default: the task's (dynamics/simulator.hpp).
+  std::string contact = to_string(kTaskContactModel);
   int threads = 0;                    // worker threads for every stage (0: all cores)
   std::filesystem::path out;          // REPORT.md, report.json, figures/, stages/
   std::string exe;                    // the fizzy executable that runs the stages

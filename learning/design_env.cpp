@@ -6,6 +6,12 @@
 
 namespace fizzy::learning {
 
+IntegratorOptions codesign_integrator() {
+  IntegratorOptions o = rollout_integrator();
+  o.contact = ContactModel::kRolling;
+  return o;
+}
+
 void design_observation(const Eigen::Ref<const Eigen::VectorXd>& task_obs, const DesignParams& z,
                         Eigen::Ref<Eigen::VectorXd> out) {
   out.head(kDesignObsOffset) = task_obs.head(kDesignObsOffset);
@@ -40,7 +46,7 @@ void DesignConditionedEnv::reset(std::uint64_t seed, Eigen::Ref<Eigen::VectorXd>
   }
   // The task keeps a reference to its model: the new task is built before the old model goes.
   auto model = std::make_unique<Model>(*design);
-  task_ = std::make_unique<GoalTask>(*model, task_options_, analytic_simulator(rollout_integrator())(*model));
+  task_ = std::make_unique<GoalTask>(*model, task_options_, analytic_simulator(codesign_integrator())(*model));
   model_ = std::move(model);
   ret_ = 0.0;
   design_observation(task_->reset(seed), z_, obs);

@@ -29,6 +29,7 @@
 #include "controllers/controller.hpp"
 #include "controllers/goal_task.hpp"
 #include "dynamics/design.hpp"
+#include "dynamics/integrator.hpp"
 #include "learning/design_distribution.hpp"
 #include "learning/env.hpp"
 #include "learning/policy.hpp"
@@ -37,6 +38,13 @@ namespace fizzy::learning {
 
 inline constexpr int kDesignObsDim = kObsDim + kNumDesignParams;  // 18
 inline constexpr int kDesignObsOffset = kObsDim - 2;              // z starts after the quaternion
+
+// The simulator of the design-conditioned env and of every stage of `fizzy codesign`
+// (docs/codesign.md): the bulk-rollout integrator on the *rolling* model, not the task's
+// hybrid default. Co-design's runs, stage caches and published rows were made under it, and
+// its settings record no contact model yet, so a run resumed by a newer binary must not
+// change model; a `--contact` for codesign is future work (docs/architecture.md).
+IntegratorOptions codesign_integrator();
 
 // Writes the 18-number observation from the task's 12 and the box point z.
 void design_observation(const Eigen::Ref<const Eigen::VectorXd>& task_obs, const DesignParams& z,

@@ -54,7 +54,8 @@ DesignTrainingOptions DesignTrainingOptions::FromJson(const nlohmann::json& j) {
   nlohmann::json fields = j;
   fields.erase("contact");
   json_fields::fields_from_json(fields, "training", o, json_fields::Missing::kRefuse);
-  if (j.contains("contact")) o.contact = parse_contact_model(json_fields::string(j, "training", "contact"));
+  o.contact = j.contains("contact") ? parse_contact_model(json_fields::string(j, "training", "contact"))
+                                    : ContactModel::kRolling;  // written before the option, or rolling
   std::string why;
   if (!o.IsValid(&why)) throw InputError(why);
   return o;

@@ -34,10 +34,11 @@ struct DesignTrainingOptions {
   PpoOptions ppo = measured_ppo_recipe();
   int eval_trials = 100;           // trials of the score (a fixed set, see design_trials)
   TaskOptions task;
-  // The analytic contact model of training and scoring (dynamics/simulator.hpp). Not in
-  // Fields(): ToJson writes "contact" only when not rolling, so a rolling record (and
-  // every cached score from before the option) keeps its bytes and its cache key.
-  ContactModel contact = ContactModel::kRolling;
+  // The analytic contact model of training and scoring (dynamics/simulator.hpp; default the
+  // task's, hybrid). Not in Fields(): ToJson writes "contact" only when not rolling, so a
+  // rolling record (and every cached score from before the option) keeps its bytes and its
+  // cache key, and FromJson reads an absent "contact" as rolling.
+  ContactModel contact = kTaskContactModel;
 
   bool IsValid(std::string* why = nullptr) const;
   // Everything that changes a score, once (common/field_list.hpp); a cached score is reused

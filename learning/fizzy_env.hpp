@@ -16,7 +16,7 @@ class FizzyEnv final : public Env {
   // `model` must outlive the env.
   // `contact` picks the analytic contact model (dynamics/simulator.hpp).
   explicit FizzyEnv(const Model& model, const TaskOptions& task = {},
-                    ContactModel contact = ContactModel::kRolling);
+                    ContactModel contact = kTaskContactModel);
   int obs_dim() const override { return kObsDim; }
   int act_dim() const override { return 1; }
   Eigen::VectorXd action_low() const override { return Eigen::VectorXd::Constant(1, -1.0); }

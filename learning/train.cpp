@@ -156,7 +156,7 @@ EvalResult evaluate_policy(const Policy& policy, const TrainConfig& c, const Mod
   EvaluationOptions eo;
   eo.threads = c.threads;
   IntegratorOptions io = rollout_integrator();
-  io.contact = parse_contact_model(c.contact.empty() ? "rolling" : c.contact);
+  io.contact = c.contact.empty() ? kTaskContactModel : parse_contact_model(c.contact);
   const auto results = run_trials(*model, policy_controller_factory(policy),
                                   analytic_simulator(io),
                                   random_trials(seed, c.eval_episodes), eo);
@@ -375,7 +375,9 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
   // One writer per run folder: a second `train` on it (or a stage engine's rerun while an
   // orphaned trainer still runs) is refused instead of interleaving checkpoints.
   const FolderLock out_lock(config.out, "--out");
-  if (config.contact.empty()) config.contact = "rolling";
+  // The task's model for a new fizzy run (a resume has the checkpoint's by now); Pendulum
+  // has no contact and keeps the "rolling" its config.json always had.
+  if (config.contact.empty()) config.contact = config.env == "fizzy" ? to_string(kTaskContactModel) : "rolling";
   const EnvFactory factory =
       make_env_factory(config.env, model.get(), parse_contact_model(config.contact));
   std::vector<std::unique_ptr<Env>> envs;

@@ -38,8 +38,9 @@ struct TrainConfig {
   std::string algorithm = "ppo";   // ppo | sac
   std::string env = "pendulum";    // pendulum | fizzy
   std::string design = "original"; // fizzy: preset name or design JSON file
-  // fizzy: analytic contact model, rolling | hybrid; empty: rolling, or on --resume the
-  // checkpoint's (a different one given with --resume is refused).
+  // fizzy: analytic contact model, rolling | hybrid; empty: the task's (kTaskContactModel,
+  // hybrid), or on --resume the checkpoint's (a different one given with --resume is
+  // refused; a checkpoint without the field, from before the option, is rolling).
   std::string contact;
   // fizzy: --constants spec|paper-calibrated|FILE (controllers/constants.hpp), the motor of a
   // preset design; empty: spec, or on resume the checkpoint's (another is refused).
@@ -106,7 +107,7 @@ struct TrainSummary {
 
 // Makes environments of the named kind; fizzy envs share `model`, which must outlive them.
 EnvFactory make_env_factory(const std::string& env, const Model* model,
-                            ContactModel contact = ContactModel::kRolling);
+                            ContactModel contact = kTaskContactModel);
 
 // Runs the training; progress lines go to `log`. InputError for a bad configuration.
 TrainSummary train(const TrainConfig& config, std::ostream& log);

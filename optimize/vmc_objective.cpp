@@ -128,9 +128,9 @@ BatchObjective vmc_proxy_objective(const ProxyOptions& options, int threads) {
 nlohmann::json vmc_objective_info(const ProxyOptions& options) {
   nlohmann::json j = json_fields::fields_to_json(options);
   j["name"] = "vmc_proxy";
-  // Only when not the default, so that a rolling run's record (and every checkpoint from
-  // before the flag) stays as it was; a resume under the other model is then a settings
-  // difference naming "contact".
+  // Only when not rolling, so that a rolling run's record (and every checkpoint from before
+  // the flag) stays as it was; absent reads as rolling (proxy_options_from_info), and a
+  // resume under the other model is a settings difference naming "contact".
   if (options.integrator.contact != ContactModel::kRolling) j["contact"] = to_string(options.integrator.contact);
   return j;
 }
@@ -143,9 +143,11 @@ ProxyOptions proxy_options_from_info(const nlohmann::json& info) {
     fields.erase("name");
     fields.erase("contact");
     json_fields::fields_from_json(fields, "objective", p, json_fields::Missing::kRefuse);
-    if (info.contains("contact")) {
-      p.integrator.contact = parse_contact_model(json_fields::string(info, "objective", "contact"));
-    }
+    // Absent: rolling (records from before the hybrid model, and rolling runs, write none),
+    // whatever the task's default is now.
+    p.integrator.contact = info.contains("contact")
+                               ? parse_contact_model(json_fields::string(info, "objective", "contact"))
+                               : ContactModel::kRolling;
   } catch (const InputError& e) {
     throw InputError(std::string("VMC proxy settings: ") + e.what());
   }

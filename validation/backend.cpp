@@ -17,11 +17,10 @@ Backend parse_backend(const std::string& name) {
 std::string to_string(Backend b) { return b == Backend::kAnalytic ? "analytic" : "mujoco"; }
 
 bool SimulatorOptions::IsValid(std::string* why) const {
-  // MuJoCo's soft contact is its own: a hybrid request there is a mistake, not a no-op.
-  if (backend == Backend::kMujoco && analytic.contact != ContactModel::kRolling) {
-    if (why) *why = "--contact " + to_string(analytic.contact) + " applies to the analytic backend only (MuJoCo has its own contact)";
-    return false;
-  }
+  // Only the chosen backend's options are used (and checked): MuJoCo's soft contact is its
+  // own, so `analytic` (whose contact model is the task's hybrid by default) is ignored
+  // there. An explicit `--contact hybrid --backend mujoco` is refused by the command line
+  // and the Python module, which know whether the user asked for it (apps/common_options.hpp).
   return backend == Backend::kAnalytic ? analytic.IsValid(why) : mujoco.IsValid(why);
 }
 

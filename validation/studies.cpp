@@ -259,6 +259,7 @@ StatsStudy run_stats_study(const StatsOptions& o) {
   StatsStudy study;
   study.options = o;
   study.analytic = rollout_integrator();
+  study.analytic.contact = o.contact;
   const std::vector<TrialSpec> trials = random_trials(o.seed, o.trials);
   for (const std::string preset : {"original", "optimized"}) {
     const Model model(preset_design(preset));
@@ -268,6 +269,7 @@ StatsStudy run_stats_study(const StatsOptions& o) {
       SimulatorOptions so;
       so.backend = b == 0 ? Backend::kAnalytic : Backend::kMujoco;
       so.mujoco = study.mujoco;
+      so.analytic = study.analytic;
       EvaluationOptions eo;
       eo.threads = o.threads;
       const auto t0 = std::chrono::steady_clock::now();
@@ -317,7 +319,9 @@ nlohmann::json to_json(const StatsStudy& s) {
   j["trials"] = s.options.trials;
   j["seed"] = s.options.seed;
   j["mujoco_options"] = to_json(s.mujoco);
-  j["analytic_integrator"] = {{"method", to_string(s.analytic.method)}, {"rk4_step", s.analytic.rk4_step}};
+  j["analytic_integrator"] = {{"method", to_string(s.analytic.method)},
+                              {"rk4_step", s.analytic.rk4_step},
+                              {"contact", to_string(s.analytic.contact)}};
   for (const auto& [preset, d] : s.designs) {
     const PairedStats& c = d.comparison;
     j["designs"][preset] = {

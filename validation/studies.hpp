@@ -77,6 +77,8 @@ struct StatsOptions {
   std::uint64_t seed = 2024;
   int threads = 0;
   int bootstrap = 2000;
+  // The analytic side's contact model (`--contact`); MuJoCo's contact is its own.
+  ContactModel contact = kTaskContactModel;
 };
 // One backend's trials of one design.
 struct BackendStats {

@@ -20,7 +20,7 @@ import os as _os
 import numpy as _np
 
 from . import _fizzy
-from ._fizzy import DESIGN_LOWER, DESIGN_PARAM_NAMES, DESIGN_UPPER, Design, Policy, Rng
+from ._fizzy import DESIGN_LOWER, DESIGN_PARAM_NAMES, DESIGN_UPPER, TASK_CONTACT, Design, Policy, Rng
 from .envs import OBSERVATION_NAMES, GoalEnv, VectorGoalEnv, as_design, model_constants, vmc_options_under
 from .spaces import HAVE_GYMNASIUM, Box
 
@@ -28,7 +28,7 @@ __all__ = [
     "Design", "Policy", "Rng", "GoalEnv", "VectorGoalEnv", "Box", "simulate", "to_csv",
     "evaluate", "vmc_proxy", "trial_seeds", "load_policy", "as_design", "model_constants", "scripts_dir",
     "SIMULATION_COLUMNS", "OBSERVATION_NAMES", "DESIGN_PARAM_NAMES", "DESIGN_LOWER",
-    "DESIGN_UPPER", "HAVE_GYMNASIUM",
+    "DESIGN_UPPER", "HAVE_GYMNASIUM", "TASK_CONTACT",
 ]
 
 #: Column names of `fizzy simulate`'s CSV, in order (the keys of simulate()'s arrays).
@@ -36,15 +36,16 @@ SIMULATION_COLUMNS = tuple(_fizzy.simulation_csv_header().split(","))
 
 
 def simulate(case, rtol=1e-8, atol=1e-10, method="adams", backend="analytic", step=0.01,
-             contact="rolling"):
+             contact=None):
     """Simulates one case, as `fizzy simulate --case FILE` does.
 
     case: a dict in the SPEC §7 case form ({"design", "state", "torque_profile",
     "duration", "dt_out"}) or the path of such a JSON file. method: "adams" or "bdf"
     (CVODE, with rtol/atol) or "rk4" (fixed step `step`, s). backend: "analytic" or
     "mujoco" (the reference simulator; its own settings, docs/validation.md). contact:
-    "rolling" (the reduced model) or "hybrid" (rolls, slides and flies, docs/dynamics.md
-    §12), as `--contact`; analytic backend only.
+    "hybrid" (rolls, slides and flies, docs/dynamics.md §12) or "rolling" (the reduced
+    model), as `--contact`; None: the task's default, TASK_CONTACT ("hybrid"). Analytic
+    backend only: with backend="mujoco" an explicit "hybrid" is refused.
 
     Returns a dict with one numpy array per CSV column of `fizzy simulate` (same names:
     t, x, y, qw, qx, qy, qz, phi, wx, wy, wz, phidot, energy, normal_force,
@@ -83,7 +84,7 @@ def to_csv(result):
 
 def evaluate(controller="vmc", design="original", trials=500, seed=0, threads=0, backend="analytic",
              *, goals=0, goal_radius=2.0, method="rk4", step=0.01, task=None, return_trials=False,
-             contact="rolling", constants="spec", **vmc_options):
+             contact=None, constants="spec", **vmc_options):
     """A Table I row: the controller on `trials` random trials, as `fizzy evaluate --json`.
 
     controller: "vmc" (options K, epsilon, carrot, stiffen as keyword arguments), a policy
@@ -92,7 +93,8 @@ def evaluate(controller="vmc", design="original", trials=500, seed=0, threads=0,
     called once per tick with the trials still running and must be a pure function of the
     observations. design: a Design, preset name or file. goals > 0: fixed goals on a circle
     of goal_radius (Figures 2 and 5), `trials` per goal. method/step: the rollout
-    integrator (rk4, 0.01 s). contact: "rolling" or "hybrid" (`--contact`). task: a dict
+    integrator (rk4, 0.01 s). contact: "hybrid" or "rolling" (`--contact`; None: the task's
+    default, TASK_CONTACT = "hybrid"; analytic backend only). task: a dict
     of task options. threads: 0 = all cores; the numbers never depend on it. constants:
     `--constants` ("spec", "paper-calibrated", a JSON file or a dict): a preset design takes
     their motor, VMC their K, epsilon and carrot unless given as keywords.

@@ -111,7 +111,9 @@ class GoalEnv(_EnvBase):
     reset(options={"target": (x, y)}) fixes the target (paper Figures 2 and 5).
 
     backend: "analytic" (the reduced model, RK4) or "mujoco" (the reference simulator).
-    contact: "rolling" or "hybrid" (the analytic contact model, `--contact`).
+    contact: "hybrid" or "rolling" (the analytic contact model, `--contact`; None: the
+    task's default, fizzy.TASK_CONTACT = "hybrid"; with backend="mujoco" an explicit
+    "hybrid" is refused, MuJoCo's contact being its own).
     constants: the unpublished constants (`--constants`): "spec", "paper-calibrated", a
     JSON file or a dict; a preset design takes their motor, vmc_action() their K, epsilon
     and carrot (see as_design, model_constants). self.constants holds the five values.
@@ -119,7 +121,7 @@ class GoalEnv(_EnvBase):
 
     metadata = {"render_modes": []}
 
-    def __init__(self, design="original", backend="analytic", render_mode=None, contact="rolling",
+    def __init__(self, design="original", backend="analytic", render_mode=None, contact=None,
                  constants="spec", **task_options):
         if render_mode is not None:
             raise ValueError("GoalEnv has no render modes (use the viewer or the figure scripts)")
@@ -127,7 +129,7 @@ class GoalEnv(_EnvBase):
         self.constants = model_constants(constants)
         self.design = as_design(design, self.constants)
         self.backend = backend
-        self.contact = contact
+        self.contact = _fizzy.TASK_CONTACT if contact is None else contact  # the analytic model's
         self._core = _fizzy.GoalEnvCore(self.design, task_options, backend, contact)
         self.observation_space = Box(-np.inf, np.inf, shape=(OBS_DIM,), dtype=np.float32)
         self.action_space = Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
@@ -215,13 +217,14 @@ class VectorGoalEnv(_VectorEnvBase):
     train`), so results do not depend on `threads` (0: all cores). reset(seed=s) restarts
     every stream from s; reset() continues them. info holds arrays (one entry per env) of
     success, distance, time, lift_off, friction_exceeded. Task options as for GoalEnv;
-    contact: "rolling" or "hybrid" (the analytic contact model, `--contact`); constants:
+    contact: "hybrid" or "rolling" (the analytic contact model, `--contact`; None: the
+    task's default, fizzy.TASK_CONTACT = "hybrid"); constants:
     as for GoalEnv (the motor of preset designs, as `fizzy train --constants`).
     """ + _SPACE_DOC
 
     metadata = {"autoreset_mode": _NEXT_STEP}
 
-    def __init__(self, num_envs, design="original", seed=0, threads=0, contact="rolling", constants="spec",
+    def __init__(self, num_envs, design="original", seed=0, threads=0, contact=None, constants="spec",
                  **task_options):
         if isinstance(num_envs, bool) or not isinstance(num_envs, numbers.Integral) or num_envs < 1:
             raise ValueError(f"num_envs must be an int >= 1, got {num_envs!r}")
@@ -236,7 +239,7 @@ class VectorGoalEnv(_VectorEnvBase):
         self._seed = _check_seed(seed)
         if isinstance(threads, bool) or not isinstance(threads, numbers.Integral):
             raise TypeError("threads must be an int")
-        self.contact = contact
+        self.contact = _fizzy.TASK_CONTACT if contact is None else contact
         self._core = _fizzy.VectorEnvCore(self.designs, task_options, self._seed, int(threads), contact)
         self.single_observation_space = Box(-np.inf, np.inf, shape=(OBS_DIM,), dtype=np.float32)
         self.single_action_space = Box(-1.0, 1.0, shape=(1,), dtype=np.float32)

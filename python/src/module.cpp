@@ -87,10 +87,22 @@ DesignParams params_from(const py::handle& h) {
   return p;
 }
 
+// contact=None: the task's model (kTaskContactModel, hybrid). MuJoCo's contact is its own: with
+// backend="mujoco" only an explicit non-rolling model is refused (as `--contact hybrid
+// --backend mujoco`), and None or "rolling" is ignored there.
+ContactModel contact_arg(const std::optional<std::string>& name, Backend backend) {
+  if (!name) return kTaskContactModel;
+  const ContactModel c = parse_contact_model(*name);
+  if (backend == Backend::kMujoco && c != ContactModel::kRolling) {
+    throw InputError("contact='" + *name + "' applies to the analytic backend only (MuJoCo has its own contact)");
+  }
+  return c;
+}
+
 // ---------------------------------------------------------------------------- simulate
 
 py::dict simulate(const py::object& case_arg, double rtol, double atol, const std::string& method,
-                  double step, const std::string& backend_name, const std::string& contact_name) {
+                  double step, const std::string& backend_name, const std::optional<std::string>& contact_name) {
   nlohmann::json j;
   if (py::isinstance<py::dict>(case_arg)) {
     j = to_json(case_arg, "case");
@@ -106,13 +118,10 @@ py::dict simulate(const py::object& case_arg, double rtol, double atol, const st
   opts.atol = atol;
   opts.method = parse_integration_method(method);
   opts.rk4_step = step;
-  opts.contact = parse_contact_model(contact_name);
+  const Backend backend = parse_backend(backend_name);
+  opts.contact = contact_arg(contact_name, backend);
   std::string why;
   if (!opts.IsValid(&why)) throw InputError("rtol/atol/step: " + why);
-  const Backend backend = parse_backend(backend_name);
-  if (backend == Backend::kMujoco && opts.contact != ContactModel::kRolling) {
-    throw InputError("contact='" + contact_name + "' applies to the analytic backend only");
-  }
   const SimulationCase c = simulation_case_from_json(j);
   SimulationResult r;
   {
@@ -404,7 +413,7 @@ class VectorEnvCore {
   }
 
   TaskOptions task_;
-  ContactModel contact_ = ContactModel::kRolling;
+  ContactModel contact_ = kTaskContactModel;
   std::unique_ptr<learning::ThreadPool> pool_;
   std::vector<std::unique_ptr<Model>> models_;
   std::vector<NextStepEnv*> envs_;  // owned by vec_
@@ -508,7 +517,7 @@ VmcOptions vmc_options_under(const ModelConstants& c, const py::dict& vmc_kw) {
 py::dict evaluate(const py::object& controller, const Design& design, int n_trials, std::uint64_t seed,
                   int threads, const std::string& backend_name, int goals, double goal_radius,
                   const std::string& method, double step, const py::dict& task_kw,
-                  const py::dict& vmc_kw, bool return_trials, const std::string& contact_name,
+                  const py::dict& vmc_kw, bool return_trials, const std::optional<std::string>& contact_name,
                   const py::object& constants_arg) {
   const ModelConstants constants = model_constants_from(constants_arg);
   if (n_trials < 1) throw py::value_error("trials must be >= 1");
@@ -520,7 +529,7 @@ py::dict evaluate(const py::object& controller, const Design& design, int n_tria
   so.backend = parse_backend(backend_name);
   so.analytic.method = parse_integration_method(method);
   so.analytic.rk4_step = step;
-  so.analytic.contact = parse_contact_model(contact_name);
+  so.analytic.contact = contact_arg(contact_name, so.backend);
   std::string why;
   if (!so.IsValid(&why)) throw InputError("backend/method/step/contact: " + why);
   EvaluationOptions eo;
@@ -565,7 +574,7 @@ py::dict evaluate(const py::object& controller, const Design& design, int n_tria
   j["seed"] = seed;
   j["backend"] = backend_name;
   j["constants"] = constants.ToJson();  // as `fizzy evaluate --json` records them
-  if (so.backend == Backend::kAnalytic) j["contact"] = contact_name;
+  if (so.backend == Backend::kAnalytic) j["contact"] = to_string(so.analytic.contact);
   py::dict out = to_python(j);
   if (return_trials) {
     py::list rows;
@@ -750,20 +759,21 @@ new validated ones. They compare with == (all fields exactly), hash, print and p
 
   m.def("simulate", &simulate, py::arg("case"), py::arg("rtol") = 1e-8, py::arg("atol") = 1e-10,
         py::arg("method") = "adams", py::arg("step") = 0.01, py::arg("backend") = "analytic",
-        py::arg("contact") = "rolling");
+        py::arg("contact") = py::none());
   m.def("simulation_csv_header", &simulation_csv_header);
+  m.attr("TASK_CONTACT") = to_string(kTaskContactModel);  // the default of every contact= below
 
   py::class_<GoalEnvCore>(m, "GoalEnvCore")
       .def(py::init([](const Design& d, const py::dict& task_kw, const std::string& backend,
-                       const std::string& contact) {
+                       const std::optional<std::string>& contact) {
              SimulatorOptions so;
              so.backend = parse_backend(backend);
-             so.analytic.contact = parse_contact_model(contact);
+             so.analytic.contact = contact_arg(contact, so.backend);
              std::string why;
              if (!so.IsValid(&why)) throw InputError(why);
              return std::make_unique<GoalEnvCore>(d, task_options_from(to_json(task_kw, "task")), so);
            }),
-           py::arg("design"), py::arg("task"), py::arg("backend"), py::arg("contact") = "rolling")
+           py::arg("design"), py::arg("task"), py::arg("backend"), py::arg("contact") = py::none())
       .def("reset", &GoalEnvCore::reset, py::arg("seed"), py::arg("target") = py::none())
       .def("step", &GoalEnvCore::step, py::arg("u"))
       .def("info", &GoalEnvCore::info)
@@ -778,12 +788,12 @@ new validated ones. They compare with == (all fields exactly), hash, print and p
 
   py::class_<VectorEnvCore>(m, "VectorEnvCore")
       .def(py::init([](const std::vector<Design>& designs, const py::dict& task_kw, std::uint64_t seed,
-                       int threads, const std::string& contact) {
+                       int threads, const std::optional<std::string>& contact) {
              if (threads < 0) throw py::value_error("threads must be >= 0 (0: all cores)");
              return std::make_unique<VectorEnvCore>(designs, task_options_from(to_json(task_kw, "task")), seed,
-                                                    threads, parse_contact_model(contact));
+                                                    threads, contact_arg(contact, Backend::kAnalytic));
            }),
-           py::arg("designs"), py::arg("task"), py::arg("seed"), py::arg("threads"), py::arg("contact") = "rolling")
+           py::arg("designs"), py::arg("task"), py::arg("seed"), py::arg("threads"), py::arg("contact") = py::none())
       .def("reset", &VectorEnvCore::reset, py::arg("seed") = py::none())
       .def("step", &VectorEnvCore::step, py::arg("actions"))
       .def("bench_cpp_loop", &VectorEnvCore::bench_cpp_loop, py::arg("ticks"), py::arg("w"), py::arg("bias"))
@@ -793,7 +803,7 @@ new validated ones. They compare with == (all fields exactly), hash, print and p
   m.def("evaluate", &evaluate, py::arg("controller"), py::arg("design"), py::arg("trials"), py::arg("seed"),
         py::arg("threads"), py::arg("backend"), py::arg("goals"), py::arg("goal_radius"), py::arg("method"),
         py::arg("step"), py::arg("task"), py::arg("vmc"), py::arg("return_trials"),
-        py::arg("contact") = "rolling", py::arg("constants") = "spec");
+        py::arg("contact") = py::none(), py::arg("constants") = "spec");
   m.def(
       "model_constants", [](const py::object& arg) { return to_python(model_constants_from(arg).ToJson()); },
       py::arg("constants"),

@@ -28,12 +28,19 @@ TEST_CASE("evaluate: JSON row, byte-identical for any thread count", "[cli]") {
 TEST_CASE("evaluate --contact hybrid: the summary reports the time in each mode", "[cli][hybrid]") {
   CliScratch s("evalhybrid");
   const std::string base = "evaluate --controller vmc --design original --trials 6 --seed 5 --threads 1 --json";
-  const auto roll = s.fizzy(base);
+  const auto roll = s.fizzy(base + " --contact rolling");
   const auto hyb = s.fizzy(base + " --contact hybrid");
-  INFO(roll.err << hyb.err);
+  const auto dflt = s.fizzy(base);
+  INFO(roll.err << hyb.err << dflt.err);
   REQUIRE(roll.status == 0);
   REQUIRE(hyb.status == 0);
+  REQUIRE(dflt.status == 0);
   const auto a = nlohmann::json::parse(roll.out), b = nlohmann::json::parse(hyb.out);
+  // The task's default is the hybrid model: the run without --contact is the hybrid run.
+  auto d = nlohmann::json::parse(dflt.out), bh = b;
+  d.erase("wall_s");
+  bh.erase("wall_s");
+  CHECK(d == bh);
   CHECK(a["contact"] == "rolling");
   CHECK(b["contact"] == "hybrid");
   CHECK_FALSE(a.contains("modes"));  // the rolling model has no modes to report
@@ -118,9 +125,47 @@ TEST_CASE("evaluate --json records the --constants preset's values", "[cli]") {
   CHECK(b["design"]["no_load_speed"] == b["constants"]["no_load_speed"]);
 }
 
+TEST_CASE("the task's contact model is hybrid by default; --contact rolling gives the rolling model's published row",
+          "[cli][hybrid]") {
+  CliScratch s("evaldefault");
+  // Every command that takes --contact names hybrid as its default.
+  for (const std::string cmd : {"evaluate", "simulate", "optimize", "train", "study proxy-fidelity", "reproduce",
+                                "validate stats"}) {
+    const auto h = s.fizzy(cmd + " --help");
+    INFO(cmd);
+    REQUIRE(h.status == 0);
+    const auto at = h.out.find("--contact");
+    REQUIRE(at != std::string::npos);
+    const std::string line = h.out.substr(at, h.out.find('\n', at) - at);
+    CHECK((line.find("=hybrid") != std::string::npos || line.find("hybrid (default") != std::string::npos));
+  }
+  // README's VMC row on `original` (500 trials, seed 0): the rolling model's exact numbers
+  // under --contact rolling, the hybrid model's without the flag (docs/dynamics.md §12.2).
+  const std::string base = "evaluate --controller vmc --design original --trials 500 --seed 0 --threads 1 --json";
+  const auto roll = s.fizzy(base + " --contact rolling");
+  const auto dflt = s.fizzy(base);
+  REQUIRE(roll.status == 0);
+  REQUIRE(dflt.status == 0);
+  const auto a = nlohmann::json::parse(roll.out), b = nlohmann::json::parse(dflt.out);
+  CHECK(a["contact"] == "rolling");
+  CHECK(a["success_rate"].get<double>() == 0.646);
+  CHECK(a["median_time_s"].get<double>() == 14.268224141001665);
+  CHECK(b["contact"] == "hybrid");
+  CHECK(b["success_rate"].get<double>() == 0.626);
+  CHECK(b["median_time_s"].get<double>() == 14.699812866747342);
+  // MuJoCo without --contact runs (the flag is the analytic model's); an explicit hybrid is refused.
+  const auto mj = s.fizzy("evaluate --backend mujoco --trials 2 --seed 0 --threads 1 --json");
+  INFO(mj.err);
+  CHECK(mj.status == 0);
+  const auto mjh = s.fizzy("evaluate --backend mujoco --contact hybrid --trials 2 --seed 0 --json");
+  CHECK(mjh.status == 2);
+  CHECK(mjh.err.find("analytic backend only") != std::string::npos);
+}
+
 TEST_CASE("evaluate: trajectories CSV for the figure scripts", "[cli]") {
   CliScratch s("evaltraj");
-  const auto r = s.fizzy("evaluate --goals 2 --trials 3 --seed 1 --trajectories '" +
+  // The rolling model's columns (the hybrid ones append mode,z,vx,vy,vz: trajectories_test).
+  const auto r = s.fizzy("evaluate --goals 2 --trials 3 --seed 1 --contact rolling --trajectories '" +
                          s.path("t.csv").string() + "'");
   REQUIRE(r.status == 0);
   const std::string csv = fizzy::test::slurp(s.path("t.csv"));

@@ -27,7 +27,9 @@ TEST_CASE("fizzy simulate writes the SPEC CSV", "[cli]") {
   Scratch s;
   const fs::path c = s.write("case.json", valid_case_json().dump());
   const fs::path csv = s.path("out.csv");
-  const Run r = s.fizzy("simulate --case '" + c.string() + "' --output '" + csv.string() + "'");
+  // The rolling model's run is silent on a case that never leaves rolling (the hybrid
+  // default prints its time per mode).
+  const Run r = s.fizzy("simulate --case '" + c.string() + "' --contact rolling --output '" + csv.string() + "'");
   INFO(r.err);
   REQUIRE(r.status == 0);
   REQUIRE(r.err.empty());
@@ -127,7 +129,7 @@ TEST_CASE("fizzy simulate --contact hybrid: a rolling run is the rolling model's
 TEST_CASE("fizzy simulate --contact hybrid: the lift-off case flies", "[cli][hybrid]") {
   Scratch s;
   const fs::path c = s.write("case.json", lift_off_case().dump());
-  const Run roll = s.fizzy("simulate --case '" + c.string() + "'");
+  const Run roll = s.fizzy("simulate --case '" + c.string() + "' --contact rolling");
   const Run hyb = s.fizzy("simulate --case '" + c.string() + "' --contact hybrid");
   INFO(roll.err << hyb.err);
   REQUIRE(roll.status == 0);
@@ -170,7 +172,7 @@ TEST_CASE("fizzy simulate warns on stderr when the ball lifts off", "[cli]") {
   j["torque_profile"] = {{0.0, 1.0}};
   j["duration"] = 2.0;
   const fs::path c = s.write("case.json", j.dump());
-  const Run r = s.fizzy("simulate --case '" + c.string() + "' --output '" + s.path("o.csv").string() + "'");
+  const Run r = s.fizzy("simulate --case '" + c.string() + "' --contact rolling --output '" + s.path("o.csv").string() + "'");
   REQUIRE(r.status == 0);
   REQUIRE_THAT(r.err, Catch::Contains("lift-off"));
 }

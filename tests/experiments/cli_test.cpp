@@ -105,7 +105,7 @@ TEST_CASE("fizzy optimize and study refuse a folder another fizzy is writing", "
   CHECK(s.fizzy(kVmcSearch + " --out " + dir.string()).status == 0);
 }
 
-TEST_CASE("study proxy-fidelity --contact: rolling is the default, bytes unchanged; another model on resume is refused",
+TEST_CASE("study proxy-fidelity --contact: hybrid is the default, rolling keeps the old bytes; a resume keeps the study's model",
           "[cli][experiments][proxy_fidelity]") {
   CliScratch s("study_contact");
   const CliRun bad = s.fizzy(kStudy + " --contact soft --out " + s.path("bad").string());
@@ -113,35 +113,43 @@ TEST_CASE("study proxy-fidelity --contact: rolling is the default, bytes unchang
   CHECK(count_lines(bad.err) == 1);
   CHECK(bad.err.find("unknown contact model 'soft'") != std::string::npos);
   CHECK_FALSE(fs::exists(s.path("bad")));
-  // No flag and --contact rolling: the same files, byte for byte, and the record of a
-  // study from before the flag (no "contact" in study.json).
+  // No flag and --contact hybrid: the same files, byte for byte (the task's default).
   const fs::path plain = s.path("plain"), rolling = s.path("rolling"), hybrid = s.path("hybrid");
   REQUIRE(s.fizzy(kStudy + " --out " + plain.string()).status == 0);
-  REQUIRE(s.fizzy(kStudy + " --contact rolling --out " + rolling.string()).status == 0);
+  REQUIRE(s.fizzy(kStudy + " --contact hybrid --json --out " + hybrid.string()).status == 0);
   for (const char* f : {"study.json", "result.json", "designs.csv"}) {
     INFO(f);
-    CHECK(slurp(plain / f) == slurp(rolling / f));
+    CHECK(slurp(plain / f) == slurp(hybrid / f));
   }
-  CHECK(slurp(plain / "study.json").find("contact") == std::string::npos);
-  std::vector<std::string> names_plain, names_rolling;
+  CHECK(slurp(plain / "study.json").find("hybrid") != std::string::npos);
+  std::vector<std::string> names_plain, names_hybrid;
   for (const auto& e : fs::directory_iterator(plain / "designs")) names_plain.push_back(e.path().filename().string());
-  for (const auto& e : fs::directory_iterator(rolling / "designs")) names_rolling.push_back(e.path().filename().string());
+  for (const auto& e : fs::directory_iterator(hybrid / "designs")) names_hybrid.push_back(e.path().filename().string());
   std::sort(names_plain.begin(), names_plain.end());
-  std::sort(names_rolling.begin(), names_rolling.end());
-  CHECK(names_plain == names_rolling);
+  std::sort(names_hybrid.begin(), names_hybrid.end());
+  CHECK(names_plain == names_hybrid);
+  // --contact rolling: the record of a study from before the flag (no "contact" in study.json).
+  REQUIRE(s.fizzy(kStudy + " --contact rolling --out " + rolling.string()).status == 0);
+  CHECK(slurp(rolling / "study.json").find("contact") == std::string::npos);
   // Resumed under the other model: exit 2, one line naming contact, nothing written.
-  const std::string before = slurp(plain / "result.json");
-  const CliRun other = s.fizzy(kStudy + " --contact hybrid --resume " + plain.string());
+  const std::string before = slurp(rolling / "result.json");
+  const CliRun other = s.fizzy(kStudy + " --contact hybrid --resume " + rolling.string());
   CHECK(other.status == 2);
   CHECK(count_lines(other.err) == 1);
   CHECK(other.err.find("contact") != std::string::npos);
-  CHECK(slurp(plain / "result.json") == before);
-  REQUIRE(s.fizzy(kStudy + " --contact hybrid --json --out " + hybrid.string()).status == 0);
-  const CliRun back = s.fizzy(kStudy + " --resume " + hybrid.string());
+  CHECK(slurp(rolling / "result.json") == before);
+  // Resumed without the flag: the study's own model, so a rolling study (as every study from
+  // before the hybrid default) continues as rolling and writes the same result.
+  const CliRun keep = s.fizzy(kStudy + " --resume " + rolling.string());
+  INFO(keep.err);
+  CHECK(keep.status == 0);
+  CHECK(keep.out.find("contact") == std::string::npos);
+  CHECK(slurp(rolling / "result.json") == before);
+  const CliRun back = s.fizzy(kStudy + " --contact rolling --resume " + hybrid.string());
   CHECK(back.status == 2);
   CHECK(count_lines(back.err) == 1);
   CHECK(back.err.find("contact missing") != std::string::npos);
-  const CliRun same = s.fizzy(kStudy + " --contact hybrid --resume " + hybrid.string());
+  const CliRun same = s.fizzy(kStudy + " --resume " + hybrid.string());
   INFO(same.err);
   CHECK(same.status == 0);
   CHECK(same.out.find("contact hybrid") != std::string::npos);

@@ -148,9 +148,11 @@ TEST_CASE("fizzy codesign runs both routes end to end and resumes", "[cli][exper
   CHECK(p.at("rows").contains("vmc"));
   CHECK(p.at("rows").at("vmc").at("trials") == 4);
   CHECK(p == nlohmann::json::parse(read_text_file(fs::path(proxy) / "result.json")));
-  // The found design is what `fizzy optimize` with the same flags finds.
+  // The found design is what `fizzy optimize` with the same flags finds (on the rolling
+  // model, which co-design keeps: learning/design_env.hpp codesign_integrator).
   const std::string opt = tmp.path("opt").string();
-  r = tmp.fizzy("optimize --population 4 --generations 2 --trials 2 --seed 3 --threads 1 --no-plot --json --out " + opt);
+  r = tmp.fizzy("optimize --population 4 --generations 2 --trials 2 --seed 3 --threads 1 --no-plot --json "
+                "--contact rolling --out " + opt);
   REQUIRE(r.status == 0);
   CHECK(nlohmann::json::parse(r.out).at("best_design") == p.at("found_design").at("design"));
   // A second run into the same folder is refused; a resume of a finished run reuses every stage.

@@ -34,6 +34,7 @@ namespace {
 // The CLI tests' small study (tests/experiments/cli_test.cpp kStudy): 5 designs, seconds.
 ProxyFidelityOptions tiny() {
   ProxyFidelityOptions o;
+  o.contact = ContactModel::kRolling;  // the rolling study (the hybrid tests set hybrid)
   o.designs = 2;
   o.path_designs = 1;
   o.path_population = 4;
@@ -67,8 +68,12 @@ std::string resume_error(const ProxyFidelityOptions& o, const std::filesystem::p
 
 TEST_CASE("Proxy-fidelity settings name the contact model only when it is not rolling",
           "[experiments][proxy_fidelity]") {
-  // The record of a default study as written before --contact existed.
-  const ProxyFidelityOptions o;
+  // The default study is the task's hybrid model's, and says so.
+  CHECK(ProxyFidelityOptions{}.contact == ContactModel::kHybrid);
+  CHECK(ProxyFidelityOptions{}.settings().at("contact") == "hybrid");
+  // The record of a rolling study as written before --contact existed.
+  ProxyFidelityOptions o;
+  o.contact = ContactModel::kRolling;
   CHECK(o.settings().dump() ==
         R"({"bootstrap":2000,"designs":24,"path_designs":6,"path_generations":12,"path_population":16,)"
         R"("ppo_envs":16,"ppo_steps":1000000,"proxy_trials":20,"seed":0,"top_fraction":0.2,"trials":500})");
@@ -162,6 +167,7 @@ TEST_CASE("A PPO design job whose hybrid simulation diverges scores the time lim
   t.steps = 4096;
   t.envs = 2;
   t.eval_trials = 3;
+  t.contact = ContactModel::kRolling;
   CHECK_THROWS_AS(run_job(ppo_design_job(ideal, 1, 2, t, 1)), learning::EnvDiverged);
   t.contact = ContactModel::kHybrid;
   const nlohmann::json r = run_job(ppo_design_job(ideal, 1, 2, t, 1));

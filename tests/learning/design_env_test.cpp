@@ -59,7 +59,7 @@ TEST_CASE("Design-conditioned env is the goal task on the drawn body", "[learnin
     const DesignParams z = env.design();
     CHECK(z != kStart);  // drawn, not the mean
     const Model model(*body(z));
-    FizzyEnv plain(model);
+    FizzyEnv plain(model, TaskOptions{}, codesign_integrator().contact);  // co-design stays rolling
     plain.reset(seed, ref);
     design_observation(ref, z, expect);
     CHECK((obs - expect).norm() == 0.0);

@@ -156,7 +156,9 @@ TEST_CASE("train_and_score under the hybrid contact trains `fizzy train --contac
   }
   // Trained on the other model, the policy differs (the hybrid env is not the rolling one).
   std::unique_ptr<Policy> rolling_policy;
-  train_and_score(preset_design("original"), tiny(), 42, trials, 1, &rolling_policy);
+  DesignTrainingOptions rolling = tiny();
+  rolling.contact = ContactModel::kRolling;
+  train_and_score(preset_design("original"), rolling, 42, trials, 1, &rolling_policy);
   bool differs = false;
   for (int k = 0; k < 20 && !differs; ++k) {
     Vector obs = Vector::LinSpaced(policy->obs_dim(), -1.0 + 0.1 * k, 1.0 - 0.07 * k);
@@ -178,6 +180,9 @@ TEST_CASE("train_and_score under the hybrid contact trains `fizzy train --contac
 TEST_CASE("Design-training records name the contact model only when it is not rolling",
           "[learning][design_training][options]") {
   DesignTrainingOptions o = tiny();
+  CHECK(o.contact == ContactModel::kHybrid);  // the task's default (kTaskContactModel)
+  CHECK(o.ToJson().at("contact") == "hybrid");
+  o.contact = ContactModel::kRolling;
   const nlohmann::json rolling = o.ToJson();
   CHECK_FALSE(rolling.contains("contact"));  // the bytes (and cache keys) of every rolling record
   o.contact = ContactModel::kHybrid;

@@ -92,7 +92,7 @@ TEST_CASE("fizzy optimize rejects bad input with exit 2, one line, nothing writt
         "--threads -1 --out " + dir.string(),
         "--design nosuchpreset --out " + dir.string(),
         "--contact sticky --out " + dir.string(),
-        "--objective ppo --contact hybrid --out " + dir.string(),
+        "--objective ppo --contact soft --out " + dir.string(),
         "--resume " + dir.string()}) {
     INFO(args);
     const Run r = fizzy("optimize " + args);
@@ -143,6 +143,26 @@ TEST_CASE("fizzy optimize --contact: kept in the checkpoint, another refused on 
   INFO(same.err);
   CHECK(same.status == 0);
   fs::remove_all(dir);
+}
+
+TEST_CASE("fizzy optimize: a rolling checkpoint (no contact in its record, as before the hybrid default) resumes as rolling",
+          "[cli][hybrid]") {
+  const std::string small = "optimize --algorithm cmaes --population 6 --generations 2 --trials 2 "
+                            "--seed 5 --threads 2 --no-plot";
+  const fs::path straight = fresh("rolling_straight"), dir = fresh("rolling_resumed"), dflt = fresh("default");
+  REQUIRE(fizzy(small + " --contact rolling --out " + straight.string()).status == 0);
+  REQUIRE(fizzy(small + " --contact rolling --stop-after 1 --out " + dir.string()).status == 0);
+  const nlohmann::json ck = nlohmann::json::parse(fizzy::read_text_file(dir / "checkpoint.json"));
+  CHECK_FALSE(ck.at("settings").at("objective").contains("contact"));
+  const Run resumed = fizzy("optimize --resume " + dir.string() + " --no-plot");
+  INFO(resumed.err);
+  REQUIRE(resumed.status == 0);
+  CHECK(fizzy::read_text_file(dir / "best_design.json") == fizzy::read_text_file(straight / "best_design.json"));
+  // A new run without the flag is the task's hybrid model's, and records it.
+  REQUIRE(fizzy(small + " --out " + dflt.string()).status == 0);
+  const nlohmann::json dk = nlohmann::json::parse(fizzy::read_text_file(dflt / "checkpoint.json"));
+  CHECK(dk.at("settings").at("objective").at("contact") == "hybrid");
+  for (const fs::path& d : {straight, dir, dflt}) fs::remove_all(d);
 }
 
 TEST_CASE("a SIGKILLed design search resumes to exactly the uninterrupted result", "[cli]") {

@@ -73,10 +73,13 @@ TEST_CASE("the objective's checkpoint record reads back to the same options", "[
   po.vmc.K = 3.0;
   po.vmc.stiffen = !po.vmc.stiffen;
   po.integrator.rk4_step = 0.005;
+  CHECK(po.integrator.contact == ContactModel::kHybrid);  // the task's default
+  po.integrator.contact = ContactModel::kRolling;
   const nlohmann::json info = vmc_objective_info(po);
   const ProxyOptions back = proxy_options_from_info(info);
   CHECK(vmc_objective_info(back) == info);
-  CHECK_FALSE(info.contains("contact"));  // the rolling default leaves the record as before
+  CHECK_FALSE(info.contains("contact"));  // a rolling record is as before the option...
+  CHECK(back.integrator.contact == ContactModel::kRolling);  // ...and reads back rolling
   // The hybrid contact model is recorded and read back.
   po.integrator.contact = ContactModel::kHybrid;
   const nlohmann::json hinfo = vmc_objective_info(po);

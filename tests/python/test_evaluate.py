@@ -126,3 +126,21 @@ def test_vmc_proxy():
         fizzy.vmc_proxy(np.zeros((2, 5)))
     with pytest.raises(ValueError, match="n_trials"):
         fizzy.vmc_proxy([orig], trials=0)
+
+
+def test_the_default_contact_model_is_the_tasks_hybrid_one():
+    """contact=None (the default) is fizzy.TASK_CONTACT, the hybrid model, as the CLI's
+    default; contact="rolling" is the reduced model's row; MuJoCo runs without contact= and
+    refuses an explicit "hybrid" (its contact is its own)."""
+    assert fizzy.TASK_CONTACT == "hybrid"
+    dflt = fizzy.evaluate("vmc", trials=20, seed=0, threads=1)
+    hyb = fizzy.evaluate("vmc", trials=20, seed=0, threads=1, contact="hybrid")
+    rol = fizzy.evaluate("vmc", trials=20, seed=0, threads=1, contact="rolling")
+    assert dflt["contact"] == "hybrid" and dflt == hyb
+    assert rol["contact"] == "rolling"
+    assert fizzy.GoalEnv().contact == "hybrid"
+    assert fizzy.VectorGoalEnv(2).contact == "hybrid"
+    mj = fizzy.evaluate("vmc", trials=2, seed=0, threads=1, backend="mujoco")
+    assert mj["trials"] == 2
+    with pytest.raises(ValueError, match="analytic backend only"):
+        fizzy.evaluate("vmc", trials=2, seed=0, backend="mujoco", contact="hybrid")

@@ -107,7 +107,7 @@ def test_hybrid_contact_equals_hybrid_goal_envs():
     lifts off (full-range random commands on `original` do within a few seconds)."""
     n, seed = 3, 4
     hyb = fizzy.VectorGoalEnv(n, seed=seed, contact="hybrid")
-    rol = fizzy.VectorGoalEnv(n, seed=seed)
+    rol = fizzy.VectorGoalEnv(n, seed=seed, contact="rolling")
     obs_h, _ = hyb.reset()
     obs_r, _ = rol.reset()
     streams = [fizzy.Rng(int(s)) for s in fizzy.trial_seeds(seed, n)]

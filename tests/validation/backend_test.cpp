@@ -5,6 +5,7 @@
 #include "common/error.hpp"
 #include "controllers/goal_task.hpp"
 #include "controllers/vmc.hpp"
+#include "dynamics/hybrid_ball.hpp"
 #include "validation/backend.hpp"
 #include "validation/mujoco_ball.hpp"
 
@@ -13,9 +14,14 @@ using namespace fizzy;
 TEST_CASE("make_simulator picks the backend by name", "[validation]") {
   const Model model(preset_design("original"));
   SimulatorOptions o;
+  // The analytic options default to the task's hybrid model; MuJoCo ignores them (its
+  // contact is its own), so the default options build a MuJoCo simulator too.
+  REQUIRE(o.analytic.contact == ContactModel::kHybrid);
   o.backend = parse_backend("mujoco");
   CHECK(dynamic_cast<MujocoBall*>(make_simulator(model, o).get()) != nullptr);
   o.backend = parse_backend("analytic");
+  CHECK(dynamic_cast<HybridIntegrator*>(make_simulator(model, o).get()) != nullptr);
+  o.analytic.contact = ContactModel::kRolling;
   CHECK(dynamic_cast<Integrator*>(make_simulator(model, o).get()) != nullptr);
   CHECK_THROWS_AS(parse_backend("bullet"), InputError);
   o.backend = Backend::kMujoco;
