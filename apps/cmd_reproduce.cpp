@@ -23,7 +23,7 @@ namespace fizzy::apps {
 void add_reproduce_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("reproduce", "Run the paper's pipeline end to end and write DIR/REPORT.md");
   struct Args {
-    std::string budget = "quick", out, constants = "spec", contact = to_string(kTaskContactModel);
+    std::string budget = "quick", out, constants = "spec", contact = experiments::ReproduceOptions{}.contact;
     std::uint64_t seed = 0;
     int threads = 0;
     bool json = false, skip_validation = false, with_study = false, with_learner = false;
@@ -55,8 +55,9 @@ void add_reproduce_command(CLI::App& app) {
                   "(docs/calibration.md) or a JSON file")
       ->capture_default_str();
   cmd->add_option("--contact", a->contact,
-                  "Analytic contact model of every stage: hybrid (the task's default) or rolling (the "
-                  "reduced model, as every report before the default changed; docs/dynamics.md §12)")
+                  "Analytic contact model of every stage: rolling (the reduced model; the pipeline's default "
+                  "while PPO under hybrid can diverge on the hybrid search's body) or hybrid (the task's "
+                  "default elsewhere; docs/dynamics.md §12.4)")
       ->capture_default_str();
   cmd->add_flag("--json", a->json, "Print report.json");
   cmd->callback([a] {
