@@ -217,8 +217,11 @@ Vec3 slip_velocity(const Model& m, const HybridVector& x) {
   return apply_J(m.design().R, speeds_of(x));
 }
 
-double hybrid_kinetic_energy(const Model& m, const HybridVector& x) {
-  const Kinematics k = kinematics(m, head11(x));
+namespace {
+
+// T = ½ νᵀ M ν and V = g (m z + m_a z_A + m_b z_P) at a pose whose kinematics are known
+// (one kinematics() per energy instead of one per term).
+double kinetic_energy_at(const Model& m, const Kinematics& k, const HybridVector& x) {
   Mat7 M;
   Vec7 f;
   assemble_free(m, k, M, f);
@@ -226,11 +229,20 @@ double hybrid_kinetic_energy(const Model& m, const HybridVector& x) {
   return 0.5 * nu.dot(M * nu);
 }
 
-double hybrid_energy(const Model& m, const HybridVector& x) {
+double potential_energy_at(const Model& m, const Kinematics& k, const HybridVector& x) {
   const Design& d = m.design();
+  return d.g * (m.m_total() * x[kZ] + d.m_a * k.p_OA.z() + d.m_b * k.p_OP.z());
+}
+
+}  // namespace
+
+double hybrid_kinetic_energy(const Model& m, const HybridVector& x) {
+  return kinetic_energy_at(m, kinematics(m, head11(x)), x);
+}
+
+double hybrid_energy(const Model& m, const HybridVector& x) {
   const Kinematics k = kinematics(m, head11(x));
-  const double V = d.g * (m.m_total() * x[kZ] + d.m_a * k.p_OA.z() + d.m_b * k.p_OP.z());
-  return hybrid_kinetic_energy(m, x) + V;
+  return kinetic_energy_at(m, k, x) + potential_energy_at(m, k, x);
 }
 
 Vec3 hybrid_com(const Model& m, const HybridVector& x) {
@@ -1056,9 +1068,12 @@ void HybridIntegrator::rk4_end_step(const HybridVector& f1, const HybridContact&
   if (mode_ != ContactMode::kRolling && r.level < Rk4Run::kMaxLevel &&
       std::isfinite(options_.rk4_energy_tol)) {
     const Design& d = model_.design();
-    auto balance = [&](const HybridVector& x) { return hybrid_energy(model_, x) + x[kWorkLost] - x[kWorkMotor]; };
-    const double scale = model_.m_total() * d.g * d.R + hybrid_kinetic_energy(model_, x_);
-    if (!(std::abs(balance(r.x1) - balance(x_)) <= options_.rk4_energy_tol * scale)) {
+    const Kinematics k0 = kinematics(model_, head11(x_));
+    const double T0 = kinetic_energy_at(model_, k0, x_);  // once: the scale and B(x0) share it
+    const double B0 = T0 + potential_energy_at(model_, k0, x_) + x_[kWorkLost] - x_[kWorkMotor];
+    const double B1 = hybrid_energy(model_, r.x1) + r.x1[kWorkLost] - r.x1[kWorkMotor];
+    const double scale = model_.m_total() * d.g * d.R + T0;
+    if (!(std::abs(B1 - B0) <= options_.rk4_energy_tol * scale)) {
       rk4_reject();
       return;
     }
