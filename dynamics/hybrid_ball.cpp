@@ -1262,6 +1262,36 @@ void HybridIntegrator::feed_stage(const StateVector& k, const ContactForce* cf) 
   if (mode_ != ContactMode::kRolling) rk4_run_scalar();  // a transition at this step's end
 }
 
+bool HybridIntegrator::end_lane_step(const double* x1, const double* f1, int stride, double tau,
+                                     const Vec3& F_C) {
+  // What feed_stage's stages 3 and 4 leave for rk4_feed's step end: x1 (z, v_z and the
+  // dissipated work unchanged while rolling) and rolling_extension's derivative and contact.
+  Rk4Run& r = rk4_;
+  r.x1 = x_;
+  HybridVector xd = HybridVector::Zero();
+  for (int j = 0; j < kLaneEntries; ++j) {
+    r.x1[kLaneIndex[j]] = x1[j * stride];
+    xd[kLaneIndex[j]] = f1[j * stride];
+  }
+  const ContactForce cf = contact_from_force(model_, F_C);
+  HybridContact c;
+  c.F_C = cf.F_C;
+  c.normal = cf.normal;
+  c.tangential = cf.tangential;
+  c.friction_ratio = cf.friction_ratio;
+  c.slip_dir = slip_hint_;
+  c.tau = tau;
+  r.xs = r.x1.head<11>();
+  const int i0 = r.i;
+  const double h0 = r.h;
+  n_rhs_ += 4;
+  rk4_end_step(xd, c);
+  if (mode_ != ContactMode::kRolling) rk4_run_scalar();  // a transition at this step's end
+  // Only an accepted step followed by another of the same span leaves stage 1 pending with
+  // i advanced by one: rejections and events re-plan (i = 0, stage 0 after an event).
+  return r.active && mode_ == ContactMode::kRolling && r.stage == 1 && r.i == i0 + 1 && r.h == h0;
+}
+
 std::unique_ptr<BallSimulator> make_analytic_simulator(const Model& model,
                                                        const IntegratorOptions& options) {
   if (options.contact == ContactModel::kRolling) return std::make_unique<Integrator>(model, options);

@@ -196,6 +196,24 @@ class HybridIntegrator final : public BallSimulator {
   void feed_stage(const StateVector& x_dot, const ContactForce* cf = nullptr);
   bool advance_result() const { return rk4_.hit; }
 
+  // Whole rolling steps in structure-of-arrays lanes (dynamics/lanes.cpp): once a rolling
+  // step has begun (rk4_step_begun(): stage 1 pending), the lanes may take its stages 1-4
+  // themselves from the step's start hybrid_state(), its first stage rk4_first_stage()
+  // and rk4_step_size(), with feed_stage's arithmetic entry by entry, and hand over the
+  // step's end: x1 and f1 = the derivative there on the entries that move while rolling
+  // (kLaneEntries; element j at x1[j * stride]), the motor torque tau and the contact
+  // force F_C there. The step then ends as feed_stage's stage 4 ends it (events, the next
+  // step begun, transitions). Returns true when the next step of the same span has begun
+  // from x1 with f1 as its first stage and the same step size (the lanes go on from their
+  // own copy); otherwise the integrator's state is to be read again.
+  static constexpr int kLaneEntries = 14;
+  static constexpr int kLaneIndex[kLaneEntries] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10,
+                                                   kVx, kVy, kWorkMotor};
+  bool rk4_step_begun() const { return rk4_.active && rk4_.stage == 1; }
+  double rk4_step_size() const { return rk4_.h; }
+  const HybridVector& rk4_first_stage() const { return rk4_.k1; }
+  bool end_lane_step(const double* x1, const double* f1, int stride, double tau, const Vec3& F_C);
+
  private:
   struct Cvode;
   // One RK4 advance in progress: spans planned as in the rolling integrator (equal steps,

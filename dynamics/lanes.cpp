@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <cstring>
+#include <type_traits>
 #include <vector>
 
 #include "dynamics/hybrid_ball.hpp"
@@ -87,8 +88,10 @@ void state_derivative_lanes(int n, const Model* const* models, const StateVector
 
 namespace {
 // Either integrator type (the same protocol: pending_stage, feed_stage, model, control).
+// With settle (hybrid only), a lane drops out as soon as a rolling step has begun on it
+// (HybridIntegrator::rk4_step_begun), for the structure-of-arrays steps to take over.
 template <class In>
-void run_lanes_of(std::span<In* const> lanes) {
+void run_lanes_of(std::span<In* const> lanes, bool settle = false) {
   // The lanes' constants are gathered once per call (one tick), not at every stage, and
   // the work lists live on the thread: a tick allocates nothing.
   struct Lane {
@@ -118,6 +121,9 @@ void run_lanes_of(std::span<In* const> lanes) {
     // are collected once, before any is fed.
     next.clear();
     for (const Lane& l : all) {
+      if constexpr (std::is_same_v<In, HybridIntegrator>) {
+        if (settle && l.in->rk4_step_begun()) continue;
+      }
       bool with_contact = false;
       if (const StateVector* x = l.in->pending_stage(&with_contact)) next.push_back({&l, x, with_contact});
     }
@@ -211,6 +217,90 @@ void run_lanes(std::span<Integrator* const> lanes) {
   if (n > 0) run_soa_group(group, n);
   if (!braked.empty()) run_lanes_of(std::span<Integrator* const>(braked));
 }
-void run_lanes(std::span<HybridIntegrator* const> lanes) { run_lanes_of(lanes); }
+namespace {
+// The lane's step start, first stage and step size into column i.
+void load_hybrid_lane(detail::HybridRk4Soa& s, int i, const HybridIntegrator& hy) {
+  const HybridVector& x = hy.hybrid_state();
+  const HybridVector& k1 = hy.rk4_first_stage();
+  for (int j = 0; j < HybridIntegrator::kLaneEntries; ++j) {
+    s.x[j][i] = x[HybridIntegrator::kLaneIndex[j]];
+    s.k1[j][i] = k1[HybridIntegrator::kLaneIndex[j]];
+  }
+  s.h[i] = hy.rk4_step_size();
+}
+
+// Up to kLaneWidth unbraked hybrid integrators, each with a rolling step begun, whole RK4
+// steps at a time in structure-of-arrays form (detail::HybridRk4Soa). Each step's end goes
+// to its own integrator (end_lane_step: events, transitions, the sliding and flight phases
+// on the scalar path); where that is not simply the next step of the span, the lane's
+// stages are fed one by one (the scalar kernel, as advance() does) until its next rolling
+// step has begun, which is loaded again, or its advance is over.
+void run_hybrid_soa_group(HybridIntegrator* const* group, int n) {
+  detail::HybridRk4Soa s;
+  for (int i = 0; i < kLaneWidth; ++i) {
+    const HybridIntegrator& hy = *group[i < n ? i : 0];
+    const kernel::Consts<double> c = kernel::constants_of(hy.model());
+    const double* cd = reinterpret_cast<const double*>(&c);
+    for (int j = 0; j < 16; ++j) s.c[j][i] = cd[j];
+    s.uc[i] = std::clamp(hy.control(), -1.0, 1.0);
+    load_hybrid_lane(s, i, hy);
+  }
+  s.live = (1 << n) - 1;
+  StateVector k;
+  ContactForce cf;
+  while (s.live != 0) {
+    detail::hybrid_rk4_step_lanes_avx2(s);
+    for (int i = 0; i < n; ++i) {
+      if (!(s.live & (1 << i))) continue;
+      HybridIntegrator& hy = *group[i];
+      if (hy.end_lane_step(&s.x[0][i], &s.k1[0][i], kLaneWidth, s.tau[i],
+                           Vec3(s.F[0][i], s.F[1][i], s.F[2][i]))) {
+        continue;
+      }
+      bool with_contact = false;
+      while (!hy.rk4_step_begun()) {
+        const StateVector* xs = hy.pending_stage(&with_contact);
+        if (!xs) break;
+        state_derivative(hy.model(), *xs, hy.control(), k, with_contact ? &cf : nullptr);
+        hy.feed_stage(k, with_contact ? &cf : nullptr);
+      }
+      if (hy.rk4_step_begun()) {
+        load_hybrid_lane(s, i, hy);
+      } else {
+        s.live &= ~(1 << i);
+      }
+    }
+  }
+}
+}  // namespace
+
+void run_lanes(std::span<HybridIntegrator* const> lanes) {
+  if (!use_avx2()) {
+    run_lanes_of(lanes);
+    return;
+  }
+  // Braked motors take the kernel's other solve: they run through the stage protocol.
+  thread_local std::vector<HybridIntegrator*> braked, open;
+  braked.clear();
+  open.clear();
+  for (HybridIntegrator* hy : lanes) {
+    (hy->model().design().motor_locked ? braked : open).push_back(hy);
+  }
+  // The stages before a rolling step begins (a span's stage 0: the tick's start) batched
+  // through the stage protocol, then the steps in structure-of-arrays groups.
+  run_lanes_of(std::span<HybridIntegrator* const>(open), true);
+  HybridIntegrator* group[kLaneWidth];
+  int n = 0;
+  for (HybridIntegrator* hy : open) {
+    if (!hy->rk4_step_begun()) continue;
+    group[n++] = hy;
+    if (n == kLaneWidth) {
+      run_hybrid_soa_group(group, n);
+      n = 0;
+    }
+  }
+  if (n > 0) run_hybrid_soa_group(group, n);
+  if (!braked.empty()) run_lanes_of(std::span<HybridIntegrator* const>(braked));
+}
 
 }  // namespace fizzy

@@ -146,4 +146,67 @@ void rk4_step_lanes_avx2(Rk4Soa& s, bool want_force) {
   for (int j = 0; j < 11; ++j) store(s.x[j], _mm256_blendv_pd(X[j].v, XS[j].v, live));
 }
 
+namespace {
+// The hybrid rolling derivative's three extra entries from the reduced one at the stage
+// state X (rolling_extension, feed_stage): a_O = w_dot x R e_z, and the motor power
+// tau phidot with tau the kernel's motor torque (the scalar motor_torque's bits).
+inline void rolling_extra(const kernel::Consts<P4>& c, P4 uc, const P4* X, P4* K, P4* tau = nullptr) {
+  K[11] = c.R * K[8];
+  K[12] = -c.R * K[7];
+  const P4 t = kernel::motor_torque(c, uc, X[10]);
+  K[13] = t * X[10];
+  if (tau) *tau = t;
+}
+}  // namespace
+
+void hybrid_rk4_step_lanes_avx2(HybridRk4Soa& s) {
+  kernel::Consts<P4> c;
+  P4* cv = reinterpret_cast<P4*>(&c);
+  for (int j = 0; j < 16; ++j) cv[j] = load(s.c[j]);
+  const P4 uc = load(s.uc), h = load(s.h);
+  // HybridIntegrator's expressions entry by entry, in their order: the stage states
+  // x + (0.5 h) k1, x + (0.5 h) k2, x + h k3 on the reduced entries (rk4_begin_step,
+  // feed_stage), and x_new = x + (h / 6) (((k1 + 2 k2) + 2 k3) + k4) on all fourteen.
+  const P4 half_h = P4(0.5) * h, sixth_h = h / P4(6.0), two(2.0);
+  P4 X[14], XS[14], K[14], sum[14];
+  for (int j = 0; j < 14; ++j) {
+    X[j] = load(s.x[j]);
+    sum[j] = load(s.k1[j]);
+  }
+  for (int j = 0; j < 11; ++j) XS[j] = X[j] + half_h * sum[j];
+  stage(c, uc, XS, s.live, K, nullptr);
+  rolling_extra(c, uc, XS, K);
+  for (int j = 0; j < 14; ++j) sum[j] = sum[j] + two * K[j];
+  for (int j = 0; j < 11; ++j) XS[j] = X[j] + half_h * K[j];
+  stage(c, uc, XS, s.live, K, nullptr);
+  rolling_extra(c, uc, XS, K);
+  for (int j = 0; j < 14; ++j) sum[j] = sum[j] + two * K[j];
+  for (int j = 0; j < 11; ++j) XS[j] = X[j] + h * K[j];
+  stage(c, uc, XS, s.live, K, nullptr);
+  rolling_extra(c, uc, XS, K);
+  for (int j = 0; j < 14; ++j) XS[j] = X[j] + sixth_h * (sum[j] + K[j]);
+  // The quaternion normalized as Eigen's normalize() on the 17-entry vector's segment
+  // (the same reduction order as the rolling integrator's: (qw^2 + qy^2) + (qx^2 + qz^2)).
+  const P4 z = (XS[2] * XS[2] + XS[4] * XS[4]) + (XS[3] * XS[3] + XS[5] * XS[5]);
+  const __m256d pos = _mm256_cmp_pd(z.v, _mm256_setzero_pd(), _CMP_GT_OQ);
+  const P4 norm = _mm256_sqrt_pd(z.v);
+  for (int j = 2; j < 6; ++j) XS[j] = _mm256_blendv_pd(XS[j].v, (XS[j] / norm).v, pos);
+  const __m256d live = _mm256_castsi256_pd(_mm256_set_epi64x(
+      (s.live & 8) ? -1 : 0, (s.live & 4) ? -1 : 0, (s.live & 2) ? -1 : 0, (s.live & 1) ? -1 : 0));
+  for (int j = 0; j < 14; ++j) X[j] = _mm256_blendv_pd(X[j].v, XS[j].v, live);
+  // The step end's derivative (the next step's first stage) with the contact force.
+  kernel::V3<P4> F;
+  P4 tau;
+  stage(c, uc, X, s.live, K, &F);
+  rolling_extra(c, uc, X, K, &tau);
+  for (int j = 0; j < 14; ++j) {
+    store(s.x[j], X[j]);
+    store(s.k1[j], _mm256_blendv_pd(load(s.k1[j]).v, K[j].v, live));
+  }
+  store(s.tau, tau);
+  store(s.F[0], F.x);
+  store(s.F[1], F.y);
+  store(s.F[2], F.z);
+}
+
 }  // namespace fizzy::detail

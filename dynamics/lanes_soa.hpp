@@ -19,4 +19,26 @@ struct Rk4Soa {
 // Each live lane's x, k1 and F are the bits of Integrator::feed_stage's step on it.
 void rk4_step_lanes_avx2(Rk4Soa& s, bool want_force);
 
+// Four hybrid integrators' rolling steps (HybridIntegrator::end_lane_step) in the same form,
+// FSAL like HybridIntegrator's RK4: the step's first stage is given (the previous step's
+// end, or the span's stage 0), and the step's end comes back with its derivative, motor
+// torque and contact force, which the hybrid events read and the next step starts from.
+// Entries 0-10 are the reduced state, 11-13 v_x, v_y and the motor work
+// (HybridIntegrator::kLaneIndex).
+struct HybridRk4Soa {
+  alignas(32) double c[16][4];
+  alignas(32) double uc[4];
+  alignas(32) double h[4];
+  alignas(32) double x[14][4];   // the step's start, then its end (normalized)
+  alignas(32) double k1[14][4];  // the derivative at x: on entry the step's first stage
+  alignas(32) double tau[4];     // the motor torque at the step's end
+  alignas(32) double F[3][4];    // the contact force at the step's end
+  int live = 0;                  // bit i: lane i is stepped; the others keep x and k1
+};
+
+// One RK4 step of every live lane: x <- the step's end, k1 <- the derivative there, with
+// tau and F. Each live lane's numbers are the bits of HybridIntegrator::feed_stage's
+// stages 1-4 and of rolling_extension at the step's end.
+void hybrid_rk4_step_lanes_avx2(HybridRk4Soa& s);
+
 }  // namespace fizzy::detail
