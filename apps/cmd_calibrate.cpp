@@ -1,8 +1,8 @@
 // fizzy calibrate --out DIR [--trials N] [--seed S] [--generations G] [--population L]
 //                 [--sigma0 X] [--start PRESET|FILE] [--bounds NAME=LO:HI ...] [--fix NAME ...]
 //                 [--profile-points P] [--profile-halfwidth H] [--quantile-floor D]
-//                 [--threads T] [--no-plot] [--json]
-// fizzy calibrate --resume DIR [--generations G] [--threads T] [--no-plot] [--json]
+//                 [--contact rolling|hybrid] [--threads T] [--no-plot] [--json]
+// fizzy calibrate --resume DIR [--generations G] [--contact C] [--threads T] [--no-plot] [--json]
 // Fits the constants the paper did not publish to its VMC rows (experiments/calibration.hpp,
 // docs/calibration.md); this file parses the flags into CalibrationOptions.
 #include <iostream>
@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "apps/commands.hpp"
+#include "apps/common_options.hpp"
 #include "common/error.hpp"
 #include "controllers/constants.hpp"
 #include "experiments/calibration.hpp"
@@ -58,7 +59,7 @@ void add_calibrate_command(CLI::App& app) {
       "calibrate", "Fit the unpublished motor and VMC constants to the paper's VMC rows (docs/calibration.md)");
   struct Args {
     experiments::CalibrationOptions o;
-    std::string out, resume, start = "spec";
+    std::string out, resume, start = "spec", contact = to_string(kTaskContactModel);
     std::vector<std::string> bounds, fix;
     bool no_plot = false, json = false;
   };
@@ -92,13 +93,17 @@ void add_calibrate_command(CLI::App& app) {
                                    "Time residuals: quantile (model quantile vs paper's) or censored (model's share "
                                    "arrived by each paper quantile; docs/calibration.md)")
                        ->capture_default_str()->check(CLI::IsMember({"quantile", "censored"}));
+  // The task's default for a new run; a resume continues under the checkpoint's model (none
+  // named: rolling), and another --contact is refused (run_calibration).
+  CLI::Option* contact = add_contact_option(*cmd, a->contact);
+  contact->description(contact->get_description() + "; on --resume the run's own (rolling if it names none)");
   cmd->add_option("--threads", a->o.threads, "Worker threads (0: all cores); results do not depend on it")
       ->capture_default_str();
   cmd->add_option("--stop-after", a->o.stop_after, "Stop after K units of work, as if killed (testing resume)")
       ->capture_default_str()->check(CLI::Range(0, 1000000));
   cmd->add_flag("--no-plot", a->no_plot, "Do not draw calibration.png");
   cmd->add_flag("--json", a->json, "Print calibration.json's summary as JSON");
-  cmd->callback([a, trials, seed, gens, pop, sigma, start, bounds, fix, pp, ph, qf, residual] {
+  cmd->callback([a, trials, seed, gens, pop, sigma, start, bounds, fix, pp, ph, qf, residual, contact] {
     if (a->out.empty() == a->resume.empty()) throw InputError("give exactly one of --out DIR and --resume DIR");
     experiments::CalibrationOptions o = a->o;
     if (!a->resume.empty()) {
@@ -108,11 +113,13 @@ void add_calibrate_command(CLI::App& app) {
         }
       }
       o = experiments::calibration_options_from_checkpoint(a->resume);
+      if (contact->count() > 0) o.contact = parse_contact_model(a->contact);
       if (gens->count() > 0) o.generations = a->o.generations;
       o.threads = a->o.threads;
       o.stop_after = a->o.stop_after;
     } else {
       o.dir = a->out;
+      o.contact = parse_contact_model(a->contact);
       o.start = constants_preset(a->start);
       for (const auto& b : a->bounds) apply_bounds(b, o);
       for (const auto& f : a->fix) o.free[constant_index(f, "--fix")] = false;

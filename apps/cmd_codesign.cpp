@@ -1,5 +1,5 @@
 // fizzy codesign --route proxy|learner --budget quick|full --seed S --out DIR [--threads T]
-//                [size overrides] [--json]
+//                [--contact rolling|hybrid] [size overrides] [--json]
 // fizzy codesign --resume DIR [same flags, which must agree with the run's]
 //
 // Co-design of body and controller, either route end to end, then a fresh PPO on the found
@@ -12,6 +12,7 @@
 #include <string>
 
 #include "apps/commands.hpp"
+#include "apps/common_options.hpp"
 #include "common/error.hpp"
 #include "experiments/codesign.hpp"
 
@@ -21,7 +22,7 @@ void add_codesign_command(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "codesign", "Co-design body and controller: CMA-ES over the VMC proxy, or one design-conditioned PPO");
   struct Args {
-    std::string route, budget, out, resume;
+    std::string route, budget, out, resume, contact = to_string(kTaskContactModel);
     std::optional<std::uint64_t> seed;
     int threads = 1;
     std::optional<int> population, generations, proxy_trials, envs, eval_trials, segment_iterations;
@@ -37,6 +38,8 @@ void add_codesign_command(CLI::App& app) {
   cmd->add_option("--seed", a->seed, "Seed of every random draw (default 0)");
   cmd->add_option("--out", a->out, "Output folder (created; must not hold a run)");
   cmd->add_option("--resume", a->resume, "Continue the run in this folder (its settings are kept)");
+  CLI::Option* contact = add_contact_option(*cmd, a->contact);
+  contact->description(contact->get_description() + "; on --resume the run's own (rolling if it names none)");
   cmd->add_option("--threads", a->threads, "Worker threads (results do not depend on it)")
       ->capture_default_str()->check(CLI::Range(1, 1024));
   cmd->add_option("--population", a->population, "proxy: CMA-ES population")->check(CLI::Range(4, 100000));
@@ -53,7 +56,7 @@ void add_codesign_command(CLI::App& app) {
   cmd->add_option("--stop-after", a->stop_after, "Stop after this many generations/segments, as if killed (testing)")
       ->check(CLI::Range(0, 1000000));
   cmd->add_flag("--json", a->json, "Print result.json");
-  cmd->callback([a, cmd] {
+  cmd->callback([a, cmd, contact] {
     namespace fs = std::filesystem;
     const auto given = [&](const char* f) { return cmd->count(f) > 0; };
     experiments::CodesignOptions o;
@@ -76,6 +79,9 @@ void add_codesign_command(CLI::App& app) {
       o.budget = experiments::codesign_budget(a->budget);
     }
     if (a->seed) o.seed = *a->seed;
+    // A new run: the flag or the task's default; a resume: the run's model unless the flag
+    // is given (run_codesign then refuses another one, naming both).
+    if (a->resume.empty() || contact->count() > 0) o.contact = parse_contact_model(a->contact);
     experiments::CodesignBudget& b = o.budget;
     if (a->population) b.population = *a->population;
     if (a->generations) b.generations = *a->generations;

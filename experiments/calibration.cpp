@@ -46,12 +46,15 @@ bool valid_row(const paper::TableIRow& r) {
 optimize::ProxyOptions proxy_options(const CalibrationOptions& o) {
   optimize::ProxyOptions p;
   p.n_trials = o.trials;
-  // The rolling model, not the task's hybrid default: the calibration was fitted and
-  // published under it (docs/calibration.md), and its settings record no contact model, so a
-  // run resumed by a newer binary must not change model. A `--contact` for calibrate is
-  // future work (docs/architecture.md).
-  p.integrator.contact = ContactModel::kRolling;
+  p.integrator.contact = o.contact;  // the proxy's record then names it when not rolling
   return p;
+}
+
+// The contact model a settings record names: "contact", absent in rolling runs and in every
+// run written before the flag (docs/dynamics.md §12.4, "Files keep their meaning").
+ContactModel settings_contact(const nlohmann::json& settings) {
+  if (!settings.is_object() || !settings.contains("contact")) return ContactModel::kRolling;
+  return parse_contact_model(json_fields::string(settings, "settings", "contact"));
 }
 
 // A record of the checkpoint, whole (every field, no other keys), or InputError naming where.key.
@@ -217,6 +220,7 @@ double from_unit(const CalibrationOptions& o, int i, double u) {
 nlohmann::json calibration_settings_json(const CalibrationOptions& o) {
   nlohmann::json j = json_fields::fields_to_json(o);
   if (o.residual != "quantile") j["residual"] = o.residual;
+  if (o.contact != ContactModel::kRolling) j["contact"] = to_string(o.contact);
   j["proxy"] = optimize::vmc_objective_info(proxy_options(o));
   return j;
 }
@@ -415,6 +419,8 @@ CalibrationOptions calibration_options_from_checkpoint(const fs::path& dir) {
         o.residual = s.at("residual").get<std::string>();
         s.erase("residual");
       }
+      o.contact = settings_contact(s);
+      s.erase("contact");
     }
     json_fields::fields_from_json(s, "settings", o, json_fields::Missing::kRefuse);
     o.generations = ck.at("generations").get<int>();
@@ -434,6 +440,18 @@ CalibrationResult run_calibration(const CalibrationOptions& o, std::ostream& log
   if (o.resume) {
     ck = checkpoint::read_checkpoint(dir / "checkpoint.json", kFormat,
                                      {"settings", "generations", "state", "history", "profiles", "optimizer"});
+    // The model first, in its own line: a resume never changes model midway.
+    ContactModel saved = ContactModel::kRolling;
+    try {
+      saved = settings_contact(ck->at("settings"));
+    } catch (const InputError& e) {
+      throw InputError(std::string("--resume: malformed calibration checkpoint settings: ") + e.what());
+    }
+    if (saved != o.contact) {
+      throw InputError("--contact " + to_string(o.contact) + ": the run in '" + dir.string() +
+                       "' is under --contact " + to_string(saved) +
+                       "; resume it without --contact (or with --contact " + to_string(saved) + ")");
+    }
     checkpoint::require_same_settings(ck->at("settings"), calibration_settings_json(o));
   } else {
     if (fs::exists(dir / "checkpoint.json")) {
@@ -639,6 +657,7 @@ nlohmann::json CalibrationResult::ToJson(const CalibrationOptions& o) const {
           {"trial_seed", calibration_trial_seed(o.seed)},
           {"held_out_trial_seed", derive_seed(o.seed, kHeldOutStream)},
           {"trials_per_body", o.trials},
+          {"contact", to_string(o.contact)},  // explicit here; the settings omit rolling
           {"fit", rows(best)},
           {"spec", {{"constants", spec.constants.ToJson()}, {"rows", rows(spec)}}},
           {"held_out", rows(held_out)},

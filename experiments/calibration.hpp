@@ -42,6 +42,7 @@
 #include "common/paper.hpp"
 #include "controllers/constants.hpp"
 #include "controllers/evaluation.hpp"
+#include "dynamics/simulator.hpp"
 
 namespace fizzy::experiments {
 
@@ -83,6 +84,11 @@ struct CalibrationOptions {
   // dropped (0) where q_k is at the time limit (r_p says it). Not in Fields(): recorded
   // only when "censored" (calibration_settings_json), so runs written before it resume.
   std::string residual = "quantile";
+  // The analytic contact model of every trial (dynamics/simulator.hpp): the task's default
+  // for a new run, as every command. Not in Fields(): recorded as "contact" only when not
+  // rolling (calibration_settings_json), so a checkpoint without it, every run written
+  // before the flag, reads as rolling and resumes under rolling.
+  ContactModel contact = kTaskContactModel;
   // The rows fitted: the paper's VMC rows by default; a test puts in rows measured from a
   // known constant set.
   paper::TableIRow target_original = paper::kTableIOriginalVmc;
@@ -248,12 +254,14 @@ struct CalibrationResult {
 };
 
 // The options a run folder's checkpoint was written with (dir and resume set; threads,
-// stop_after and plot at their defaults). InputError when dir holds no valid checkpoint.
+// stop_after and plot at their defaults; contact the checkpoint's, rolling when it names
+// none). InputError when dir holds no valid checkpoint.
 CalibrationOptions calibration_options_from_checkpoint(const std::filesystem::path& dir);
 
 // Runs (or continues, o.resume) the calibration in o.dir; progress lines on `log`.
 // InputError for invalid options, a folder that holds another run or is locked by one,
-// or a checkpoint whose settings differ (all of them named).
+// or a checkpoint whose settings differ (all of them named; a resume under another contact
+// model than the checkpoint's first, in one line naming both), before anything is written.
 CalibrationResult run_calibration(const CalibrationOptions& o, std::ostream& log);
 
 }  // namespace fizzy::experiments

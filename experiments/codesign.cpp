@@ -112,7 +112,7 @@ bool ConditionedTrainingOptions::IsValid(std::string* why) const {
 }
 
 json ConditionedTrainingOptions::ToJson() const {
-  return {{"steps", steps},
+  json j = {{"steps", steps},
           {"envs", envs},
           {"ppo", ppo.ToJson()},
           {"distribution", distribution.ToJson()},
@@ -121,6 +121,8 @@ json ConditionedTrainingOptions::ToJson() const {
           {"start", design_to_json(start)},
           {"clearance", clearance},
           {"time_limit_s", task.time_limit}};
+  if (contact != ContactModel::kRolling) j["contact"] = to_string(contact);  // absent: rolling
+  return j;
 }
 
 double penalty_return(const TaskOptions& task) {
@@ -236,7 +238,7 @@ ConditionedTrainingResult train_design_conditioned(const ConditionedTrainingOpti
     std::vector<std::unique_ptr<learning::Env>> envs;
     std::vector<learning::DesignConditionedEnv*> lanes;
     for (int i = 0; i < o.envs; ++i) {
-      auto e = std::make_unique<learning::DesignConditionedEnv>(dist, body, z0, o.task, penalty);
+      auto e = std::make_unique<learning::DesignConditionedEnv>(dist, body, z0, o.task, penalty, o.contact);
       lanes.push_back(e.get());
       envs.push_back(std::move(e));
     }
@@ -330,8 +332,21 @@ json CodesignOptions::settings() const {
     s["warmup_fraction"] = warmup_fraction;
     s["segment_iterations"] = segment_iterations;
   }
+  if (contact != ContactModel::kRolling) s["contact"] = to_string(contact);  // absent: rolling
   return s;
 }
+
+namespace {
+
+// The contact model a run's settings name (absent: rolling, every run from before the flag).
+ContactModel settings_contact(const json& s) {
+  if (!s.is_object() || !s.contains("contact")) return ContactModel::kRolling;
+  const json& c = s.at("contact");
+  if (!c.is_string()) throw InputError("--resume: checkpoint field 'settings.contact' must be a string");
+  return parse_contact_model(c.get<std::string>());
+}
+
+}  // namespace
 
 CodesignOptions codesign_options_from_run(const fs::path& dir) {
   const json saved = checkpoint::read_checkpoint(dir / "checkpoint.json", kRunFormat, {"settings"});
@@ -353,6 +368,7 @@ CodesignOptions codesign_options_from_run(const fs::path& dir) {
     if (s.contains("distribution")) o.distribution = learning::DesignDistributionOptions::FromJson(s.at("distribution"));
     if (s.contains("warmup_fraction")) o.warmup_fraction = s.at("warmup_fraction").get<double>();
     if (s.contains("segment_iterations")) o.segment_iterations = s.at("segment_iterations").get<int>();
+    o.contact = settings_contact(s);
   } catch (const json::exception& e) {
     throw InputError("--resume: malformed checkpoint.json: " + std::string(e.what()));
   }
@@ -379,6 +395,13 @@ json run_codesign(const CodesignOptions& o, std::ostream& log) {
   const json settings = o.settings();
   if (o.resume) {
     const json saved = checkpoint::read_checkpoint(settings_file, kRunFormat, {"settings"});
+    // The model first, in its own line: a resume never changes model midway.
+    const ContactModel then = settings_contact(saved.at("settings"));
+    if (then != o.contact) {
+      throw InputError("--contact " + to_string(o.contact) + ": the run in '" + o.out.string() +
+                       "' is under --contact " + to_string(then) + "; resume it without --contact (or with --contact " +
+                       to_string(then) + ")");
+    }
     checkpoint::require_same_settings(saved.at("settings"), settings);
   } else {
     if (fs::exists(settings_file)) {
@@ -409,7 +432,7 @@ json run_codesign(const CodesignOptions& o, std::ostream& log) {
     so.stop_after = stop;
     optimize::ProxyOptions proxy;
     proxy.n_trials = b.proxy_trials;
-    proxy.integrator.contact = learning::codesign_integrator().contact;  // rolling: same record as before
+    proxy.integrator.contact = o.contact;  // recorded in objective_info (the stage key) when not rolling
     so.objective_info = optimize::vmc_objective_info(proxy);
     const int threads = o.threads;
     so.on_generation = [&log](const optimize::GenerationRecord& r, int total) {
@@ -448,6 +471,7 @@ json run_codesign(const CodesignOptions& o, std::ostream& log) {
     co.warmup_fraction = o.warmup_fraction;
     co.segment_iterations = o.segment_iterations;
     co.start = start;
+    co.contact = o.contact;
     const std::uint64_t seed = derive_seed(o.seed, kConditionedStream);
     const int threads = o.threads;
     engine.add({.name = "conditioned",
@@ -470,11 +494,17 @@ json run_codesign(const CodesignOptions& o, std::ostream& log) {
   const std::uint64_t fresh_seed = derive_seed(o.seed, kFreshStream);
   const std::int64_t fresh_steps = b.ppo_steps;
   const int envs = b.envs, threads = o.threads;
+  const ContactModel contact = o.contact;
+  // The stages' keys name the model only when not rolling (a rolling run's caches stay valid).
+  auto with_contact = [contact](json inputs) {
+    if (contact != ContactModel::kRolling) inputs["contact"] = to_string(contact);
+    return inputs.dump();
+  };
   engine.add({.name = "fresh_ppo",
               .args = {},
               .deps = {route_stage},
-              .inputs = json{{"steps", fresh_steps}, {"envs", envs}, {"seed", fresh_seed},
-                             {"ppo", learning::measured_ppo_recipe().ToJson()}}.dump(),
+              .inputs = with_contact({{"steps", fresh_steps}, {"envs", envs}, {"seed", fresh_seed},
+                                      {"ppo", learning::measured_ppo_recipe().ToJson()}}),
               .resumable = true,
               .outputs = {"policy.json"},
               .finished = [](const fs::path& dir) {
@@ -486,11 +516,12 @@ json run_codesign(const CodesignOptions& o, std::ostream& log) {
                   return false;
                 }
               },
-              .run = [found_file, fresh_steps, envs, fresh_seed, threads, &log](const fs::path& dir, bool resume) {
+              .run = [found_file, fresh_steps, envs, fresh_seed, threads, contact, &log](const fs::path& dir,
+                                                                                         bool resume) {
                 learning::TrainConfig c;
                 c.algorithm = "ppo";
                 c.env = "fizzy";
-                c.contact = to_string(learning::codesign_integrator().contact);
+                c.contact = to_string(contact);
                 c.design = found_file.string();
                 c.steps = fresh_steps;
                 c.envs = envs;
@@ -512,7 +543,7 @@ json run_codesign(const CodesignOptions& o, std::ostream& log) {
   engine.add({.name = "evaluate",
               .args = {},
               .deps = {route_stage, "fresh_ppo"},
-              .inputs = json{{"trials", eval_trials}, {"seed", eval_seed}}.dump(),
+              .inputs = with_contact({{"trials", eval_trials}, {"seed", eval_seed}}),
               .resumable = false,
               .json_stdout = false,
               .outputs = {"result.json"},
@@ -526,7 +557,7 @@ json run_codesign(const CodesignOptions& o, std::ostream& log) {
                 EvaluationOptions eo;
                 eo.task = task;
                 eo.threads = threads;
-                const SimulatorFactory sim = analytic_simulator(learning::codesign_integrator());
+                const SimulatorFactory sim = analytic_simulator(learning::codesign_integrator(contact));
                 json rows;
                 const auto fresh = learning::load_policy(fresh_policy);
                 const auto rf = run_trials(model, learning::policy_controller_factory(*fresh), sim, trials, eo);
@@ -576,6 +607,7 @@ json run_codesign(const CodesignOptions& o, std::ostream& log) {
                  {"budget", o.budget_name},
                  {"sizes", b.ToJson()},
                  {"seed", o.seed},
+                 {"contact", to_string(o.contact)},
                  {"found_design", found},
                  {"rows", engine.result("evaluate")},
                  {"route_wall_s", route_wall},

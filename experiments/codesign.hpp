@@ -36,6 +36,7 @@
 
 #include "controllers/goal_task.hpp"
 #include "dynamics/design.hpp"
+#include "dynamics/simulator.hpp"
 #include "learning/design_distribution.hpp"
 #include "learning/ppo.hpp"
 
@@ -75,6 +76,9 @@ struct ConditionedTrainingOptions {
   Design start;                     // μ⁽⁰⁾ and everything but the six parameters; preset `original`
   double clearance = 0.013;         // the search's penalty rule (SPEC §6)
   TaskOptions task;
+  // The lanes' analytic contact model; ToJson records it only when not rolling, so the
+  // settings (and stage key) of a run from before the flag stay as they were.
+  ContactModel contact = kTaskContactModel;
 
   ConditionedTrainingOptions();
   bool IsValid(std::string* why = nullptr) const;
@@ -119,18 +123,25 @@ struct CodesignOptions {
   double warmup_fraction = 0.2;
   int segment_iterations = 8;
   int stop_after_segments = 0;        // learner route: stop as if killed (tests)
+  // The analytic contact model of every stage (search proxy, conditioned lanes, fresh PPO,
+  // the rows): the task's default for a new run. settings() records it as "contact" only
+  // when not rolling, so a run without it (every run from before the flag) reads as rolling,
+  // and its stages keep their keys.
+  ContactModel contact = kTaskContactModel;
 
   bool IsValid(std::string* why = nullptr) const;
   nlohmann::json settings() const;    // everything that changes a result (not threads)
 };
 
-// The options a run in `dir` was started with (its checkpoint.json), for a --resume that gives
-// no flags; InputError when the folder holds no co-design run.
+// The options a run in `dir` was started with (its checkpoint.json; contact rolling when it
+// names none), for a --resume that gives no flags; InputError when the folder holds no
+// co-design run.
 CodesignOptions codesign_options_from_run(const std::filesystem::path& dir);
 
 // Runs the route end to end (or continues it); returns result.json's content, or
 // {"finished": false, ...} when stop_after_segments stopped it. InputError for invalid
-// options, an existing run without resume, or a resume whose settings differ (named).
+// options, an existing run without resume, or a resume whose settings differ (named; another
+// contact model than the run's in one line naming both), before anything is written.
 nlohmann::json run_codesign(const CodesignOptions& options, std::ostream& log);
 
 // The rows of result.json as a few lines of text (the CLI's summary).

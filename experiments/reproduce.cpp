@@ -250,6 +250,7 @@ ReproduceSummary run_reproduce(const ReproduceOptions& o, std::ostream& log) {
     s.name = "codesign_learner";
     s.args = {"codesign", "--route", "learner", "--budget", o.budget_name == "quick" ? "quick" : "full",
               "--seed", seed, "--threads", train_threads, "--out", "{dir}", "--json"};
+    s.args.insert(s.args.end(), contact_args.begin(), contact_args.end());  // co-design's model too
     s.resumable = true;
     s.json_stdout = true;
     s.weight = o.budget_name == "quick" ? 3.0e6 / 33000.0 : 15.0e6 / 33000.0;

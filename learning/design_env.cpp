@@ -6,9 +6,9 @@
 
 namespace fizzy::learning {
 
-IntegratorOptions codesign_integrator() {
+IntegratorOptions codesign_integrator(ContactModel contact) {
   IntegratorOptions o = rollout_integrator();
-  o.contact = ContactModel::kRolling;
+  o.contact = contact;
   return o;
 }
 
@@ -21,9 +21,9 @@ void design_observation(const Eigen::Ref<const Eigen::VectorXd>& task_obs, const
 
 DesignConditionedEnv::DesignConditionedEnv(const DesignDistribution& distribution, DesignBody body,
                                            const DesignParams& fallback_z, const TaskOptions& task,
-                                           double penalty_return)
+                                           double penalty_return, ContactModel contact)
     : dist_(distribution), body_(std::move(body)), fallback_z_(fallback_z), task_options_(task),
-      penalty_return_(penalty_return) {
+      penalty_return_(penalty_return), contact_(contact) {
   if (!body_ || !body_(fallback_z_)) {
     throw InputError("design-conditioned env: the fallback design must have a body");
   }
@@ -46,7 +46,7 @@ void DesignConditionedEnv::reset(std::uint64_t seed, Eigen::Ref<Eigen::VectorXd>
   }
   // The task keeps a reference to its model: the new task is built before the old model goes.
   auto model = std::make_unique<Model>(*design);
-  task_ = std::make_unique<GoalTask>(*model, task_options_, analytic_simulator(codesign_integrator())(*model));
+  task_ = std::make_unique<GoalTask>(*model, task_options_, analytic_simulator(codesign_integrator(contact_))(*model));
   model_ = std::move(model);
   ret_ = 0.0;
   design_observation(task_->reset(seed), z_, obs);

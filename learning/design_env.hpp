@@ -30,6 +30,7 @@
 #include "controllers/goal_task.hpp"
 #include "dynamics/design.hpp"
 #include "dynamics/integrator.hpp"
+#include "dynamics/simulator.hpp"
 #include "learning/design_distribution.hpp"
 #include "learning/env.hpp"
 #include "learning/policy.hpp"
@@ -40,11 +41,9 @@ inline constexpr int kDesignObsDim = kObsDim + kNumDesignParams;  // 18
 inline constexpr int kDesignObsOffset = kObsDim - 2;              // z starts after the quaternion
 
 // The simulator of the design-conditioned env and of every stage of `fizzy codesign`
-// (docs/codesign.md): the bulk-rollout integrator on the *rolling* model, not the task's
-// hybrid default. Co-design's runs, stage caches and published rows were made under it, and
-// its settings record no contact model yet, so a run resumed by a newer binary must not
-// change model; a `--contact` for codesign is future work (docs/architecture.md).
-IntegratorOptions codesign_integrator();
+// (docs/codesign.md): the bulk-rollout integrator on the run's contact model (`codesign
+// --contact`, recorded in its settings; runs that name none were rolling).
+IntegratorOptions codesign_integrator(ContactModel contact);
 
 // Writes the 18-number observation from the task's 12 and the box point z.
 void design_observation(const Eigen::Ref<const Eigen::VectorXd>& task_obs, const DesignParams& z,
@@ -69,7 +68,8 @@ class DesignConditionedEnv final : public Env {
 
   // `distribution` must outlive the env and not change during a rollout.
   DesignConditionedEnv(const DesignDistribution& distribution, DesignBody body, const DesignParams& fallback_z,
-                       const TaskOptions& task, double penalty_return);
+                       const TaskOptions& task, double penalty_return,
+                       ContactModel contact = kTaskContactModel);
   int obs_dim() const override { return kDesignObsDim; }
   int act_dim() const override { return 1; }
   Eigen::VectorXd action_low() const override { return Eigen::VectorXd::Constant(1, -1.0); }
@@ -88,6 +88,7 @@ class DesignConditionedEnv final : public Env {
   DesignParams fallback_z_{};
   TaskOptions task_options_;
   double penalty_return_ = 0.0;
+  ContactModel contact_ = kTaskContactModel;
   std::unique_ptr<Model> model_;
   std::unique_ptr<GoalTask> task_;
   DesignParams z_{}, eps_{};

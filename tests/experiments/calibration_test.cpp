@@ -9,6 +9,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <map>
 #include <sstream>
 
 #include "common/error.hpp"
@@ -20,6 +21,15 @@ namespace fizzy::experiments {
 namespace {
 
 namespace fs = std::filesystem;
+
+// Every file under dir with its text (a run folder before and after a refused command).
+std::map<std::string, std::string> folder_text(const fs::path& dir) {
+  std::map<std::string, std::string> out;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    out[fs::relative(e.path(), dir).string()] = e.is_regular_file() ? test::slurp(e.path()) : "(folder)";
+  }
+  return out;
+}
 
 // A small run: few trials, a short search, 3-point profiles.
 CalibrationOptions tiny(const fs::path& dir) {
@@ -138,6 +148,10 @@ TEST_CASE("calibration: zero residual at the set whose rows are the targets, and
           "[calibration]") {
   test::ScratchDir scratch("calib_recover");
   CalibrationOptions o = tiny(scratch.dir / "run");
+  // The search machinery is what is tested; its budget (40 trials, 14 generations) was sized
+  // under the rolling model, where tau_max is recovered within 15 % (under hybrid this budget
+  // finds F < 1 at tau_max 0.054: less determined there at 40 trials).
+  o.contact = ContactModel::kRolling;
   o.trials = 40;
   o.population = 6;
   o.generations = 14;
@@ -306,6 +320,7 @@ TEST_CASE("calibration records written before the field lists load and write bac
   write_json_atomic(scratch.dir / "checkpoint.json", ck);
   const CalibrationOptions o = calibration_options_from_checkpoint(scratch.dir);
   CHECK((o.trials == 20 && o.population == 4 && o.generations == 3 && o.target_optimized.success_rate == 0.994));
+  CHECK(o.contact == ContactModel::kRolling);  // names no model: written before the flag, rolling
   CHECK(calibration_settings_json(o).dump() == settings);
 
   // Whole records only, and a constant is named by its name.
@@ -324,6 +339,80 @@ TEST_CASE("calibration records written before the field lists load and write bac
   CHECK(message("constant", "mass") == "'profiles.constant' must be one of tau_max, no_load_speed, K, epsilon, carrot");
   CHECK(message("objectives", {1.0, "x"}) == "'profiles.objectives[1]' must be a number");
   CHECK(message("extra", 1).rfind("unknown field 'profiles.extra'", 0) == 0);
+}
+
+TEST_CASE("calibration --contact reaches the simulator; rolling keeps the published rows", "[calibration]") {
+  test::ScratchDir scratch("calib_contact_rows");
+  // The SPEC set on the fit's trial set (seed 1: trial seed 5135510087813718029), 500 trials
+  // per body under rolling: docs/calibration.md's "SPEC" row of the seed-1 fit, measured before
+  // the task's default became hybrid (57.8 %, 15.91 s [2.21, 20.00]; 86.6 %, 5.03 s [1.44, 20.00]).
+  CalibrationOptions o = tiny(scratch.dir);
+  o.trials = 500;
+  o.contact = ContactModel::kRolling;
+  REQUIRE(calibration_trial_seed(1) == 5135510087813718029ULL);
+  const CalibrationPoint rolling = evaluate_constants({ModelConstants{}}, calibration_trial_seed(1), o).at(0);
+  CHECK(rolling.original.successes == 289);
+  CHECK(rolling.original.median == Approx(15.91).margin(0.005));
+  CHECK(rolling.original.p05 == Approx(2.21).margin(0.005));
+  CHECK(rolling.optimized.successes == 433);
+  CHECK(rolling.optimized.median == Approx(5.03).margin(0.005));
+  CHECK(rolling.optimized.p05 == Approx(1.44).margin(0.005));
+  // The same trials under hybrid (the default) are other trajectories: other rows.
+  o.contact = ContactModel::kHybrid;
+  const CalibrationPoint hybrid = evaluate_constants({ModelConstants{}}, calibration_trial_seed(1), o).at(0);
+  CHECK(CalibrationOptions{}.contact == kTaskContactModel);
+  CHECK(hybrid.original.median != rolling.original.median);
+  CHECK(hybrid.optimized.median != rolling.optimized.median);
+  CHECK(hybrid.objective != rolling.objective);
+}
+
+TEST_CASE("calibration --contact is recorded; a file without it resumes as rolling; another model is refused",
+          "[calibration]") {
+  test::ScratchDir scratch("calib_contact");
+  std::ostringstream log;
+  // A hybrid run names its model (in the settings and in the proxy's record) ...
+  CalibrationOptions h = tiny(scratch.dir / "h");
+  h.contact = ContactModel::kHybrid;
+  h.stop_after = 1;
+  CHECK_FALSE(run_calibration(h, log).finished);
+  const nlohmann::json hs = read_json_file(h.dir / "checkpoint.json").at("settings");
+  CHECK(hs.at("contact") == "hybrid");
+  CHECK(hs.at("proxy").at("contact") == "hybrid");
+  CHECK(calibration_options_from_checkpoint(h.dir).contact == ContactModel::kHybrid);
+  // ... a rolling run writes the record of the runs from before the flag (no "contact"),
+  // which reads as rolling.
+  CalibrationOptions r = tiny(scratch.dir / "r");
+  r.contact = ContactModel::kRolling;
+  r.stop_after = 1;
+  CHECK_FALSE(run_calibration(r, log).finished);
+  const nlohmann::json rs = read_json_file(r.dir / "checkpoint.json").at("settings");
+  CHECK_FALSE(rs.contains("contact"));
+  CHECK_FALSE(rs.at("proxy").contains("contact"));
+  CalibrationOptions back = calibration_options_from_checkpoint(r.dir);
+  CHECK(back.contact == ContactModel::kRolling);
+  // Resumed under its own model it ends as the uninterrupted rolling run.
+  back.plot = false;
+  REQUIRE(run_calibration(back, log).finished);
+  CalibrationOptions whole = tiny(scratch.dir / "whole");
+  whole.contact = ContactModel::kRolling;
+  REQUIRE(run_calibration(whole, log).finished);
+  nlohmann::json a = read_json_file(back.dir / "calibration.json"), b = read_json_file(whole.dir / "calibration.json");
+  CHECK(a.at("contact") == "rolling");
+  a.erase("wall_s");
+  b.erase("wall_s");
+  CHECK(a == b);
+  // A resume under the other model: one line naming both, nothing written.
+  for (const auto& [dir, asked] : {std::pair{h.dir, ContactModel::kRolling}, std::pair{r.dir, ContactModel::kHybrid}}) {
+    const auto before = folder_text(dir);
+    CalibrationOptions x = calibration_options_from_checkpoint(dir);
+    x.contact = asked;
+    const std::string want = "--contact " + to_string(asked) + ": the run in '" + dir.string() +
+                             "' is under --contact " + to_string(asked == ContactModel::kRolling
+                                                                     ? ContactModel::kHybrid
+                                                                     : ContactModel::kRolling);
+    CHECK_THROWS_WITH(run_calibration(x, log), Catch::StartsWith(want));
+    CHECK(folder_text(dir) == before);
+  }
 }
 
 TEST_CASE("calibration options: the validity rules name the field", "[calibration]") {
@@ -361,7 +450,8 @@ TEST_CASE("fizzy calibrate: bad input exits 2 with one line and writes nothing; 
   for (const std::string& bad : std::vector<std::string>{"--out " + out + " --start nope", "--out " + out + " --bounds tau_max=2:0.1",
         "--out " + out + " --bounds tau=0.1:2", "--out " + out + " --bounds tau_max=a:b",
         "--out " + out + " --trials 5", "--out " + out + " --generations 0", "--out " + out + " --fix nope",
-        "--out " + out + " --profile-points 4", "--out " + out + " --threads -1", "", "--resume " + out,
+        "--out " + out + " --profile-points 4", "--out " + out + " --threads -1", "--out " + out + " --contact soft",
+        "", "--resume " + out,
         "--out " + out + " --resume " + out}) {
     INFO(bad);
     const test::CliRun r = s.fizzy("calibrate " + bad);
@@ -401,6 +491,34 @@ TEST_CASE("fizzy calibrate: bad input exits 2 with one line and writes nothing; 
   const test::CliRun again = s.fizzy("calibrate --resume " + out + " --trials 12");
   CHECK(again.status == 2);
   CHECK(test::count_lines(again.err) == 1);
+
+  // --contact: --help names the default; the run above (no flag) ran under it.
+  const test::CliRun help = s.fizzy("calibrate --help");
+  CHECK(help.out.find("--contact TEXT=hybrid") != std::string::npos);
+  CHECK(j.at("contact") == "hybrid");
+  CHECK(j.at("settings").at("contact") == "hybrid");
+  // A rolling run stopped after one generation: a resume with another --contact exits 2 with
+  // one line naming both and writes nothing; without --contact it continues under rolling.
+  const std::string roll = s.path("roll").string();
+  const std::string tiny_run = " --trials 10 --population 3 --generations 2 --profile-points 3 --fix no_load_speed "
+                               "--fix epsilon --fix carrot --fix K --threads 1 --no-plot --json";
+  REQUIRE(s.fizzy("calibrate --out " + roll + " --contact rolling --stop-after 1" + tiny_run).status == 0);
+  const auto before = folder_text(roll);
+  const test::CliRun mismatch = s.fizzy("calibrate --resume " + roll + " --contact hybrid");
+  CHECK(mismatch.status == 2);
+  CHECK(test::count_lines(mismatch.err) == 1);
+  CHECK(mismatch.err.find("--contact hybrid: the run in '" + roll + "' is under --contact rolling") !=
+        std::string::npos);
+  CHECK(folder_text(roll) == before);
+  const test::CliRun resumed = s.fizzy("calibrate --resume " + roll + " --threads 2 --no-plot --json");
+  INFO(resumed.err);
+  REQUIRE(resumed.status == 0);
+  const nlohmann::json rj = nlohmann::json::parse(resumed.out);
+  CHECK(rj.at("contact") == "rolling");
+  CHECK_FALSE(rj.at("settings").contains("contact"));
+  CHECK(rj.at("fit") != j.at("fit"));  // the same flags under hybrid fitted other rows
+  // The flag agreeing with the run is accepted (the run is finished: nothing left to do).
+  CHECK(s.fizzy("calibrate --resume " + roll + " --contact rolling --no-plot").status == 0);
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "experiments/codesign.hpp"
 
+#include <map>
 #include <sstream>
 
 #include <catch2/catch.hpp>
@@ -37,6 +38,15 @@ struct Files {
 
 Files read_files(const fs::path& d) {
   return {read_text_file(d / "policy.json"), read_text_file(d / "history.csv"), read_text_file(d / "found_design.json")};
+}
+
+// Every file under dir with its text (a run folder before and after a refused command).
+std::map<std::string, std::string> folder_text(const fs::path& dir) {
+  std::map<std::string, std::string> out;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    out[fs::relative(e.path(), dir).string()] = e.is_regular_file() ? read_text_file(e.path()) : "(folder)";
+  }
+  return out;
 }
 
 }  // namespace
@@ -124,6 +134,7 @@ TEST_CASE("fizzy codesign: bad input exits 2 with one line and writes nothing", 
       {"codesign --resume " + tmp.path("nothing").string(), "nothing"},
       {"codesign --route proxy --out " + out + " --resume " + tmp.path("elsewhere").string(), "different folders"},
       {"codesign --route proxy --out /proc/fizzy_codesign", "--out"},
+      {"codesign --route proxy --contact soft --out " + out, "soft"},
   };
   for (const auto& c : cases) {
     INFO(c.args);
@@ -148,13 +159,46 @@ TEST_CASE("fizzy codesign runs both routes end to end and resumes", "[cli][exper
   CHECK(p.at("rows").contains("vmc"));
   CHECK(p.at("rows").at("vmc").at("trials") == 4);
   CHECK(p == nlohmann::json::parse(read_text_file(fs::path(proxy) / "result.json")));
-  // The found design is what `fizzy optimize` with the same flags finds (on the rolling
-  // model, which co-design keeps: learning/design_env.hpp codesign_integrator).
-  const std::string opt = tmp.path("opt").string();
-  r = tmp.fizzy("optimize --population 4 --generations 2 --trials 2 --seed 3 --threads 1 --no-plot --json "
-                "--contact rolling --out " + opt);
+  // The found design is what `fizzy optimize` with the same flags finds, under the same
+  // contact model: the task's default (hybrid) without --contact, rolling with it.
+  CHECK(p.at("contact") == "hybrid");
+  CHECK(read_json_file(fs::path(proxy) / "checkpoint.json").at("settings").at("contact") == "hybrid");
+  const std::string rolling = tmp.path("rolling").string();
+  r = tmp.fizzy("codesign --route proxy --population 4 --generations 2 --proxy-trials 2 --contact rolling --out " +
+                rolling + common);
   REQUIRE(r.status == 0);
-  CHECK(nlohmann::json::parse(r.out).at("best_design") == p.at("found_design").at("design"));
+  const nlohmann::json pr = nlohmann::json::parse(r.out);
+  CHECK(pr.at("contact") == "rolling");
+  // A rolling run's settings are those of the runs from before the flag: no "contact".
+  CHECK_FALSE(read_json_file(fs::path(rolling) / "checkpoint.json").at("settings").contains("contact"));
+  CHECK(pr.at("found_design").at("proxy_score") != p.at("found_design").at("proxy_score"));
+  CHECK(pr.at("rows").at("vmc") != p.at("rows").at("vmc"));
+  for (const auto& [flag, run] : {std::pair{std::string(), p}, std::pair{std::string(" --contact rolling"), pr}}) {
+    INFO(flag);
+    const std::string opt = tmp.path(flag.empty() ? "opt_default" : "opt_rolling").string();
+    r = tmp.fizzy("optimize --population 4 --generations 2 --trials 2 --seed 3 --threads 1 --no-plot --json" + flag +
+                  " --out " + opt);
+    REQUIRE(r.status == 0);
+    CHECK(nlohmann::json::parse(r.out).at("best_design") == run.at("found_design").at("design"));
+  }
+  // A resume under the other model exits 2 with one line naming both and writes nothing;
+  // without --contact the run continues under its own (rolling: every stage cached).
+  for (const auto& [dir, other, own] : {std::tuple{proxy, "rolling", "hybrid"}, std::tuple{rolling, "hybrid", "rolling"}}) {
+    const auto before = folder_text(dir);
+    r = tmp.fizzy("codesign --resume " + dir + " --contact " + other);
+    CHECK(r.status == 2);
+    CHECK(test::count_lines(r.err) == 1);
+    CHECK(r.err.find(std::string("--contact ") + other + ": the run in '" + dir + "' is under --contact " + own) !=
+          std::string::npos);
+    CHECK(folder_text(dir) == before);
+  }
+  r = tmp.fizzy("codesign --resume " + rolling + " --json");
+  REQUIRE(r.status == 0);
+  const nlohmann::json rolled = nlohmann::json::parse(r.out);
+  CHECK(rolled.at("contact") == "rolling");
+  CHECK(rolled.at("rows") == pr.at("rows"));
+  for (const char* stage : {"search", "fresh_ppo", "evaluate"}) CHECK(rolled.at("stages").at(stage).at("outcome") == "cached");
+  CHECK(tmp.fizzy("codesign --help").out.find("--contact TEXT=hybrid") != std::string::npos);
   // A second run into the same folder is refused; a resume of a finished run reuses every stage.
   r = tmp.fizzy("codesign --route proxy --out " + proxy + common);
   CHECK(r.status == 2);

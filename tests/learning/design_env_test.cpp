@@ -51,25 +51,29 @@ TEST_CASE("Design-conditioned env is the goal task on the drawn body", "[learnin
   DesignDistributionOptions o;
   const DesignDistribution dist(o, kStart);
   const DesignBody body = box_body(1.0);
-  DesignConditionedEnv env(dist, body, kStart, TaskOptions{}, -100.0);
+  DesignConditionedEnv env(dist, body, kStart, TaskOptions{}, -100.0);  // the task's contact model
   CHECK(env.obs_dim() == kDesignObsDim);
   Eigen::VectorXd obs(kDesignObsDim), ref(kObsDim), u(1), expect(kDesignObsDim);
-  for (std::uint64_t seed : {3ULL, 11ULL}) {
-    env.reset(seed, obs);
-    const DesignParams z = env.design();
-    CHECK(z != kStart);  // drawn, not the mean
-    const Model model(*body(z));
-    FizzyEnv plain(model, TaskOptions{}, codesign_integrator().contact);  // co-design stays rolling
-    plain.reset(seed, ref);
-    design_observation(ref, z, expect);
-    CHECK((obs - expect).norm() == 0.0);
-    for (int k = 0; k < 30; ++k) {
-      u << (k % 3 == 0 ? 0.9 : -0.4);
-      const EnvStepInfo a = env.step(u, obs);
-      const EnvStepInfo b = plain.step(u, ref);
+  // The env simulates under the contact model it is given (`codesign --contact`).
+  for (const ContactModel contact : {ContactModel::kRolling, ContactModel::kHybrid}) {
+    DesignConditionedEnv lane(dist, body, kStart, TaskOptions{}, -100.0, contact);
+    for (std::uint64_t seed : {3ULL, 11ULL}) {
+      lane.reset(seed, obs);
+      const DesignParams z = lane.design();
+      CHECK(z != kStart);  // drawn, not the mean
+      const Model model(*body(z));
+      FizzyEnv plain(model, TaskOptions{}, contact);
+      plain.reset(seed, ref);
       design_observation(ref, z, expect);
-      CHECK(a.reward == b.reward);
       CHECK((obs - expect).norm() == 0.0);
+      for (int k = 0; k < 30; ++k) {
+        u << (k % 3 == 0 ? 0.9 : -0.4);
+        const EnvStepInfo a = lane.step(u, obs);
+        const EnvStepInfo b = plain.step(u, ref);
+        design_observation(ref, z, expect);
+        CHECK(a.reward == b.reward);
+        CHECK((obs - expect).norm() == 0.0);
+      }
     }
   }
   // Same seed, same body; the draw is the distribution's.
