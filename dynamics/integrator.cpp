@@ -1,6 +1,8 @@
 #include "dynamics/integrator.hpp"
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -54,6 +56,11 @@ struct Integrator::Cvode : CvodeHandle {
   }
   ~Cvode() { N_VDestroy(dky); }
   N_Vector dky = nullptr;  // scratch for the interpolated derivative (root function)
+  // CVODE's Nordsieck entry z_1 = h y' (CVodeGetNonlinearSystemData). CVodeInit allocates
+  // the Nordsieck vectors once for the life of the memory (CVodeReInit keeps them), so the
+  // pointer is looked up once.
+  N_Vector zn1 = nullptr;
+  StateVector x = StateVector::Zero(), rates = StateVector::Zero();  // root-function scratch
   bool initialized = false;
   int n_roots = -1;          // root functions CVODE currently knows (-1: none set)
   bool stop_roots = false;   // the last of them is the stop slot
@@ -113,34 +120,47 @@ struct CvodeCallbacks {
   // optimization in Debian, ~800 instructions a call) is skipped. Right after a (re)start
   // CVODE's last step is 0 and the library is asked.
   static bool dky_at_step_end(Integrator::Cvode& c, realtype t) {
-    realtype tn = 0.0, gamma = 0.0, rl1 = 0.0, hu = 0.0;
-    N_Vector ypred = nullptr, yn = nullptr, fn = nullptr, zn1 = nullptr;
-    void* user = nullptr;
-    if (CVodeGetNonlinearSystemData(c.mem, &tn, &ypred, &yn, &fn, &gamma, &rl1, &zn1, &user) != CV_SUCCESS ||
-        t != tn || CVodeGetLastStep(c.mem, &hu) != CV_SUCCESS || hu == 0.0) {
+    if (!c.zn1) {
+      realtype tn = 0.0, gamma = 0.0, rl1 = 0.0;
+      N_Vector ypred = nullptr, yn = nullptr, fn = nullptr;
+      void* user = nullptr;
+      if (CVodeGetNonlinearSystemData(c.mem, &tn, &ypred, &yn, &fn, &gamma, &rl1, &c.zn1, &user) != CV_SUCCESS) {
+        c.zn1 = nullptr;
+        return false;
+      }
+    }
+    realtype tn = 0.0, hu = 0.0;
+    if (CVodeGetCurrentTime(c.mem, &tn) != CV_SUCCESS || t != tn ||
+        CVodeGetLastStep(c.mem, &hu) != CV_SUCCESS || hu == 0.0) {
       return false;
     }
-    const double* z = NV_DATA_S(zn1);
-    for (int i = 0; i < 11; ++i) {
-      if (z[i] == 0.0 && std::signbit(z[i])) return false;
-      if (!std::isfinite(z[i])) return false;
-    }
+    const double* z = NV_DATA_S(c.zn1);
     const double r = 1.0 / hu;  // SUNRpowerI(h, -1)
-    double* d = NV_DATA_S(c.dky);
-    for (int i = 0; i < 11; ++i) d[i] = z[i] * r;
-    return true;
+    // One pass: the product and the check for an entry that is -0 or not finite (its bits
+    // with the sign cleared are 0, or at least those of +inf).
+    bool plain = true;
+    for (int i = 0; i < 11; ++i) {
+      const std::uint64_t b = std::bit_cast<std::uint64_t>(z[i]);
+      const std::uint64_t mag = b & 0x7fffffffffffffffULL;
+      plain &= (b != 0x8000000000000000ULL) & (mag < 0x7ff0000000000000ULL);
+      c.rates[i] = z[i] * r;
+    }
+    return plain;
   }
   static int roots(realtype t, N_Vector y, realtype* g, void* user) {
     auto* self = static_cast<Integrator*>(user);
     Integrator::Cvode& c = *self->cv_;
-    const Eigen::Map<const StateVector> x(NV_DATA_S(y));
+    c.x = Eigen::Map<const StateVector>(NV_DATA_S(y));
     int i = 0;
     if (self->options_.monitor_contact) {
       ContactForce cf;
-      if (dky_at_step_end(c, t) || CVodeGetDky(c.mem, t, 1, c.dky) == CV_SUCCESS) {
-        cf = contact_force_from_rates(self->model_, x, Eigen::Map<const StateVector>(NV_DATA_S(c.dky)));
+      if (dky_at_step_end(c, t)) {
+        cf = contact_force_from_rates(self->model_, c.x, c.rates);
+      } else if (CVodeGetDky(c.mem, t, 1, c.dky) == CV_SUCCESS) {
+        c.rates = Eigen::Map<const StateVector>(NV_DATA_S(c.dky));
+        cf = contact_force_from_rates(self->model_, c.x, c.rates);
       } else {
-        cf = contact_force(self->model_, x, self->u_);
+        cf = contact_force(self->model_, c.x, self->u_);
         ++self->n_rhs_;
       }
       self->record_contact(cf, t);
@@ -148,7 +168,7 @@ struct CvodeCallbacks {
       g[i++] = self->model_.design().mu * cf.normal - cf.tangential;
     }
     // The stop slot stays after its stop function went (same hold, no restart): inert.
-    if (c.stop_roots) g[i] = c.stop ? (*c.stop)(StateVector(x)) : 1.0;
+    if (c.stop_roots) g[i] = c.stop ? (*c.stop)(c.x) : 1.0;
     return 0;
   }
 };
