@@ -592,6 +592,14 @@ void HybridIntegrator::resolve_painleve(double t) {
   if (b.z() >= 0.0) {
     enter(ContactMode::kFlight, t);
   } else {
+    // A slide that began at this very instant from rolling at the friction limit, and meets
+    // the margin before it has any extent (RK4: within rk4_step / 64), had no consistent
+    // start: its start direction lay next to the Painleve wedge (mu |g| > 1) and the slip,
+    // growing from zero, turned into it at once. The stick puts the ball back in the rolling
+    // state it left, where the same start would be found again, forever (docs/dynamics.md
+    // §12.2 "Painleve chatter"): the rolling mode instead keeps rolling at this instant,
+    // flagged, as where the friction-circle search finds no start at all.
+    if (std::abs(t - t_slip_start_) <= 1e-12) t_keep_rolling_ = t;
     stick_impulse(t);
   }
 }
@@ -661,6 +669,12 @@ void HybridIntegrator::resolve_mode(double t) {
           enter(ContactMode::kFlight, t);
           continue;
         }
+        // A slide started here has just ended in the Painleve rule's stick (resolve_painleve):
+        // no consistent start, keep rolling (flagged) until the next restart.
+        if (std::abs(t - t_keep_rolling_) <= 1e-12) {
+          painleve_at(t);
+          return;
+        }
         // Friction limit (or N <= 0 with b_z < 0): start sliding in the consistent direction
         // (slip accelerating along d while friction -mu N d opposes it, N >= 0).
         FrictionDirection fd;
@@ -670,6 +684,7 @@ void HybridIntegrator::resolve_mode(double t) {
           slip_hint_ = fd.d;
           enter(ContactMode::kSliding, t);
           slip_starting = true;
+          t_slip_start_ = t;
           continue;
         }
         // Painleve: no consistent sliding start. The model keeps rolling (the floor
@@ -759,6 +774,7 @@ void HybridIntegrator::reset_hybrid(const HybridVector& x, ContactMode mode, dou
   t_ = t;
   t_hold_ = t;
   events_ = ContactEvents{};
+  t_slip_start_ = t_keep_rolling_ = -kInf;  // a new run's clock: no earlier run's instants
   resolve_mode(t);
   sync();
   need_restart_ = true;

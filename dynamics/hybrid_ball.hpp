@@ -302,6 +302,11 @@ class HybridIntegrator final : public BallSimulator {
   ContactMode mode_ = ContactMode::kRolling;
   Vec2 slip_hint_ = Vec2::UnitX();  // slip direction while |v_C| ~ 0 and the stick test's reference
   double t_ = 0.0, u_ = 0.0, t_hold_ = 0.0;
+  // The instant the last slide started from rolling (friction limit), and an instant at which
+  // such a slide ended in the Painleve rule's stick before it had any extent: the rolling
+  // mode does not start it again then (resolve_painleve; docs/dynamics.md §12.2).
+  double t_slip_start_ = -std::numeric_limits<double>::infinity();
+  double t_keep_rolling_ = -std::numeric_limits<double>::infinity();
   bool need_restart_ = true;
   ContactEvents events_;
   long n_rhs_ = 0;

@@ -655,6 +655,48 @@ TEST_CASE("hybrid RK4: a sliding start whose fixed step goes unstable is re-step
   CHECK(std::abs(balance) < kHybridRk4NearPainleveBalance);
 }
 
+TEST_CASE("hybrid RK4: a slide that meets the Painleve margin as it starts does not chatter",
+          "[hybrid][painleve]") {
+  // The body the hybrid quick search finds (`fizzy reproduce --budget quick`, seed 0: m_b
+  // 276 g), at t = 2.1 s of the PPO training episode that diverged (docs/dynamics.md §12.2
+  // "Painleve chatter"). Rolling, the rolling force leaves the cone at t = 2.10288 s at a
+  // pose with mu |g| = 1.044: the consistent slip start has D = 0.062, but the slip, growing
+  // from zero, turns into the Painleve wedge at once, and every halving of the first sliding
+  // step meets the margin down to rk4_step / 64, where the Painleve rule (b_z < 0) sticks the
+  // ball back into the same rolling state. That repeated at one instant, then in event-time
+  // increments (1.2 million right-hand sides in the tick), until a step accepted at the finest
+  // level made 4,079 J out of 0.29 J and the trial went to NaN.
+  const Design d = design_from_json(nlohmann::json{
+      {"R", 0.1}, {"a", 0.003978059712148678}, {"b", 0.006771383696165351}, {"g", 9.81},
+      {"m_a", 0.02758616748309317}, {"m_b", 0.27600887018963915}, {"m_s", 0.07762970070754704},
+      {"mu", 1.0}, {"no_load_speed", 20.0}, {"r", 0.04822899917067645}, {"shell_inertia", "solid"},
+      {"tau_max", 0.2}});
+  const Model m(d);
+  StateVector x;
+  x << -1.9820999050588317, 0.17519383552049417, -0.90660053845901778, -0.052865217065857215,
+      0.035862297250941449, 0.41712663320181803, 10.502969245002454, -6.145654266482353,
+      -7.548268609730358, -2.8746547766432249, -16.497725227036241;
+  double t0 = 0.0;
+  for (int k = 0; k < 21; ++k) t0 += 0.1;  // the tick's start as GoalTask steps it
+  const double t1 = t0 + 0.1;
+  HybridIntegrator sim(m, rk4_hybrid(0.01));
+  sim.set_control(-0.8200052558372972, t0);  // the previous tick's command
+  sim.reset(x, t0);
+  REQUIRE(sim.mode() == ContactMode::kRolling);
+  const double B0 = hybrid_energy(m, sim.hybrid_state());
+  sim.set_control(0.1264296466265373, t1);
+  sim.advance(t1);
+  const HybridVector& h = sim.hybrid_state();
+  REQUIRE(h.allFinite());
+  CHECK(std::abs(hybrid_energy(m, h) + h[kWorkLost] - h[kWorkMotor] - B0) < kHybridRk4NearPainleveBalance);
+  // The slide had no consistent start: flagged, and the ball rolls on (the floor supplies the
+  // force the constraint needs, the rule of a rolling state with no sliding start).
+  CHECK(sim.contact_events().painleve);
+  CHECK(sim.contact_events().painleve_time == Approx(2.10288).margin(1e-5));
+  // A tick's worth of steps, not a chatter: 41 right-hand sides for a rolling tick, 82 here.
+  CHECK(sim.rhs_evaluations() < 1000);
+}
+
 TEST_CASE("hybrid options: the RK4 stick rule's step count is checked", "[hybrid]") {
   HybridOptions o;
   CHECK(o.IsValid());
