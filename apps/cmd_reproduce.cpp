@@ -55,9 +55,9 @@ void add_reproduce_command(CLI::App& app) {
                   "(docs/calibration.md) or a JSON file")
       ->capture_default_str();
   cmd->add_option("--contact", a->contact,
-                  "Analytic contact model of every stage: rolling (the reduced model; the pipeline's default "
-                  "while PPO under hybrid can diverge on the hybrid search's body) or hybrid (the task's "
-                  "default elsewhere; docs/dynamics.md §12.4)")
+                  "Analytic contact model of every stage: hybrid (rolls, slides and flies; the task's "
+                  "default, docs/dynamics.md §12.4) or rolling (the reduced model; the pipeline published "
+                  "before the default changed)")
       ->capture_default_str();
   cmd->add_flag("--json", a->json, "Print report.json");
   cmd->callback([a] {

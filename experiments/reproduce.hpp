@@ -20,6 +20,7 @@
 
 #include "dynamics/simulator.hpp"
 
+
 namespace fizzy::experiments {
 
 // Sizes of one pipeline run.
@@ -54,12 +55,10 @@ struct ReproduceOptions {
   // --contact of every stage that simulates (evaluate, optimize, train, validate stats,
   // study, codesign): passed explicitly, so that it enters every stage key and a folder
   // cached under one model (a run from before the default changed was rolling) is never
-  // reused under the other. Default: rolling, not the task's hybrid (dynamics/simulator.hpp):
-  // under hybrid the quick pipeline's PPO stage on the body the hybrid search finds diverged
-  // (session 8, seed 0: a non-finite environment in train_ppo_found, after the energy test
-  // of 9dea326), so until hybrid training is robust on that body the main job runs the model
-  // it has always published; `--contact hybrid` runs it under hybrid (docs/dynamics.md §12.4).
-  std::string contact = "rolling";
+  // reused under the other. Default: the task's (kTaskContactModel, hybrid), as every other
+  // command; `--contact rolling` runs the pipeline the main job published before the default
+  // changed (docs/dynamics.md §12.4).
+  std::string contact = to_string(kTaskContactModel);
   int threads = 0;                    // worker threads for every stage (0: all cores)
   std::filesystem::path out;          // REPORT.md, report.json, figures/, stages/
   std::string exe;                    // the fizzy executable that runs the stages

@@ -130,7 +130,7 @@ TEST_CASE("the task's contact model is hybrid by default; --contact rolling give
   CliScratch s("evaldefault");
   // Every command that takes --contact names hybrid as its default.
   for (const std::string cmd : {"evaluate", "simulate", "optimize", "train", "study proxy-fidelity",
-                                "validate stats"}) {
+                                "validate stats", "reproduce", "calibrate", "codesign"}) {
     const auto h = s.fizzy(cmd + " --help");
     INFO(cmd);
     REQUIRE(h.status == 0);
@@ -139,11 +139,6 @@ TEST_CASE("the task's contact model is hybrid by default; --contact rolling give
     const std::string line = h.out.substr(at, h.out.find('\n', at) - at);
     CHECK((line.find("=hybrid") != std::string::npos || line.find("hybrid (default") != std::string::npos));
   }
-  // ... except reproduce, whose pipeline stays rolling until hybrid PPO is robust on the
-  // hybrid search's body (experiments/reproduce.hpp).
-  const auto rh = s.fizzy("reproduce --help");
-  REQUIRE(rh.status == 0);
-  CHECK(rh.out.find("--contact TEXT=rolling") != std::string::npos);
   // README's VMC row on `original` (500 trials, seed 0): the rolling model's exact numbers
   // under --contact rolling, the hybrid model's without the flag (docs/dynamics.md §12.2).
   const std::string base = "evaluate --controller vmc --design original --trials 500 --seed 0 --threads 1 --json";
