@@ -244,6 +244,9 @@ void Integrator::set_control(double u, double t_hold) {
   // convergence table of docs/validation.md then changes beyond its last digit (some rows
   // worse), and across a non-smooth point inside the hold (the motor's current limit, a
   // contact event) a long Adams step is less reliable than a fresh start (docs/performance.md).
+  // A start's cost (order 1 rising to 5 over ~13 ms) coincides with the motor transient the
+  // command jump excites; a chosen first step or other step-growth bounds saved at most 10 %
+  // and moved the convergence table by up to 4x (docs/performance.md, Session 9).
   u_ = u;
   t_hold_ = t_hold;
   need_restart_ = true;
