@@ -833,6 +833,12 @@ void add_mode_time(ContactEvents& ev, ContactMode mode, double dt) {
 // Events at (nearly) one instant beyond this many mean a grazing / Zeno configuration
 // the event logic cannot resolve.
 constexpr int kMaxEventsAtOneTime = 64;
+// x.allFinite() && y.allFinite() in one vectorized pass (it runs at every RK4 step end):
+// v * 0 is +-0 for a finite v and NaN for an infinite or NaN one, and a sum of +-0 terms
+// is +-0 while a NaN term makes it NaN.
+inline bool all_finite(const HybridVector& x, const HybridVector& y) {
+  return (x.array() * 0.0).sum() + (y.array() * 0.0).sum() == 0.0;
+}
 }  // namespace
 
 bool HybridIntegrator::advance_cvode(double t_target, const StopFunction* stop) {
@@ -1065,6 +1071,8 @@ void HybridIntegrator::rk4_feed(const HybridVector& xd, const HybridContact* c) 
   }
 }
 
+// (end_lane_step has a copy of the rolling case of the accepted branch, for the lanes: a
+// change here that concerns rolling steps must be made there too.)
 void HybridIntegrator::rk4_end_step(const HybridVector& f1, const HybridContact& c1) {
   Rk4Run& r = rk4_;
   double g1[kNumEvents];
@@ -1073,7 +1081,7 @@ void HybridIntegrator::rk4_end_step(const HybridVector& f1, const HybridContact&
   for (int e = 0; e < kNumEvents; ++e) crossed |= (r.g0[e] > 0.0 && g1[e] <= 0.0);
   // A non-finite end is not trusted: the step is re-done at half the step (rk4_reject; the
   // stages that leave the sliding mode's domain were rejected as they were computed).
-  const bool finite = r.x1.allFinite() && f1.allFinite();
+  const bool finite = all_finite(r.x1, f1);
   if (!finite && r.level < Rk4Run::kMaxLevel) {
     rk4_reject();
     return;
@@ -1279,17 +1287,69 @@ void HybridIntegrator::feed_stage(const StateVector& k, const ContactForce* cf) 
 }
 
 bool HybridIntegrator::end_lane_step(const double* x1, const double* f1, int stride, double tau,
-                                     const Vec3& F_C) {
+                                     const Vec3& F_C, bool finite) {
+  Rk4Run& r = rk4_;
+  const ContactForce cf = contact_from_force(model_, F_C);
+  // The common case first, without the 17-entry step end: rk4_end_step's accepted step
+  // followed by the next step of the span, for a rolling step (no energy test), on the
+  // entries that move while rolling. Its tests are rk4_end_step's: event_values in rolling
+  // (lift-off N, friction limit mu N - |F_t|, the stop function) against the step start's,
+  // and a finite end (x1 and the derivative there; the entries that do not move are x_'s
+  // and 0). Keep the two together: anything else goes through rk4_end_step below.
+  if (r.i + 1 < r.n) {
+    StateVector x11;
+    const double zero = x_[kZ] * 0.0 + x_[kVz] * 0.0 + x_[kWorkLost] * 0.0;
+    for (int j = 0; j < 11; ++j) x11[j] = x1[j * stride];
+    const double g1[kNumEvents] = {cf.normal, model_.design().mu * cf.normal - cf.tangential, 1.0,
+                                   r.stop ? (*r.stop)(x11) : 1.0};
+    bool crossed = false;
+    for (int e = 0; e < kNumEvents; ++e) crossed |= (r.g0[e] > 0.0 && g1[e] <= 0.0);
+    if (!crossed && finite && zero == 0.0) {
+      n_rhs_ += 4;
+      add_mode_time(events_, mode_, r.t1 - r.t0);
+      x_.head<11>() = x11;
+      x_[kVx] = x1[11 * stride];
+      x_[kVy] = x1[12 * stride];
+      x_[kWorkMotor] = x1[13 * stride];
+      t_ = r.t1;
+      for (int j = 0; j < 11; ++j) r.k1[j] = f1[j * stride];
+      r.k1[kZ] = 0.0;
+      r.k1[kVx] = f1[11 * stride];
+      r.k1[kVy] = f1[12 * stride];
+      r.k1[kVz] = 0.0;
+      r.k1[kWorkMotor] = f1[13 * stride];
+      r.k1[kWorkLost] = 0.0;
+      HybridContact& c0 = r.c0;
+      c0.F_C = cf.F_C;
+      c0.normal = cf.normal;
+      c0.tangential = cf.tangential;
+      c0.friction_ratio = cf.friction_ratio;
+      c0.slip.setZero();
+      c0.slip_dir = slip_hint_;
+      c0.painleve_denominator = 1.0;
+      c0.tau = tau;
+      ++r.i;
+      rk4_begin_step(g1);
+      return true;
+    }
+  }
   // What feed_stage's stages 3 and 4 leave for rk4_feed's step end: x1 (z, v_z and the
   // dissipated work unchanged while rolling) and rolling_extension's derivative and contact.
-  Rk4Run& r = rk4_;
   r.x1 = x_;
-  HybridVector xd = HybridVector::Zero();
-  for (int j = 0; j < kLaneEntries; ++j) {
-    r.x1[kLaneIndex[j]] = x1[j * stride];
-    xd[kLaneIndex[j]] = f1[j * stride];
+  HybridVector xd;
+  for (int j = 0; j < 11; ++j) {
+    r.x1[j] = x1[j * stride];
+    xd[j] = f1[j * stride];
   }
-  const ContactForce cf = contact_from_force(model_, F_C);
+  r.x1[kVx] = x1[11 * stride];
+  r.x1[kVy] = x1[12 * stride];
+  r.x1[kWorkMotor] = x1[13 * stride];
+  xd[kZ] = 0.0;
+  xd[kVx] = f1[11 * stride];
+  xd[kVy] = f1[12 * stride];
+  xd[kVz] = 0.0;
+  xd[kWorkMotor] = f1[13 * stride];
+  xd[kWorkLost] = 0.0;
   HybridContact c;
   c.F_C = cf.F_C;
   c.normal = cf.normal;
@@ -1297,7 +1357,6 @@ bool HybridIntegrator::end_lane_step(const double* x1, const double* f1, int str
   c.friction_ratio = cf.friction_ratio;
   c.slip_dir = slip_hint_;
   c.tau = tau;
-  r.xs = r.x1.head<11>();
   const int i0 = r.i;
   const double h0 = r.h;
   n_rhs_ += 4;

@@ -212,7 +212,9 @@ class HybridIntegrator final : public BallSimulator {
   bool rk4_step_begun() const { return rk4_.active && rk4_.stage == 1; }
   double rk4_step_size() const { return rk4_.h; }
   const HybridVector& rk4_first_stage() const { return rk4_.k1; }
-  bool end_lane_step(const double* x1, const double* f1, int stride, double tau, const Vec3& F_C);
+  // finite: every one of the 2 x kLaneEntries numbers handed over is finite.
+  bool end_lane_step(const double* x1, const double* f1, int stride, double tau, const Vec3& F_C,
+                     bool finite);
 
  private:
   struct Cvode;

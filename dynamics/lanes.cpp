@@ -254,7 +254,7 @@ void run_hybrid_soa_group(HybridIntegrator* const* group, int n) {
       if (!(s.live & (1 << i))) continue;
       HybridIntegrator& hy = *group[i];
       if (hy.end_lane_step(&s.x[0][i], &s.k1[0][i], kLaneWidth, s.tau[i],
-                           Vec3(s.F[0][i], s.F[1][i], s.F[2][i]))) {
+                           Vec3(s.F[0][i], s.F[1][i], s.F[2][i]), s.zero[i] == 0.0)) {
         continue;
       }
       bool with_contact = false;

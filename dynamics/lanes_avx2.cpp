@@ -82,7 +82,7 @@ inline void store(double* p, P4 v) { _mm256_store_pd(p, v.v); }
 // One right-hand side of the four lanes at X (the stage state): the derivative into K and,
 // with F, the contact force. cos and sin of phi lane by lane through libm, as the scalar
 // path takes them, for the live lanes only (the others' results are not used).
-inline void stage(const kernel::Consts<P4>& c, P4 uc, const P4* X, int live, P4* K,
+__attribute__((always_inline)) inline void stage(const kernel::Consts<P4>& c, P4 uc, const P4* X, int live, P4* K,
                   kernel::V3<P4>* F) {
   alignas(32) double ph[4], cs[4] = {1.0, 1.0, 1.0, 1.0}, sn[4] = {0.0, 0.0, 0.0, 0.0};
   store(ph, X[6]);
@@ -199,10 +199,14 @@ void hybrid_rk4_step_lanes_avx2(HybridRk4Soa& s) {
   P4 tau;
   stage(c, uc, X, s.live, K, &F);
   rolling_extra(c, uc, X, K, &tau);
+  const P4 zero(0.0);
+  P4 fin = zero;
   for (int j = 0; j < 14; ++j) {
     store(s.x[j], X[j]);
     store(s.k1[j], _mm256_blendv_pd(load(s.k1[j]).v, K[j].v, live));
+    fin = fin + (X[j] * zero + K[j] * zero);
   }
+  store(s.zero, fin);
   store(s.tau, tau);
   store(s.F[0], F.x);
   store(s.F[1], F.y);

@@ -33,6 +33,7 @@ struct HybridRk4Soa {
   alignas(32) double k1[14][4];  // the derivative at x: on entry the step's first stage
   alignas(32) double tau[4];     // the motor torque at the step's end
   alignas(32) double F[3][4];    // the contact force at the step's end
+  alignas(32) double zero[4];    // the sum of x * 0 and k1 * 0 over the entries: 0 iff all finite
   int live = 0;                  // bit i: lane i is stepped; the others keep x and k1
 };
 
