@@ -30,8 +30,12 @@ void step_lanes(std::span<GoalTask* const> tasks, std::span<const double> u,
   thread_local std::vector<Integrator*> rolling;
   thread_local std::vector<HybridIntegrator*> hybrid;
   thread_local std::vector<int> kind;  // 0 rolling, 1 hybrid
+  thread_local std::vector<double> hybrid_end;
+  thread_local std::vector<const StopFunction*> hybrid_stop;
   rolling.clear();
   hybrid.clear();
+  hybrid_end.clear();
+  hybrid_stop.clear();
   kind.assign(tasks.size(), 0);
   for (std::size_t i = 0; i < tasks.size(); ++i) {
     const GoalTask::Tick tick = tasks[i]->begin_step(u[i]);
@@ -39,15 +43,19 @@ void step_lanes(std::span<GoalTask* const> tasks, std::span<const double> u,
       in->begin_advance(tick.t_end, tick.stop);
       rolling.push_back(in);
     } else if (HybridIntegrator* hy = tasks[i]->simulator().hybrid_lane_integrator()) {
-      hy->begin_advance(tick.t_end, tick.stop);
-      hybrid.push_back(hy);
+      hybrid.push_back(hy);  // begun together below
+      hybrid_end.push_back(tick.t_end);
+      hybrid_stop.push_back(tick.stop);
       kind[i] = 1;
     } else {
       throw std::invalid_argument("step_lanes: a task's simulator is not RK4");
     }
   }
   if (!rolling.empty()) run_lanes(std::span<Integrator* const>(rolling));
-  if (!hybrid.empty()) run_lanes(std::span<HybridIntegrator* const>(hybrid));
+  if (!hybrid.empty()) {
+    begin_lanes(hybrid, hybrid_end, hybrid_stop);
+    run_lanes(std::span<HybridIntegrator* const>(hybrid));
+  }
   std::size_t ir = 0, ih = 0;
   for (std::size_t i = 0; i < tasks.size(); ++i) {
     const bool arrived = kind[i] ? hybrid[ih++]->advance_result() : rolling[ir++]->advance_result();

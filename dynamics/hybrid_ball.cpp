@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
@@ -645,7 +646,8 @@ void HybridIntegrator::resolve_mode(double t) {
         x_[kVx] = R * x_[kWy];
         x_[kVy] = -R * x_[kWx];
         x_[kVz] = 0.0;
-        const ContactForce cf = contact_force(model_, x_.head<11>(), u_);
+        const StateVector x11 = x_.head<11>();
+        const ContactForce cf = offered(x11) ? offer_.cf : contact_force(model_, x11, u_);
         events_.min_normal = std::min(events_.min_normal, cf.normal);
         if (std::isfinite(cf.friction_ratio)) {
           events_.max_friction_ratio = std::max(events_.max_friction_ratio, cf.friction_ratio);
@@ -936,7 +938,25 @@ void HybridIntegrator::begin_advance(double t_target, const StopFunction* stop) 
   r.t_restart = -kInf;
   r.level = 0;
   rk4_next_span();
+  if (r.active && mode_ == ContactMode::kRolling && r.stage == 0 && offered(r.xs)) {
+    feed_stage(offer_.x_dot, &offer_.cf);  // the span's first stage, as the lanes would feed it
+  }
+  offer_.valid = false;
   rk4_run_scalar();
+}
+
+void HybridIntegrator::offer_rolling_stage(const StateVector& x, double u, const StateVector& x_dot,
+                                           const ContactForce& cf) {
+  offer_.valid = true;
+  offer_.u = u;
+  offer_.x = x;
+  offer_.x_dot = x_dot;
+  offer_.cf = cf;
+}
+
+bool HybridIntegrator::offered(const StateVector& x) const {
+  return offer_.valid && std::memcmp(&offer_.u, &u_, sizeof u_) == 0 &&
+         std::memcmp(offer_.x.data(), x.data(), sizeof(double) * 11) == 0;
 }
 
 void HybridIntegrator::rk4_next_span(bool fresh) {
@@ -1296,14 +1316,15 @@ bool HybridIntegrator::end_lane_step(const double* x1, const double* f1, int str
   // (lift-off N, friction limit mu N - |F_t|, the stop function) against the step start's,
   // and a finite end (x1 and the derivative there; the entries that do not move are x_'s
   // and 0). Keep the two together: anything else goes through rk4_end_step below.
-  if (r.i + 1 < r.n) {
+  if (r.i + 1 < r.n || r.level == 0) {
     StateVector x11;
     const double zero = x_[kZ] * 0.0 + x_[kVz] * 0.0 + x_[kWorkLost] * 0.0;
     for (int j = 0; j < 11; ++j) x11[j] = x1[j * stride];
     const double g1[kNumEvents] = {cf.normal, model_.design().mu * cf.normal - cf.tangential, 1.0,
                                    r.stop ? (*r.stop)(x11) : 1.0};
-    bool crossed = false;
-    for (int e = 0; e < kNumEvents; ++e) crossed |= (r.g0[e] > 0.0 && g1[e] <= 0.0);
+    // (g1[2] = 1 cannot cross.)
+    const bool crossed = ((r.g0[0] > 0.0) & (g1[0] <= 0.0)) | ((r.g0[1] > 0.0) & (g1[1] <= 0.0)) |
+                         ((r.g0[3] > 0.0) & (g1[3] <= 0.0));
     if (!crossed && finite && zero == 0.0) {
       n_rhs_ += 4;
       add_mode_time(events_, mode_, r.t1 - r.t0);
@@ -1328,9 +1349,13 @@ bool HybridIntegrator::end_lane_step(const double* x1, const double* f1, int str
       c0.slip_dir = slip_hint_;
       c0.painleve_denominator = 1.0;
       c0.tau = tau;
-      ++r.i;
-      rk4_begin_step(g1);
-      return true;
+      if (++r.i < r.n) {
+        rk4_begin_step(g1);
+        return true;
+      }
+      sync();  // the end of the advance (level 0: no refined interval ends here)
+      rk4_next_span();
+      return false;
     }
   }
   // What feed_stage's stages 3 and 4 leave for rk4_feed's step end: x1 (z, v_z and the

@@ -212,6 +212,14 @@ class HybridIntegrator final : public BallSimulator {
   bool rk4_step_begun() const { return rk4_.active && rk4_.stage == 1; }
   double rk4_step_size() const { return rk4_.h; }
   const HybridVector& rk4_first_stage() const { return rk4_.k1; }
+  // The lanes' tick start (dynamics/lanes.hpp, begin_lanes): the rolling derivative x_dot
+  // and contact force cf at the reduced state x under the command u, computed outside
+  // (several at a time) and offered before begin_advance(). Wherever the restart check
+  // (resolve_mode) or a span's first stage needs exactly that state and command (bit for
+  // bit), it takes them instead of computing them (the lanes' kernel gives the scalar
+  // bits); anywhere else they are not used. begin_advance() withdraws the offer.
+  void offer_rolling_stage(const StateVector& x, double u, const StateVector& x_dot,
+                           const ContactForce& cf);
   // finite: every one of the 2 x kLaneEntries numbers handed over is finite.
   bool end_lane_step(const double* x1, const double* f1, int stride, double tau, const Vec3& F_C,
                      bool finite);
@@ -313,6 +321,14 @@ class HybridIntegrator final : public BallSimulator {
   ContactEvents events_;
   long n_rhs_ = 0;
   Rk4Run rk4_;
+  // offer_rolling_stage's values (valid until begin_advance returns).
+  struct RollingOffer {
+    bool valid = false;
+    double u = 0.0;
+    StateVector x, x_dot;
+    ContactForce cf;
+  } offer_;
+  bool offered(const StateVector& x) const;  // the offer is at x (bitwise) and u_
   std::unique_ptr<Cvode> cv_;
   friend struct HybridCallbacks;
 };

@@ -274,6 +274,45 @@ void run_hybrid_soa_group(HybridIntegrator* const* group, int n) {
 }
 }  // namespace
 
+void begin_lanes(std::span<HybridIntegrator* const> lanes, std::span<const double> t_target,
+                 std::span<const StopFunction* const> stop) {
+  if (use_avx2()) {
+    // A restart normalizes the quaternion and checks the rolling contact force there
+    // (resolve_mode); the span's first stage is at that state too unless the second
+    // normalization (sync) moves a bit. Both are offered from one batched evaluation.
+    const Model* models[kLaneWidth];
+    StateVector xs[kLaneWidth], kd[kLaneWidth];
+    ContactForce cfs[kLaneWidth];
+    double u[kLaneWidth];
+    HybridIntegrator* who[kLaneWidth];
+    int n = 0;
+    auto flush = [&] {
+      const StateVector* xp[kLaneWidth];
+      StateVector* kp[kLaneWidth];
+      ContactForce* cp[kLaneWidth];
+      for (int i = 0; i < n; ++i) {
+        xp[i] = &xs[i];
+        kp[i] = &kd[i];
+        cp[i] = &cfs[i];
+      }
+      state_derivative_lanes(n, models, xp, u, kp, cp);
+      for (int i = 0; i < n; ++i) who[i]->offer_rolling_stage(xs[i], u[i], kd[i], cfs[i]);
+      n = 0;
+    };
+    for (HybridIntegrator* hy : lanes) {
+      if (hy->mode() != ContactMode::kRolling || hy->model().design().motor_locked) continue;
+      xs[n] = hy->hybrid_state().head<11>();
+      xs[n].segment<4>(kQw).normalize();  // as check_target_and_restart normalizes it
+      models[n] = &hy->model();
+      u[n] = hy->control();
+      who[n] = hy;
+      if (++n == kLaneWidth) flush();
+    }
+    if (n > 0) flush();
+  }
+  for (std::size_t i = 0; i < lanes.size(); ++i) lanes[i]->begin_advance(t_target[i], stop[i]);
+}
+
 void run_lanes(std::span<HybridIntegrator* const> lanes) {
   if (!use_avx2()) {
     run_lanes_of(lanes);

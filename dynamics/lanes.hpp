@@ -33,5 +33,11 @@ void run_lanes(std::span<Integrator* const> lanes);
 // The same for hybrid contact simulators (HybridIntegrator::begin_advance): their rolling
 // stages go through the kernel, the rest runs inside each simulator.
 void run_lanes(std::span<HybridIntegrator* const> lanes);
+// lanes[i]->begin_advance(t_target[i], stop[i]) for every i, with the rolling derivative and
+// contact force at each rolling lane's restart state (the tick's start) evaluated
+// kLaneWidth at a time and offered first (HybridIntegrator::offer_rolling_stage): the same
+// bits as begin_advance alone.
+void begin_lanes(std::span<HybridIntegrator* const> lanes, std::span<const double> t_target,
+                 std::span<const StopFunction* const> stop);
 
 }  // namespace fizzy
