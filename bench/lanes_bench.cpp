@@ -73,6 +73,7 @@ Timing proxy_ms(const Design& d, int trials, int lanes, int threads, int repeats
   optimize::ProxyOptions po;
   po.n_trials = trials;
   po.lanes = lanes;
+  po.integrator.contact = ContactModel::kRolling;  // this section's model (below); it followed the task's default
   const std::vector<Model> models = {Model(d)};
   return best_median_ms(repeats, [&] { optimize::vmc_proxy_scores(models, seed, po, threads); });
 }
