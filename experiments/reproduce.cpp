@@ -339,8 +339,8 @@ ReproduceSummary run_reproduce(const ReproduceOptions& o, std::ostream& log) {
       fig5.insert(fig5.end(), {"--panel", title + "=" + (p.dir(std::string("fig5_") + ctrl + "_" + body) / "trajectories.csv").string()});
     }
   }
-  draw_figure_or_warn("Figure 2", "plot_trajectories.py", fig2);
-  draw_figure_or_warn("Figure 5", "plot_trajectories.py", fig5);
+  const bool drew2 = draw_figure_or_warn("Figure 2", "plot_trajectories.py", fig2);
+  const bool drew5 = draw_figure_or_warn("Figure 5", "plot_trajectories.py", fig5);
   // Animation (docs/viewer.md): VMC and PPO on both bodies, four of the Figure 2 trials
   // from above, each body drawn with its own geometry.
   std::vector<std::string> anim;
@@ -359,7 +359,8 @@ ReproduceSummary run_reproduce(const ReproduceOptions& o, std::ostream& log) {
   anim.insert(anim.end(), {"--columns", "2", "--trials", "4", "--fps", "8", "--max-seconds", "12",
                            "--out", (out / "figures/animation.gif").string()});
   const bool animated = draw_figure_or_warn("Animation", "animate_trajectories.py", anim);
-  if (fs::exists(p.dir("optimize") / "figure3.png")) {
+  const bool drew3 = fs::exists(p.dir("optimize") / "figure3.png");
+  if (drew3) {
     fs::copy_file(p.dir("optimize") / "figure3.png", out / "figures/fig3.png", fs::copy_options::overwrite_existing);
   }
   std::vector<std::string> fig4;
@@ -370,12 +371,19 @@ ReproduceSummary run_reproduce(const ReproduceOptions& o, std::ostream& log) {
   }
   for (const auto& l : {"PPO original", "SAC original", "PPO found", "SAC found"}) fig4.insert(fig4.end(), {"--label", l});
   fig4.insert(fig4.end(), {"--metric", "success_rate", "-o", (out / "figures/fig4.png").string()});
-  draw_figure_or_warn("Figure 4", "plot_training.py", fig4);
+  const bool drew4 = draw_figure_or_warn("Figure 4", "plot_training.py", fig4);
+  // A figure this run could not draw is named as such, not linked: a file of that name
+  // left by an earlier run would otherwise pass for this run's.
+  const auto figure = [](bool drawn, const std::string& name) {
+    return drawn ? "![" + name + "](figures/" + name + ".png)"
+                 : std::string("not drawn (the warning on stderr says why; the data are in stages/)");
+  };
   md << "\n## Figures\n\n"
-     << "Fig. 2 (4 goals x " << b.fig2_per_goal << " starts): ![fig2](figures/fig2.png)\n\n"
-     << "Fig. 3 (CMA-ES, mean +- std of the population's VMC time to target): ![fig3](figures/fig3.png)\n\n"
-     << "Fig. 4 (training curves): ![fig4](figures/fig4.png)\n\n"
-     << "Fig. 5 (8 goals x " << b.fig5_per_goal << " starts, final positions): ![fig5](figures/fig5.png)\n\n";
+     << "Fig. 2 (4 goals x " << b.fig2_per_goal << " starts): " << figure(drew2, "fig2") << "\n\n"
+     << "Fig. 3 (CMA-ES, mean +- std of the population's VMC time to target): " << figure(drew3, "fig3") << "\n\n"
+     << "Fig. 4 (training curves): " << figure(drew4, "fig4") << "\n\n"
+     << "Fig. 5 (8 goals x " << b.fig5_per_goal << " starts, final positions): " << figure(drew5, "fig5") << "\n\n";
+  report["figures_drawn"] = {{"fig2", drew2}, {"fig3", drew3}, {"fig4", drew4}, {"fig5", drew5}, {"animation", animated}};
   if (animated) {
     md << "Animation (VMC and PPO on both bodies, 4 of the Fig. 2 trials from above, the first 12 s at 2x):"
           " ![animation](figures/animation.gif)\n\n";

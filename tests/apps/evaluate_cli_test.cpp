@@ -1,5 +1,6 @@
 // `fizzy evaluate`, `fizzy singularity` and `fizzy reproduce` through the real binary.
 #include <catch2/catch.hpp>
+#include <cstdlib>
 
 #include <nlohmann/json.hpp>
 
@@ -233,8 +234,10 @@ TEST_CASE("reproduce: tiny pipeline end to end, cached rerun, report matches its
   REQUIRE(r.status == 0);
   const auto report = nlohmann::json::parse(fizzy::test::slurp(fs::path(out) / "report.json"));
   const std::string md = fizzy::test::slurp(fs::path(out) / "REPORT.md");
-  for (const char* f : {"fig2.png", "fig3.png", "fig4.png", "fig5.png"}) {
-    CHECK(fs::exists(fs::path(out) / "figures" / f));
+  for (const char* f : {"fig2", "fig3", "fig4", "fig5"}) {
+    CHECK(fs::exists(fs::path(out) / "figures" / (std::string(f) + ".png")));
+    CHECK(md.find("![" + std::string(f) + "](figures/" + f + ".png)") != std::string::npos);
+    CHECK(report["figures_drawn"][f] == true);
   }
   // Every Table I number in REPORT.md is the one in report.json, which is the stage's own.
   for (const char* body : {"original", "found"}) {
@@ -254,6 +257,22 @@ TEST_CASE("reproduce: tiny pipeline end to end, cached rerun, report matches its
   const auto again = s.fizzy("reproduce --budget quick --out '" + out + "'" + sizes);
   REQUIRE(again.status == 0);
   CHECK(again.err.find("running") == std::string::npos);
+  // Without the plot scripts (a binary copied out of its tree) the figures are named as not
+  // drawn, not linked to the files an earlier run left.
+  const fs::path no_scripts = s.path("no_scripts");
+  fs::create_directories(no_scripts);
+  ::setenv("FIZZY_SCRIPTS_DIR", no_scripts.c_str(), 1);
+  const auto bare = s.fizzy("reproduce --budget quick --out '" + out + "'" + sizes);
+  ::unsetenv("FIZZY_SCRIPTS_DIR");
+  REQUIRE(bare.status == 0);
+  CHECK(bare.err.find("Figure 4 not drawn") != std::string::npos);
+  const std::string bare_md = fizzy::test::slurp(fs::path(out) / "REPORT.md");
+  CHECK(bare_md.find("![fig4]") == std::string::npos);
+  CHECK(bare_md.find("Fig. 4 (training curves): not drawn") != std::string::npos);
+  CHECK(bare_md.find("![fig3](figures/fig3.png)") != std::string::npos);  // copied from the search stage
+  const auto bare_report = nlohmann::json::parse(fizzy::test::slurp(fs::path(out) / "report.json"));
+  CHECK(bare_report["figures_drawn"]["fig4"] == false);
+  CHECK(bare_report["figures_drawn"]["fig3"] == true);
   const auto changed = s.fizzy("reproduce --budget quick --out '" + out + "'" +
                                std::string(sizes).replace(sizes.find("20"), 2, "30"));
   REQUIRE(changed.status == 0);
