@@ -98,12 +98,34 @@ __attribute__((always_inline)) inline void stage(const kernel::Consts<P4>& c, P4
   kernel::state_rates(c, k, X, acc, K);
   if (F) *F = kernel::contact_force(c, k, acc);
 }
+
+// The four lanes' kernel constants from their structure-of-arrays columns.
+inline kernel::Consts<P4> load_consts(const double (&cols)[16][4]) {
+  kernel::Consts<P4> c;
+  P4* cv = reinterpret_cast<P4*>(&c);
+  for (int j = 0; j < 16; ++j) cv[j] = load(cols[j]);
+  return c;
+}
+
+// normalize_quaternion on X[2..5] as Eigen's SSE2 reduction computes it, in both
+// integrators: (qw^2 + qy^2) + (qx^2 + qz^2), each entry divided by the square root, only
+// where that sum is > 0.
+inline void normalize_quaternion(P4* X) {
+  const P4 z = (X[2] * X[2] + X[4] * X[4]) + (X[3] * X[3] + X[5] * X[5]);
+  const __m256d pos = _mm256_cmp_pd(z.v, _mm256_setzero_pd(), _CMP_GT_OQ);
+  const P4 norm = _mm256_sqrt_pd(z.v);
+  for (int j = 2; j < 6; ++j) X[j] = _mm256_blendv_pd(X[j].v, (X[j] / norm).v, pos);
+}
+
+// All ones in the lanes whose bit is set in `live`, for blendv.
+inline __m256d live_mask(int live) {
+  return _mm256_castsi256_pd(_mm256_set_epi64x((live & 8) ? -1 : 0, (live & 4) ? -1 : 0,
+                                               (live & 2) ? -1 : 0, (live & 1) ? -1 : 0));
+}
 }  // namespace
 
 void rk4_step_lanes_avx2(Rk4Soa& s, bool want_force) {
-  kernel::Consts<P4> c;
-  P4* cv = reinterpret_cast<P4*>(&c);
-  for (int j = 0; j < 16; ++j) cv[j] = load(s.c[j]);
+  const kernel::Consts<P4> c = load_consts(s.c);
   const P4 uc = load(s.uc), h = load(s.h);
   // Integrator::feed_stage's Eigen expressions entry by entry, in their order:
   // x_s = x + (0.5 h) k, and x_new = x + (h / 6) (((k1 + 2 k2) + 2 k3) + k4).
@@ -134,15 +156,9 @@ void rk4_step_lanes_avx2(Rk4Soa& s, bool want_force) {
   }
   stage(c, uc, XS, s.live, K, nullptr);
   for (int j = 0; j < 11; ++j) XS[j] = X[j] + sixth_h * (sum[j] + K[j]);
-  // normalize_quaternion: Eigen's SSE2 reduction sums (qw^2 + qy^2) + (qx^2 + qz^2), then
-  // divides each entry by the square root, only where that sum is > 0.
-  const P4 z = (XS[2] * XS[2] + XS[4] * XS[4]) + (XS[3] * XS[3] + XS[5] * XS[5]);
-  const __m256d pos = _mm256_cmp_pd(z.v, _mm256_setzero_pd(), _CMP_GT_OQ);
-  const P4 norm = _mm256_sqrt_pd(z.v);
-  for (int j = 2; j < 6; ++j) XS[j] = _mm256_blendv_pd(XS[j].v, (XS[j] / norm).v, pos);
+  normalize_quaternion(XS);
   // The live lanes move to the step's end; the others keep their (finite) state.
-  const __m256d live = _mm256_castsi256_pd(_mm256_set_epi64x(
-      (s.live & 8) ? -1 : 0, (s.live & 4) ? -1 : 0, (s.live & 2) ? -1 : 0, (s.live & 1) ? -1 : 0));
+  const __m256d live = live_mask(s.live);
   for (int j = 0; j < 11; ++j) store(s.x[j], _mm256_blendv_pd(X[j].v, XS[j].v, live));
 }
 
@@ -160,9 +176,7 @@ inline void rolling_extra(const kernel::Consts<P4>& c, P4 uc, const P4* X, P4* K
 }  // namespace
 
 void hybrid_rk4_step_lanes_avx2(HybridRk4Soa& s) {
-  kernel::Consts<P4> c;
-  P4* cv = reinterpret_cast<P4*>(&c);
-  for (int j = 0; j < 16; ++j) cv[j] = load(s.c[j]);
+  const kernel::Consts<P4> c = load_consts(s.c);
   const P4 uc = load(s.uc), h = load(s.h);
   // HybridIntegrator's expressions entry by entry, in their order: the stage states
   // x + (0.5 h) k1, x + (0.5 h) k2, x + h k3 on the reduced entries (rk4_begin_step,
@@ -185,14 +199,8 @@ void hybrid_rk4_step_lanes_avx2(HybridRk4Soa& s) {
   stage(c, uc, XS, s.live, K, nullptr);
   rolling_extra(c, uc, XS, K);
   for (int j = 0; j < 14; ++j) XS[j] = X[j] + sixth_h * (sum[j] + K[j]);
-  // The quaternion normalized as Eigen's normalize() on the 17-entry vector's segment
-  // (the same reduction order as the rolling integrator's: (qw^2 + qy^2) + (qx^2 + qz^2)).
-  const P4 z = (XS[2] * XS[2] + XS[4] * XS[4]) + (XS[3] * XS[3] + XS[5] * XS[5]);
-  const __m256d pos = _mm256_cmp_pd(z.v, _mm256_setzero_pd(), _CMP_GT_OQ);
-  const P4 norm = _mm256_sqrt_pd(z.v);
-  for (int j = 2; j < 6; ++j) XS[j] = _mm256_blendv_pd(XS[j].v, (XS[j] / norm).v, pos);
-  const __m256d live = _mm256_castsi256_pd(_mm256_set_epi64x(
-      (s.live & 8) ? -1 : 0, (s.live & 4) ? -1 : 0, (s.live & 2) ? -1 : 0, (s.live & 1) ? -1 : 0));
+  normalize_quaternion(XS);  // Eigen's normalize() on the 17-entry vector's segment
+  const __m256d live = live_mask(s.live);
   for (int j = 0; j < 14; ++j) X[j] = _mm256_blendv_pd(X[j].v, XS[j].v, live);
   // The step end's derivative (the next step's first stage) with the contact force.
   kernel::V3<P4> F;
