@@ -11,3 +11,6 @@ target_link_libraries(fizzy_bench PUBLIC fizzy_validation)
 target_link_libraries(fizzy_bench PUBLIC fizzy_learning)
 # The lanes section (bench/lanes_bench.hpp) times the design-search proxy.
 target_link_libraries(fizzy_bench PUBLIC fizzy_optimize)
+# A callgrind driver for the 20-trial VMC proxy (bench/proxy_driver.cpp; not a test).
+add_executable(proxy_driver proxy_driver.cpp)
+target_link_libraries(proxy_driver PRIVATE fizzy_controllers fizzy_warnings)
