@@ -1,6 +1,7 @@
 #include "dynamics/hybrid_ball.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -286,8 +287,7 @@ bool friction_circle_direction(const Mat3& G, const Vec3& b, double mu, const Ve
     double h, lam, D, N;
   };
   // xi_t(theta) x d(theta) = 0 with xi_t . d >= 0, N >= 0 and (G n)_z > 0.
-  auto eval = [&](double th) {
-    const Vec2 d(std::cos(th), std::sin(th));
+  auto eval_dir = [&](const Vec2& d) {
     const Vec3 n(-mu * d.x(), -mu * d.y(), 1.0);
     const Vec3 Gn = G * n;
     Eval e;
@@ -298,14 +298,25 @@ bool friction_circle_direction(const Mat3& G, const Vec3& b, double mu, const Ve
     e.lam = xi.dot(d);
     return e;
   };
+  auto eval = [&](double th) { return eval_dir(Vec2(std::cos(th), std::sin(th))); };
   constexpr int kScan = 144;
   const double two_pi = 2.0 * std::numbers::pi;
+  // The scan's directions (cos, sin of two_pi i / kScan), the same for every call: taken
+  // once, by the same libm calls.
+  static const std::array<Vec2, kScan + 1> scan_dir = [&] {
+    std::array<Vec2, kScan + 1> a;
+    for (int i = 0; i <= kScan; ++i) {
+      const double th = two_pi * i / kScan;
+      a[i] = Vec2(std::cos(th), std::sin(th));
+    }
+    return a;
+  }();
   bool found = false;
   double best_score = kInf;
-  Eval prev = eval(0.0);
+  Eval prev = eval_dir(scan_dir[0]);
   for (int i = 1; i <= kScan; ++i) {
     const double th0 = two_pi * (i - 1) / kScan, th1 = two_pi * i / kScan;
-    const Eval cur = eval(th1);
+    const Eval cur = eval_dir(scan_dir[i]);
     if (prev.D > 0 && cur.D > 0 && (prev.h <= 0) != (cur.h <= 0)) {
       double lo = th0, hi = th1;
       const bool lo_neg = prev.h <= 0;
@@ -1030,6 +1041,17 @@ void HybridIntegrator::rk4_begin_step(const double* g_end) {
   Rk4Run& r = rk4_;
   r.t0 = t_;
   r.t1 = (r.i == r.n - 1) ? r.t_span_end : r.t0 + r.h;
+  if (mode_ == ContactMode::kRolling) {
+    // (Rolling steps always start inside their domain; the lanes' common case.)
+    if (g_end) {
+      std::copy(g_end, g_end + kNumEvents, r.g0);
+    } else {
+      event_values(x_, r.c0, r.stop, r.g0);
+    }
+    r.xs_deferred = true;  // rk4_stage1_state(), where the state is asked for
+    r.stage = 1;
+    return;
+  }
   if (mode_ == ContactMode::kSliding && r.c0.slip.head<2>().norm() > 1e-9) {
     slip_hint_ = r.c0.slip.head<2>().normalized();  // reference for this step's stick test
   }
@@ -1055,6 +1077,35 @@ void HybridIntegrator::rk4_begin_step(const double* g_end) {
   }
   rk4_stage_state(x_ + 0.5 * r.h * r.k1);
   r.stage = 1;
+}
+
+void HybridIntegrator::rk4_stage1_state() {
+  // rk4_begin_step's stage state (x_ and k1 have not changed since; stage 1 is pending):
+  // the 17-entry expression's reduced part, as rk4_stage_state takes it.
+  rk4_.xs = (x_ + 0.5 * rk4_.h * rk4_.k1).head<11>();
+  rk4_.xs_deferred = false;
+}
+
+bool HybridIntegrator::rk4_accept(const double* g1) {
+  Rk4Run& r = rk4_;
+  add_mode_time(events_, mode_, r.t1 - r.t0);
+  t_ = r.t1;
+  if (++r.i < r.n) {
+    rk4_begin_step(g1);
+    return true;
+  }
+  if (r.level > 0) {
+    // The end of a refined interval (and of every enclosing one that ends here): the rest
+    // is planned at the step before the rejection, from this step end's derivative.
+    while (r.level > 0 && !(r.fine_end[r.level - 1] - t_ > 1e-14)) --r.level;
+    if (r.level > 0 || r.t_target - t_ > 1e-14) {
+      rk4_next_span(false);
+      return false;
+    }
+  }
+  sync();
+  rk4_next_span();
+  return false;
 }
 
 void HybridIntegrator::rk4_feed(const HybridVector& xd, const HybridContact* c) {
@@ -1091,8 +1142,8 @@ void HybridIntegrator::rk4_feed(const HybridVector& xd, const HybridContact* c) 
   }
 }
 
-// (end_lane_step has a copy of the rolling case of the accepted branch, for the lanes: a
-// change here that concerns rolling steps must be made there too.)
+// (end_lane_step's rolling accept branch is this one's on the lanes' entries: its tests are
+// these, and both end in rk4_accept.)
 void HybridIntegrator::rk4_end_step(const HybridVector& f1, const HybridContact& c1) {
   Rk4Run& r = rk4_;
   double g1[kNumEvents];
@@ -1123,26 +1174,10 @@ void HybridIntegrator::rk4_end_step(const HybridVector& f1, const HybridContact&
     }
   }
   if (!crossed) {
-    add_mode_time(events_, mode_, r.t1 - r.t0);
     x_ = r.x1;
-    t_ = r.t1;
     r.k1 = f1;
     r.c0 = c1;
-    if (++r.i < r.n) {
-      rk4_begin_step(g1);
-      return;
-    }
-    if (r.level > 0) {
-      // The end of a refined interval (and of every enclosing one that ends here): the rest
-      // is planned at the step before the rejection, from this step end's derivative.
-      while (r.level > 0 && !(r.fine_end[r.level - 1] - t_ > 1e-14)) --r.level;
-      if (r.level > 0 || r.t_target - t_ > 1e-14) {
-        rk4_next_span(false);
-        return;
-      }
-    }
-    sync();
-    rk4_next_span();
+    rk4_accept(g1);
     return;
   }
   // Earliest crossing on the cubic Hermite interpolant of the step, by bisection.
@@ -1266,6 +1301,7 @@ void HybridIntegrator::feed_stage(const StateVector& k, const ContactForce* cf) 
     // eleven, v_x, v_y (a_O = w_dot x R e_z) and the motor work; z, v_z and the dissipated
     // work have derivative 0, and x + (h/6)(0 + 2 0 + 2 0 + 0) = x leaves them as they are
     // (none of them is -0). The same arithmetic, entry by entry, as rk4_feed's on all 17.
+    if (r.xs_deferred) rk4_stage1_state();  // (pending_stage formed it, if called first)
     const Design& d = model_.design();
     const double h = r.h;
     HybridVector& kk = r.stage == 1 ? r.k2 : r.stage == 2 ? r.k3 : r.k4;
@@ -1306,58 +1342,52 @@ void HybridIntegrator::feed_stage(const StateVector& k, const ContactForce* cf) 
   if (mode_ != ContactMode::kRolling) rk4_run_scalar();  // a transition at this step's end
 }
 
-bool HybridIntegrator::end_lane_step(const double* x1, const double* f1, int stride, double tau,
+bool HybridIntegrator::end_lane_step(const double* x1, const double* f1, double tau,
                                      const Vec3& F_C, bool finite) {
+  constexpr int stride = kLaneStride;
   Rk4Run& r = rk4_;
-  const ContactForce cf = contact_from_force(model_, F_C);
-  // The common case first, without the 17-entry step end: rk4_end_step's accepted step
-  // followed by the next step of the span, for a rolling step (no energy test), on the
-  // entries that move while rolling. Its tests are rk4_end_step's: event_values in rolling
-  // (lift-off N, friction limit mu N - |F_t|, the stop function) against the step start's,
+  const Design& d = model_.design();
+  // The common case first, without the 17-entry step end: rk4_end_step's accepted rolling
+  // step (no energy test), on the entries that move while rolling. Its tests are
+  // rk4_end_step's: event_values in rolling (lift-off N, friction limit mu N - |F_t|, the
+  // stop function; N and |F_t| as contact_from_force forms them) against the step start's,
   // and a finite end (x1 and the derivative there; the entries that do not move are x_'s
-  // and 0). Keep the two together: anything else goes through rk4_end_step below.
-  if (r.i + 1 < r.n || r.level == 0) {
-    StateVector x11;
-    const double zero = x_[kZ] * 0.0 + x_[kVz] * 0.0 + x_[kWorkLost] * 0.0;
-    for (int j = 0; j < 11; ++j) x11[j] = x1[j * stride];
-    const double g1[kNumEvents] = {cf.normal, model_.design().mu * cf.normal - cf.tangential, 1.0,
-                                   r.stop ? (*r.stop)(x11) : 1.0};
-    // (g1[2] = 1 cannot cross.)
-    const bool crossed = ((r.g0[0] > 0.0) & (g1[0] <= 0.0)) | ((r.g0[1] > 0.0) & (g1[1] <= 0.0)) |
-                         ((r.g0[3] > 0.0) & (g1[3] <= 0.0));
-    if (!crossed && finite && zero == 0.0) {
-      n_rhs_ += 4;
-      add_mode_time(events_, mode_, r.t1 - r.t0);
-      x_.head<11>() = x11;
-      x_[kVx] = x1[11 * stride];
-      x_[kVy] = x1[12 * stride];
-      x_[kWorkMotor] = x1[13 * stride];
-      t_ = r.t1;
-      for (int j = 0; j < 11; ++j) r.k1[j] = f1[j * stride];
-      r.k1[kZ] = 0.0;
-      r.k1[kVx] = f1[11 * stride];
-      r.k1[kVy] = f1[12 * stride];
-      r.k1[kVz] = 0.0;
-      r.k1[kWorkMotor] = f1[13 * stride];
-      r.k1[kWorkLost] = 0.0;
-      HybridContact& c0 = r.c0;
-      c0.F_C = cf.F_C;
-      c0.normal = cf.normal;
-      c0.tangential = cf.tangential;
-      c0.friction_ratio = cf.friction_ratio;
-      c0.slip.setZero();
-      c0.slip_dir = slip_hint_;
-      c0.painleve_denominator = 1.0;
-      c0.tau = tau;
-      if (++r.i < r.n) {
-        rk4_begin_step(g1);
-        return true;
-      }
-      sync();  // the end of the advance (level 0: no refined interval ends here)
-      rk4_next_span();
-      return false;
-    }
+  // and 0). Anything else goes through rk4_end_step below.
+  const double normal = F_C.z(), tangential = F_C.head<2>().norm();
+  StateVector x11;
+  for (int j = 0; j < 11; ++j) x11[j] = x1[j * stride];
+  const double g1[kNumEvents] = {normal, d.mu * normal - tangential, 1.0,
+                                 r.stop ? (*r.stop)(x11) : 1.0};
+  // (g1[2] = 1 cannot cross.)
+  const bool crossed = ((r.g0[0] > 0.0) & (g1[0] <= 0.0)) | ((r.g0[1] > 0.0) & (g1[1] <= 0.0)) |
+                       ((r.g0[3] > 0.0) & (g1[3] <= 0.0));
+  const double zero = x_[kZ] * 0.0 + x_[kVz] * 0.0 + x_[kWorkLost] * 0.0;
+  if (!crossed && finite && zero == 0.0) {
+    n_rhs_ += 4;
+    x_.head<11>() = x11;
+    x_[kVx] = x1[11 * stride];
+    x_[kVy] = x1[12 * stride];
+    x_[kWorkMotor] = x1[13 * stride];
+    for (int j = 0; j < 11; ++j) r.k1[j] = f1[j * stride];
+    r.k1[kZ] = 0.0;
+    r.k1[kVx] = f1[11 * stride];
+    r.k1[kVy] = f1[12 * stride];
+    r.k1[kVz] = 0.0;
+    r.k1[kWorkMotor] = f1[13 * stride];
+    r.k1[kWorkLost] = 0.0;
+    HybridContact& c0 = r.c0;  // rolling_extension's contact quantities
+    c0.F_C = F_C;
+    c0.normal = normal;
+    c0.tangential = tangential;
+    c0.friction_ratio = normal > 0.0 ? tangential / (d.mu * normal)
+                                     : std::numeric_limits<double>::infinity();
+    c0.slip.setZero();
+    c0.slip_dir = slip_hint_;
+    c0.painleve_denominator = 1.0;
+    c0.tau = tau;
+    return rk4_accept(g1);
   }
+  const ContactForce cf = contact_from_force(model_, F_C);
   // What feed_stage's stages 3 and 4 leave for rk4_feed's step end: x1 (z, v_z and the
   // dissipated work unchanged while rolling) and rolling_extension's derivative and contact.
   r.x1 = x_;

@@ -188,9 +188,10 @@ class HybridIntegrator final : public BallSimulator {
   // bits. Stages 0 (the step start of a re-planned span) and 4 (the step end, where the
   // events are read) want the contact force too.
   void begin_advance(double t_target, const StopFunction* stop = nullptr);
-  const StateVector* pending_stage(bool* with_contact = nullptr) const {  // inline: per stage
+  const StateVector* pending_stage(bool* with_contact = nullptr) {  // inline: per stage
     if (!rk4_.active) return nullptr;
     if (with_contact) *with_contact = rk4_.stage == 0 || rk4_.stage == 4;
+    if (rk4_.xs_deferred) rk4_stage1_state();
     return &rk4_.xs;
   }
   void feed_stage(const StateVector& x_dot, const ContactForce* cf = nullptr);
@@ -201,7 +202,7 @@ class HybridIntegrator final : public BallSimulator {
   // themselves from the step's start hybrid_state(), its first stage rk4_first_stage()
   // and rk4_step_size(), with feed_stage's arithmetic entry by entry, and hand over the
   // step's end: x1 and f1 = the derivative there on the entries that move while rolling
-  // (kLaneEntries; element j at x1[j * stride]), the motor torque tau and the contact
+  // (kLaneEntries; element j at x1[j * kLaneStride]), the motor torque tau and the contact
   // force F_C there. The step then ends as feed_stage's stage 4 ends it (events, the next
   // step begun, transitions). Returns true when the next step of the same span has begun
   // from x1 with f1 as its first stage and the same step size (the lanes go on from their
@@ -221,8 +222,8 @@ class HybridIntegrator final : public BallSimulator {
   void offer_rolling_stage(const StateVector& x, double u, const StateVector& x_dot,
                            const ContactForce& cf);
   // finite: every one of the 2 x kLaneEntries numbers handed over is finite.
-  bool end_lane_step(const double* x1, const double* f1, int stride, double tau, const Vec3& F_C,
-                     bool finite);
+  bool end_lane_step(const double* x1, const double* f1, double tau, const Vec3& F_C, bool finite);
+  static constexpr int kLaneStride = 4;  // end_lane_step's stride (the lanes' width)
 
  private:
   struct Cvode;
@@ -262,6 +263,10 @@ class HybridIntegrator final : public BallSimulator {
                  k4 = HybridVector::Zero(), x1 = HybridVector::Zero();
     HybridContact c0;
     StateVector xs = StateVector::Zero();
+    // A rolling step's stage-1 state x_ + (h/2) k1 is formed only when it is asked for
+    // (pending_stage): the structure-of-arrays lanes form it themselves, and most rolling
+    // steps begin there.
+    bool xs_deferred = false;
   };
   // The held command covers t_target (else invalid_argument); after a command change the
   // quaternion is renormalized and the mode re-resolved (both advance paths start so).
@@ -280,6 +285,11 @@ class HybridIntegrator final : public BallSimulator {
   void rk4_resolve_and_replan();
   // g_end: the event values of the step that ended here, if known (rolling, flight reuse them).
   void rk4_begin_step(const double* g_end = nullptr);
+  void rk4_stage1_state();  // rk4_.xs of a rolling step begun (xs_deferred)
+  // An accepted step whose end is in x_, rk4_.k1 and rk4_.c0 (g1: its event values): the
+  // time, then the next step of the span (true), or the next span or the advance's end.
+  // The accept branch of both step ends (rk4_end_step and the lanes' end_lane_step).
+  bool rk4_accept(const double* g1);
   void rk4_feed(const HybridVector& x_dot, const HybridContact* c);
   void rk4_end_step(const HybridVector& f1, const HybridContact& c1);
   void rk4_run_scalar();
@@ -292,6 +302,7 @@ class HybridIntegrator final : public BallSimulator {
     } else {
       rk4_.xs17 = x;
     }
+    rk4_.xs_deferred = false;
   }
   // Event values (all crossings are from > 0 to <= 0): 0 lift-off / touchdown, 1 friction
   // limit / stick, 2 Painleve (sliding), 3 the stop function.

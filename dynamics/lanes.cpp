@@ -236,6 +236,7 @@ void load_hybrid_lane(detail::HybridRk4Soa& s, int i, const HybridIntegrator& hy
 // stages are fed one by one (the scalar kernel, as advance() does) until its next rolling
 // step has begun, which is loaded again, or its advance is over.
 void run_hybrid_soa_group(HybridIntegrator* const* group, int n) {
+  static_assert(HybridIntegrator::kLaneStride == kLaneWidth);  // end_lane_step's columns
   detail::HybridRk4Soa s;
   for (int i = 0; i < kLaneWidth; ++i) {
     const HybridIntegrator& hy = *group[i < n ? i : 0];
@@ -253,7 +254,7 @@ void run_hybrid_soa_group(HybridIntegrator* const* group, int n) {
     for (int i = 0; i < n; ++i) {
       if (!(s.live & (1 << i))) continue;
       HybridIntegrator& hy = *group[i];
-      if (hy.end_lane_step(&s.x[0][i], &s.k1[0][i], kLaneWidth, s.tau[i],
+      if (hy.end_lane_step(&s.x[0][i], &s.k1[0][i], s.tau[i],
                            Vec3(s.F[0][i], s.F[1][i], s.F[2][i]), s.zero[i] == 0.0)) {
         continue;
       }

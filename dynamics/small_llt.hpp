@@ -34,27 +34,33 @@ class Llt7 {
 
   // Factorizes M (its lower triangle). False if M is not positive definite (the caller
   // falls back to Eigen, which then reports the same).
+  // (The loops are unrolled: fixed trip counts, the same operations in the same order.)
   bool compute(const Mat7& M) {
+#pragma GCC unroll 8
     for (int k = 0; k < 7; ++k) {
       double x = M(k, k);
       if (k > 0) {
         double s = l_[0][k] * l_[0][k];
+#pragma GCC unroll 8
         for (int j = 1; j < k; ++j) s = s + l_[j][k] * l_[j][k];
         x -= s;
       }
       if (!(x > 0.0)) return false;
       x = std::sqrt(x);
       l_[k][k] = x;
+#pragma GCC unroll 8
       for (int i = k + 1; i < 7; ++i) {
         double v = M(i, k);
         if (k > 0) {
           double c = l_[0][i] * l_[0][k];
+#pragma GCC unroll 8
           for (int j = 1; j < k; ++j) c = c + l_[j][i] * l_[j][k];
           v = v - c;
         }
         l_[k][i] = v / x;
       }
     }
+#pragma GCC unroll 8
     for (int i = 0; i < 7; ++i) inv_diag_[i] = 1.0 / l_[i][i];
     return true;
   }
@@ -72,6 +78,7 @@ class Llt7 {
     y[5] = (y[5] - ((p(5, 0) + p(5, 1)) + (p(5, 2) + (p(5, 3) + p(5, 4))))) / l_[5][5];
     y[6] = (y[6] - ((p(6, 0) + (p(6, 1) + p(6, 2))) + (p(6, 3) + (p(6, 4) + p(6, 5))))) /
            l_[6][6];
+#pragma GCC unroll 8
     for (int i = 6; i >= 0; --i) {
       const int s = i + 1;
       auto q = [&](int m) { return l_[i][s + m] * y[s + m]; };  // (L^T)_i,s+m x_s+m
@@ -90,62 +97,94 @@ class Llt7 {
   }
 
   // X = M^-1 B as Eigen's llt.solve(B) for a 7 x 3 B. The three columns are independent
-  // and see the same operations; they are interleaved (the column loop innermost) so that
-  // their dependency chains overlap.
+  // and see the same operations; columns 0 and 1 go as one pair of doubles (SSE2 packed
+  // +, -, *: each half rounds as the scalar operation), column 2 alongside, so that their
+  // dependency chains overlap.
   void solve(const Mat73& B, Mat73& X) const {
+    using V2 = double __attribute__((vector_size(16)));
     const double* a = inv_diag_;
-    double o[7][3];
+    V2 p[7];      // columns 0 and 1 of row i
+    double q[7];  // column 2
     for (int i = 0; i < 7; ++i) {
-      for (int j = 0; j < 3; ++j) o[i][j] = B(i, j);
+      p[i] = V2{B(i, 0), B(i, 1)};
+      q[i] = B(i, 2);
     }
     // L: panel rows 0-3, then rows 4-6 less the panel's contribution, then panel 4-6.
+#pragma GCC unroll 8
     for (int i = 0; i < 4; ++i) {
-      for (int j = 0; j < 3; ++j) o[i][j] *= a[i];
+      p[i] *= a[i];
+      q[i] *= a[i];
+#pragma GCC unroll 8
       for (int r = i + 1; r < 4; ++r) {
-        for (int j = 0; j < 3; ++j) o[r][j] -= o[i][j] * l_[i][r];
+        p[r] -= p[i] * l_[i][r];
+        q[r] -= q[i] * l_[i][r];
       }
     }
+#pragma GCC unroll 8
     for (int r = 4; r < 7; ++r) {
-      double c[3];
-      for (int j = 0; j < 3; ++j) c[j] = l_[0][r] * o[0][j];
+      V2 c = l_[0][r] * p[0];
+      double cq = l_[0][r] * q[0];
+#pragma GCC unroll 8
       for (int k = 1; k < 4; ++k) {
-        for (int j = 0; j < 3; ++j) c[j] = l_[k][r] * o[k][j] + c[j];
+        c = l_[k][r] * p[k] + c;
+        cq = l_[k][r] * q[k] + cq;
       }
-      for (int j = 0; j < 3; ++j) o[r][j] = o[r][j] + c[j] * -1.0;
+      p[r] = p[r] + c * -1.0;
+      q[r] = q[r] + cq * -1.0;
     }
+#pragma GCC unroll 8
     for (int i = 4; i < 7; ++i) {
-      for (int j = 0; j < 3; ++j) o[i][j] *= a[i];
+      p[i] *= a[i];
+      q[i] *= a[i];
+#pragma GCC unroll 8
       for (int r = i + 1; r < 7; ++r) {
-        for (int j = 0; j < 3; ++j) o[r][j] -= o[i][j] * l_[i][r];
+        p[r] -= p[i] * l_[i][r];
+        q[r] -= q[i] * l_[i][r];
       }
     }
     // L^T: panel rows 6-3, then rows 0-2 less the panel's contribution, then panel 2-0.
+#pragma GCC unroll 8
     for (int k = 0; k < 4; ++k) {
       const int i = 6 - k, s = i + 1;
-      double b[3] = {0.0, 0.0, 0.0};
+      V2 b = {0.0, 0.0};
+      double bq = 0.0;
+#pragma GCC unroll 8
       for (int m = 0; m < k; ++m) {
-        for (int j = 0; j < 3; ++j) b[j] += l_[i][s + m] * o[s + m][j];
+        b += l_[i][s + m] * p[s + m];
+        bq += l_[i][s + m] * q[s + m];
       }
-      for (int j = 0; j < 3; ++j) o[i][j] = (o[i][j] - b[j]) * a[i];
+      p[i] = (p[i] - b) * a[i];
+      q[i] = (q[i] - bq) * a[i];
     }
+#pragma GCC unroll 8
     for (int r = 0; r < 3; ++r) {
-      double c[3];
-      for (int j = 0; j < 3; ++j) c[j] = l_[r][3] * o[3][j];
+      V2 c = l_[r][3] * p[3];
+      double cq = l_[r][3] * q[3];
+#pragma GCC unroll 8
       for (int m = 4; m < 7; ++m) {
-        for (int j = 0; j < 3; ++j) c[j] = l_[r][m] * o[m][j] + c[j];
+        c = l_[r][m] * p[m] + c;
+        cq = l_[r][m] * q[m] + cq;
       }
-      for (int j = 0; j < 3; ++j) o[r][j] = o[r][j] + c[j] * -1.0;
+      p[r] = p[r] + c * -1.0;
+      q[r] = q[r] + cq * -1.0;
     }
+#pragma GCC unroll 8
     for (int k = 0; k < 3; ++k) {
       const int i = 2 - k, s = i + 1;
-      double b[3] = {0.0, 0.0, 0.0};
+      V2 b = {0.0, 0.0};
+      double bq = 0.0;
+#pragma GCC unroll 8
       for (int m = 0; m < k; ++m) {
-        for (int j = 0; j < 3; ++j) b[j] += l_[i][s + m] * o[s + m][j];
+        b += l_[i][s + m] * p[s + m];
+        bq += l_[i][s + m] * q[s + m];
       }
-      for (int j = 0; j < 3; ++j) o[i][j] = (o[i][j] - b[j]) * a[i];
+      p[i] = (p[i] - b) * a[i];
+      q[i] = (q[i] - bq) * a[i];
     }
     for (int i = 0; i < 7; ++i) {
-      for (int j = 0; j < 3; ++j) X(i, j) = o[i][j];
+      X(i, 0) = p[i][0];
+      X(i, 1) = p[i][1];
+      X(i, 2) = q[i];
     }
   }
 
