@@ -1037,17 +1037,26 @@ bool HybridIntegrator::rk4_restart_here() {
   return r.restarts <= kMaxEventsAtOneTime;
 }
 
-void HybridIntegrator::rk4_begin_step(const double* g_end) {
+inline void HybridIntegrator::rk4_begin_step(const double* g_end) {
   Rk4Run& r = rk4_;
   r.t0 = t_;
   r.t1 = (r.i == r.n - 1) ? r.t_span_end : r.t0 + r.h;
+  if (mode_ == ContactMode::kRolling && g_end) {
+    // The lanes' common case (inline): the previous step's end values at this very state,
+    // and the stage-1 state left to rk4_stage1_state(), where it is asked for.
+    std::copy(g_end, g_end + kNumEvents, r.g0);
+    r.xs_deferred = true;
+    r.stage = 1;
+    return;
+  }
+  rk4_begin_step_rest(g_end);
+}
+
+void HybridIntegrator::rk4_begin_step_rest(const double* g_end) {
+  Rk4Run& r = rk4_;
   if (mode_ == ContactMode::kRolling) {
-    // (Rolling steps always start inside their domain; the lanes' common case.)
-    if (g_end) {
-      std::copy(g_end, g_end + kNumEvents, r.g0);
-    } else {
-      event_values(x_, r.c0, r.stop, r.g0);
-    }
+    // (Rolling steps always start inside their domain.)
+    event_values(x_, r.c0, r.stop, r.g0);
     r.xs_deferred = true;  // rk4_stage1_state(), where the state is asked for
     r.stage = 1;
     return;
@@ -1086,7 +1095,7 @@ void HybridIntegrator::rk4_stage1_state() {
   rk4_.xs_deferred = false;
 }
 
-bool HybridIntegrator::rk4_accept(const double* g1) {
+inline bool HybridIntegrator::rk4_accept(const double* g1) {
   Rk4Run& r = rk4_;
   add_mode_time(events_, mode_, r.t1 - r.t0);
   t_ = r.t1;

@@ -285,6 +285,7 @@ class HybridIntegrator final : public BallSimulator {
   void rk4_resolve_and_replan();
   // g_end: the event values of the step that ended here, if known (rolling, flight reuse them).
   void rk4_begin_step(const double* g_end = nullptr);
+  void rk4_begin_step_rest(const double* g_end);  // (all but the rolling case with g_end)
   void rk4_stage1_state();  // rk4_.xs of a rolling step begun (xs_deferred)
   // An accepted step whose end is in x_, rk4_.k1 and rk4_.c0 (g1: its event values): the
   // time, then the next step of the span (true), or the next span or the advance's end.
