@@ -78,9 +78,10 @@ double GoalTask::distance() const {
   return std::hypot(x[kX] - target_.x(), x[kY] - target_.y());
 }
 
-Observation GoalTask::observation() const {
+Observation GoalTask::observation() const { return observation_from(imu(model_, sim_->state(), last_u_)); }
+
+Observation GoalTask::observation_from(const ImuReading& m) const {
   const StateVector& x = sim_->state();
-  const ImuReading m = imu(model_, x, last_u_);
   Observation o;
   o << m.accel, m.gyro, m.q_WI.w(), m.q_WI.x(), m.q_WI.y(), m.q_WI.z(), target_.x() - x[kX],
       target_.y() - x[kY];

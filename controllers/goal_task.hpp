@@ -91,6 +91,10 @@ class GoalTask {
   const Model& model() const { return model_; }
   const TaskOptions& options() const { return options_; }
   Observation observation() const;
+  // The observation from the IMU reading imu(model(), state(), last_command()), for the
+  // SIMD lanes that compute several readings at once (controllers/lanes.cpp).
+  Observation observation_from(const ImuReading& m) const;
+  double last_command() const { return last_u_; }
 
  private:
   const Model& model_;

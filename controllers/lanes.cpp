@@ -3,6 +3,7 @@
 #include "common/parallel.hpp"
 #include "dynamics/hybrid_ball.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <stdexcept>
 #include <vector>
@@ -59,7 +60,27 @@ void step_lanes(std::span<GoalTask* const> tasks, std::span<const double> u,
   std::size_t ir = 0, ih = 0;
   for (std::size_t i = 0; i < tasks.size(); ++i) {
     const bool arrived = kind[i] ? hybrid[ih++]->advance_result() : rolling[ir++]->advance_result();
-    out[i] = tasks[i]->finish_step(arrived, observe);
+    out[i] = tasks[i]->finish_step(arrived, false);
+  }
+  if (!observe) return;
+  // The observations (GoalTask::observation: the IMU model at the tick's end) kLaneWidth
+  // at a time.
+  for (std::size_t b = 0; b < tasks.size(); b += kLaneWidth) {
+    const int n = static_cast<int>(std::min<std::size_t>(kLaneWidth, tasks.size() - b));
+    const Model* models[kLaneWidth];
+    const StateVector* xs[kLaneWidth];
+    double us[kLaneWidth];
+    ImuReading readings[kLaneWidth];
+    ImuReading* rp[kLaneWidth];
+    for (int i = 0; i < n; ++i) {
+      const GoalTask& t = *tasks[b + i];
+      models[i] = &t.model();
+      xs[i] = &t.state();
+      us[i] = t.last_command();
+      rp[i] = &readings[i];
+    }
+    imu_lanes(n, models, xs, us, rp);
+    for (int i = 0; i < n; ++i) out[b + i].obs = tasks[b + i]->observation_from(readings[i]);
   }
 }
 

@@ -368,9 +368,8 @@ void Integrator::begin_advance(double t_target, const StopFunction* stop) {
   Rk4Run& r = rk4_;
   r = Rk4Run{};
   if (span <= 1e-14) return;
-  const double h_max = stiffness_limited_step(model_, x_, options_.rk4_step, options_.rk4_stiffness_limit);
-  r.n = std::max(1, static_cast<int>(std::ceil(span / h_max - 1e-9)));
-  r.h = span / r.n;
+  // The steps are sized at stage 0 (size_steps), from the stiffness at x_.
+  r.span = span;
   r.t_target = t_target;
   r.stop = stop;
   r.g_prev = stop ? (*stop)(x_) : 1.0;
@@ -378,16 +377,34 @@ void Integrator::begin_advance(double t_target, const StopFunction* stop) {
   r.active = true;
 }
 
+void Integrator::size_steps(double h_max) {
+  Rk4Run& r = rk4_;
+  r.n = std::max(1, static_cast<int>(std::ceil(r.span / h_max - 1e-9)));
+  r.h = r.span / r.n;
+  r.sized = true;
+}
+
+void Integrator::size_steps_from_pivot(double pivot) {
+  size_steps(stiffness_limited_step_from_pivot(model_, x_, options_.rk4_step,
+                                               options_.rk4_stiffness_limit, pivot));
+}
+
 void Integrator::feed_stage(const StateVector& k, const ContactForce* cf) {
   Rk4Run& r = rk4_;
+  if (r.stage == 0) {
+    // An advance's steps are sized at its first stage (the lanes size them from that
+    // stage's LDL^T pivot instead, size_steps_from_pivot).
+    if (!r.sized) [[unlikely]] {
+      size_steps(stiffness_limited_step(model_, x_, options_.rk4_step, options_.rk4_stiffness_limit));
+    }
+    r.k1 = k;
+    if (options_.monitor_contact && cf) record_contact(*cf, t_);
+    r.xs = x_ + 0.5 * r.h * r.k1;
+    r.stage = 1;
+    return;
+  }
   const double h = r.h;
   switch (r.stage) {
-    case 0:
-      r.k1 = k;
-      if (options_.monitor_contact && cf) record_contact(*cf, t_);
-      r.xs = x_ + 0.5 * h * r.k1;
-      r.stage = 1;
-      return;
     case 1:
       r.k2 = k;
       r.xs = x_ + 0.5 * h * r.k2;

@@ -89,11 +89,16 @@ class Integrator final : public BallSimulator {
   // The same advance one whole RK4 step at a time, for the structure-of-arrays lanes
   // (dynamics/lanes.cpp), which form the stages, the combination and the quaternion
   // normalization of four integrators together in the order feed_stage() does. Between
-  // begin_advance() and the end of the advance: rk4_active(), the step rk4_step_size(),
-  // and per step the first stage's contact force (stage_contact, when monitor_contact)
-  // and the step's end (end_step: x_new normalized, k1 the first stage's derivative with
+  // begin_advance() and the end of the advance: rk4_active(), the step rk4_step_size()
+  // once the steps are sized (rk4_steps_sized(): the stiffness screen at the advance's
+  // start, which the first stage's derivative does not need; feed_stage() sizes them at
+  // stage 0, the lanes from that stage's LDL^T pivot, size_steps_from_pivot), and per
+  // step the first stage's contact force (stage_contact, when monitor_contact) and the
+  // step's end (end_step: x_new normalized, k1 the first stage's derivative with
   // k1_stride doubles between entries). end_step returns rk4_active().
   bool rk4_active() const { return rk4_.active; }
+  bool rk4_steps_sized() const { return rk4_.sized; }
+  void size_steps_from_pivot(double pivot);
   double rk4_step_size() const { return rk4_.h; }
   void stage_contact(const ContactForce& cf) { record_contact(cf, t_); }
   bool end_step(const StateVector& x_new, const double* k1, int k1_stride);
@@ -102,14 +107,15 @@ class Integrator final : public BallSimulator {
   struct Cvode;  // SUNDIALS handles
   // One RK4 advance in progress (lane protocol above).
   struct Rk4Run {
-    bool active = false, hit = false;
+    bool active = false, hit = false, sized = false;
     const StopFunction* stop = nullptr;
     int n = 0, i = 0, stage = 0;  // steps, steps done, stage of the current step (0-3)
-    double h = 0.0, t_target = 0.0, g_prev = 1.0;
+    double h = 0.0, t_target = 0.0, g_prev = 1.0, span = 0.0;
     StateVector xs = StateVector::Zero(), k1 = StateVector::Zero(),
                 k2 = StateVector::Zero(), k3 = StateVector::Zero();
   };
   void begin_checks(double t_target, bool record_start = true);
+  void size_steps(double h_max);
   bool advance_cvode(double t_target, const StopFunction* stop);
   void record_contact(const ContactForce& cf, double t);
   void set_roots(const StopFunction* stop);

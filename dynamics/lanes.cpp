@@ -86,6 +86,32 @@ void state_derivative_lanes(int n, const Model* const* models, const StateVector
   rhs_batch(n, cp, models, x, u, x_dot, cf);
 }
 
+void imu_lanes(int n, const Model* const* models, const StateVector* const* x, const double* u,
+               ImuReading* const* out) {
+  // A braked motor takes the kernel's other solve (as state_derivative_lanes).
+  bool packable = use_avx2() && n > 1;
+  for (int i = 0; i < n && packable; ++i) packable = !models[i]->design().motor_locked;
+  if (!packable) {
+    for (int i = 0; i < n; ++i) *out[i] = imu(*models[i], *x[i], u[i]);
+    return;
+  }
+  detail::BlockAccelerationSoa s;
+  for (int i = 0; i < kLaneWidth; ++i) {
+    const int l = i < n ? i : 0;  // unused lanes repeat lane 0
+    const kernel::Consts<double> c = kernel::constants_of(*models[l]);
+    const double* cd = reinterpret_cast<const double*>(&c);
+    for (int j = 0; j < 16; ++j) s.c[j][i] = cd[j];
+    s.uc[i] = std::clamp(u[l], -1.0, 1.0);
+    for (int j = 0; j < 11; ++j) s.x[j][i] = (*x[l])[j];
+  }
+  s.live = (1 << n) - 1;
+  detail::block_acceleration_lanes_avx2(s);
+  for (int i = 0; i < n; ++i) {
+    *out[i] = imu_from_block_acceleration(*models[i], *x[i], Vec3(s.e1[0][i], s.e1[1][i], s.e1[2][i]),
+                                          Vec3(s.a_P[0][i], s.a_P[1][i], s.a_P[2][i]));
+  }
+}
+
 namespace {
 // Either integrator type (the same protocol: pending_stage, feed_stage, model, control).
 // With settle (hybrid only), a lane drops out as soon as a rolling step has begun on it
@@ -161,10 +187,12 @@ void run_lanes_of(std::span<In* const> lanes, bool settle = false) {
 // time in structure-of-arrays form (detail::Rk4Soa): the four stages, the combination and
 // the normalization in AVX2, then each lane's step end (contact record, stop event, time)
 // in its own integrator. A lane whose advance ends drops out of the steps; unused lanes
-// repeat lane 0 and are never stepped.
+// repeat lane 0 and are never stepped. An advance's steps are sized from its first
+// stage's LDL^T pivot (the stiffness screen's, at the same state), so that stage is taken
+// alone first and the screen assembles no mass matrix of its own.
 void run_soa_group(Integrator* const* group, int n) {
   detail::Rk4Soa s;
-  bool want_force = false;
+  bool want_force = false, unsized = false;
   for (int i = 0; i < kLaneWidth; ++i) {
     const Integrator& in = *group[i < n ? i : 0];
     const kernel::Consts<double> c = kernel::constants_of(in.model());
@@ -173,12 +201,25 @@ void run_soa_group(Integrator* const* group, int n) {
     s.uc[i] = std::clamp(in.control(), -1.0, 1.0);
     s.h[i] = in.rk4_step_size();
     for (int j = 0; j < 11; ++j) s.x[j][i] = in.state()[j];
-    if (i < n) want_force = want_force || in.options().monitor_contact;
+    if (i < n) {
+      want_force = want_force || in.options().monitor_contact;
+      unsized = unsized || !in.rk4_steps_sized();
+    }
   }
   s.live = (1 << n) - 1;
+  if (unsized) {
+    detail::rk4_first_stage_lanes_avx2(s, want_force);
+    for (int i = 0; i < n; ++i) {
+      Integrator& in = *group[i];
+      if (!in.rk4_steps_sized()) in.size_steps_from_pivot(s.d3[i]);
+      s.h[i] = in.rk4_step_size();
+    }
+  }
   StateVector x_new;
+  bool k1_given = unsized;
   while (s.live != 0) {
-    detail::rk4_step_lanes_avx2(s, want_force);
+    detail::rk4_step_lanes_avx2(s, want_force, k1_given);
+    k1_given = false;
     for (int i = 0; i < n; ++i) {
       if (!(s.live & (1 << i))) continue;
       Integrator& in = *group[i];

@@ -26,6 +26,11 @@ void state_derivative_lanes(int n, const Model* const* models, const StateVector
                             const double* u, StateVector* const* x_dot,
                             ContactForce* const* cf);
 
+// *out[i] = imu(*models[i], *x[i], u[i]) for i < n <= kLaneWidth: the block acceleration
+// and the kinematics from the kernel, kLaneWidth states at a time (same bits).
+void imu_lanes(int n, const Model* const* models, const StateVector* const* x, const double* u,
+               ImuReading* const* out);
+
 // Completes the advances begun on every integrator (Integrator::begin_advance, RK4),
 // evaluating the pending stages of up to kLaneWidth of them per kernel call. Integrators
 // finishing early drop out; the others go on.

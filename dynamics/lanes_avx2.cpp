@@ -81,9 +81,10 @@ inline void store(double* p, P4 v) { _mm256_store_pd(p, v.v); }
 
 // One right-hand side of the four lanes at X (the stage state): the derivative into K and,
 // with F, the contact force. cos and sin of phi lane by lane through libm, as the scalar
-// path takes them, for the live lanes only (the others' results are not used).
+// path takes them, for the live lanes only (the others' results are not used). With pivot:
+// the mass matrix's last LDL^T pivot there (the RK4 stiffness screen's).
 __attribute__((always_inline)) inline void stage(const kernel::Consts<P4>& c, P4 uc, const P4* X, int live, P4* K,
-                  kernel::V3<P4>* F) {
+                  kernel::V3<P4>* F, P4* pivot = nullptr) {
   alignas(32) double ph[4], cs[4] = {1.0, 1.0, 1.0, 1.0}, sn[4] = {0.0, 0.0, 0.0, 0.0};
   store(ph, X[6]);
   for (int i = 0; i < 4; ++i) {
@@ -94,7 +95,7 @@ __attribute__((always_inline)) inline void stage(const kernel::Consts<P4>& c, P4
   }
   const kernel::Kin<P4> k = kernel::kinematics(c, X, load(cs), load(sn));
   P4 acc[4];
-  kernel::accelerations(c, k, uc, acc);
+  kernel::accelerations(c, k, uc, acc, pivot);
   kernel::state_rates(c, k, X, acc, K);
   if (F) *F = kernel::contact_force(c, k, acc);
 }
@@ -124,7 +125,22 @@ inline __m256d live_mask(int live) {
 }
 }  // namespace
 
-void rk4_step_lanes_avx2(Rk4Soa& s, bool want_force) {
+void rk4_first_stage_lanes_avx2(Rk4Soa& s, bool want_force) {
+  const kernel::Consts<P4> c = load_consts(s.c);
+  P4 X[11], K[11], pivot;
+  for (int j = 0; j < 11; ++j) X[j] = load(s.x[j]);
+  kernel::V3<P4> F;
+  stage(c, load(s.uc), X, s.live, K, want_force ? &F : nullptr, &pivot);
+  for (int j = 0; j < 11; ++j) store(s.k1[j], K[j]);
+  store(s.d3, pivot);
+  if (want_force) {
+    store(s.F[0], F.x);
+    store(s.F[1], F.y);
+    store(s.F[2], F.z);
+  }
+}
+
+void rk4_step_lanes_avx2(Rk4Soa& s, bool want_force, bool k1_given) {
   const kernel::Consts<P4> c = load_consts(s.c);
   const P4 uc = load(s.uc), h = load(s.h);
   // Integrator::feed_stage's Eigen expressions entry by entry, in their order:
@@ -132,17 +148,21 @@ void rk4_step_lanes_avx2(Rk4Soa& s, bool want_force) {
   const P4 half_h = P4(0.5) * h, sixth_h = h / P4(6.0), two(2.0);
   P4 X[11], XS[11], K[11], sum[11];
   for (int j = 0; j < 11; ++j) X[j] = load(s.x[j]);
-  kernel::V3<P4> F;
-  stage(c, uc, X, s.live, K, want_force ? &F : nullptr);
+  if (k1_given) {
+    for (int j = 0; j < 11; ++j) K[j] = load(s.k1[j]);
+  } else {
+    kernel::V3<P4> F;
+    stage(c, uc, X, s.live, K, want_force ? &F : nullptr);
+    for (int j = 0; j < 11; ++j) store(s.k1[j], K[j]);
+    if (want_force) {
+      store(s.F[0], F.x);
+      store(s.F[1], F.y);
+      store(s.F[2], F.z);
+    }
+  }
   for (int j = 0; j < 11; ++j) {
-    store(s.k1[j], K[j]);
     sum[j] = K[j];
     XS[j] = X[j] + half_h * K[j];
-  }
-  if (want_force) {
-    store(s.F[0], F.x);
-    store(s.F[1], F.y);
-    store(s.F[2], F.z);
   }
   stage(c, uc, XS, s.live, K, nullptr);
   for (int j = 0; j < 11; ++j) {
@@ -160,6 +180,33 @@ void rk4_step_lanes_avx2(Rk4Soa& s, bool want_force) {
   // The live lanes move to the step's end; the others keep their (finite) state.
   const __m256d live = live_mask(s.live);
   for (int j = 0; j < 11; ++j) store(s.x[j], _mm256_blendv_pd(X[j].v, XS[j].v, live));
+}
+
+void block_acceleration_lanes_avx2(BlockAccelerationSoa& s) {
+  // block_acceleration's expressions (rolling_ball.cpp) on the kernel's accelerations.
+  const kernel::Consts<P4> c = load_consts(s.c);
+  P4 X[11];
+  for (int j = 0; j < 11; ++j) X[j] = load(s.x[j]);
+  alignas(32) double cs[4] = {1.0, 1.0, 1.0, 1.0}, sn[4] = {0.0, 0.0, 0.0, 0.0};
+  for (int i = 0; i < 4; ++i) {
+    if (s.live & (1 << i)) {
+      cs[i] = std::cos(s.x[6][i]);
+      sn[i] = std::sin(s.x[6][i]);
+    }
+  }
+  const kernel::Kin<P4> k = kernel::kinematics(c, X, load(cs), load(sn));
+  P4 acc[4];
+  kernel::accelerations(c, k, load(s.uc), acc);
+  kernel::V3<P4> beta_A, beta_P;
+  kernel::beta_terms(k, beta_A, beta_P);
+  const kernel::V3<P4> w_dot{acc[0], acc[1], acc[2]};
+  const kernel::V3<P4> a_P = kernel::cross(w_dot, k.c_P) + kernel::scale(acc[3], k.t) + beta_P;
+  store(s.a_P[0], a_P.x);
+  store(s.a_P[1], a_P.y);
+  store(s.a_P[2], a_P.z);
+  store(s.e1[0], k.e1.x);
+  store(s.e1[1], k.e1.y);
+  store(s.e1[2], k.e1.z);
 }
 
 namespace {

@@ -12,12 +12,29 @@ struct Rk4Soa {
   alignas(32) double x[11][4];   // the state: the step's start, then its end (normalized)
   alignas(32) double k1[11][4];  // the step's first-stage derivative, at its start
   alignas(32) double F[3][4];    // the contact force at the step's start (want_force)
+  alignas(32) double d3[4];      // the mass matrix's last LDL^T pivot at x (first stage only)
   int live = 0;                  // bit i: lane i is stepped; the others keep x
 };
 
-// One RK4 step of every live lane: x <- the step's end, k1 and (want_force) F at its start.
+// The first stage alone at x: k1, (want_force) F and the pivot d3, which sizes an advance's
+// steps (Integrator::size_steps_from_pivot) before its first step can be formed.
+void rk4_first_stage_lanes_avx2(Rk4Soa& s, bool want_force);
+// One RK4 step of every live lane: x <- the step's end, k1 and (want_force) F at its start
+// (with k1_given: k1 and F are rk4_first_stage_lanes_avx2's, at the same x).
 // Each live lane's x, k1 and F are the bits of Integrator::feed_stage's step on it.
-void rk4_step_lanes_avx2(Rk4Soa& s, bool want_force);
+void rk4_step_lanes_avx2(Rk4Soa& s, bool want_force, bool k1_given = false);
+
+// Four states' IMU inputs (imu_lanes): the block acceleration block_acceleration(m, x, u)
+// and e1 = R_WB e_x, from the right-hand side's kernel at x, for the live lanes.
+struct BlockAccelerationSoa {
+  alignas(32) double c[16][4];
+  alignas(32) double uc[4];
+  alignas(32) double x[11][4];
+  alignas(32) double a_P[3][4];
+  alignas(32) double e1[3][4];
+  int live = 0;
+};
+void block_acceleration_lanes_avx2(BlockAccelerationSoa& s);
 
 // Four hybrid integrators' rolling steps (HybridIntegrator::end_lane_step) in the same form,
 // FSAL like HybridIntegrator's RK4: the step's first stage is given (the previous step's

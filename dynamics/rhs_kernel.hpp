@@ -161,9 +161,10 @@ inline void assemble(const Consts<T>& m, const Kin<T>& k, Sym4<T>& M, T* f) {
   f[3] = -mb * dot(k.t, beta_P);
 }
 
-// In-place LDL^T solve of M x = b (4 x 4, SPD).
+// In-place LDL^T solve of M x = b (4 x 4, SPD); the last pivot d3 into *last_pivot if given
+// (ldlt_last_pivot4's value: the same operations).
 template <class T>
-inline void ldlt_solve4(const Sym4<T>& M, T* b) {
+inline void ldlt_solve4(const Sym4<T>& M, T* b, T* last_pivot = nullptr) {
   const T d0 = M.m00;
   const T l10 = M.m01 / d0, l20 = M.m02 / d0, l30 = M.m03 / d0;
   const T d1 = M.m11 - l10 * M.m01;
@@ -174,6 +175,7 @@ inline void ldlt_solve4(const Sym4<T>& M, T* b) {
   const T l31 = (M.m13 - l30 * M.m01) / d1;
   const T l32 = (M.m23 - l30 * M.m02 - l31 * l21 * d1) / d2;
   const T d3 = M.m33 - l30 * M.m03 - l31 * l31 * d1 - l32 * l32 * d2;
+  if (last_pivot) *last_pivot = d3;
   b[3] = b[3] - (l30 * b[0] + l31 * b[1] + l32 * b[2]);
   b[3] = b[3] / d3;
   b[2] = b[2] / d2 - l32 * b[3];
@@ -219,13 +221,15 @@ inline T motor_torque(const Consts<T>& m, const T& uc, const T& phidot) {
   return tau - m.damping * phidot;
 }
 
-// Accelerations of an unbraked ball: w_dot (3), phi_ddot; uc is the clipped command.
+// Accelerations of an unbraked ball: w_dot (3), phi_ddot; uc is the clipped command. With
+// last_pivot: M's last LDL^T pivot there (the stiffness estimate's, ldlt_last_pivot4).
 template <class T>
-inline void accelerations(const Consts<T>& m, const Kin<T>& k, const T& uc, T* acc) {
+inline void accelerations(const Consts<T>& m, const Kin<T>& k, const T& uc, T* acc,
+                          T* last_pivot = nullptr) {
   Sym4<T> M;
   assemble(m, k, M, acc);
   acc[3] = acc[3] + motor_torque(m, uc, k.phidot);
-  ldlt_solve4(M, acc);
+  ldlt_solve4(M, acc, last_pivot);
 }
 
 // x_dot from the state and the accelerations.

@@ -155,10 +155,28 @@ double motor_rate_stiffness(const Model& m, const StateVector& x) {
   return c * M.llt().solve(Vec4::UnitW())[3];
 }
 
-double motor_rate_stiffness_estimate(const Model& m, const StateVector& x) {
+namespace {
+// c of lambda = c (M^-1)_44, or 0 where no back-EMF or damping acts (or the motor is braked).
+double motor_rate_coefficient(const Model& m) {
   const Design& d = m.design();
   const double c = d.tau_max * m.inv_no_load_speed() + d.motor_damping;
-  if (c <= 0.0 || d.motor_locked) return 0.0;
+  return c <= 0.0 || d.motor_locked ? 0.0 : c;
+}
+
+// The two lambdas differ by rounding only (~1e-15 relative for these well-conditioned
+// 4 x 4 matrices; the test bounds it by 1e-9): below (1 - 1e-6) limit the exact one is
+// below the limit too, and the step is h either way.
+double screened_step(const Model& m, const StateVector& x, double h, double limit, double estimate) {
+  constexpr double kScreen = 1.0 - 1e-6;
+  if (estimate * h <= kScreen * limit) return h;
+  const double lambda = motor_rate_stiffness(m, x);
+  return lambda * h > limit ? limit / lambda : h;
+}
+}  // namespace
+
+double motor_rate_stiffness_estimate(const Model& m, const StateVector& x) {
+  const double c = motor_rate_coefficient(m);
+  if (c == 0.0) return 0.0;
   const kernel::Consts<double> k = kernel::constants_of(m);
   kernel::Sym4<double> M;
   double f[4];
@@ -167,13 +185,13 @@ double motor_rate_stiffness_estimate(const Model& m, const StateVector& x) {
 }
 
 double stiffness_limited_step(const Model& m, const StateVector& x, double h, double limit) {
-  // The two lambdas differ by rounding only (~1e-15 relative for these well-conditioned
-  // 4 x 4 matrices; the test bounds it by 1e-9): below (1 - 1e-6) limit the exact one is
-  // below the limit too, and the step is h either way.
-  constexpr double kScreen = 1.0 - 1e-6;
-  if (motor_rate_stiffness_estimate(m, x) * h <= kScreen * limit) return h;
-  const double lambda = motor_rate_stiffness(m, x);
-  return lambda * h > limit ? limit / lambda : h;
+  return screened_step(m, x, h, limit, motor_rate_stiffness_estimate(m, x));
+}
+
+double stiffness_limited_step_from_pivot(const Model& m, const StateVector& x, double h,
+                                         double limit, double pivot) {
+  const double c = motor_rate_coefficient(m);
+  return screened_step(m, x, h, limit, c == 0.0 ? 0.0 : c / pivot);
 }
 
 double kinetic_energy(const Model& m, const StateVector& x) {
@@ -227,18 +245,22 @@ ContactForce contact_force_from_rates(const Model& m, const StateVector& x,
 }
 
 ImuReading imu(const Model& m, const StateVector& x, double u) {
+  return imu_from_block_acceleration(m, x, kinematics(m, x).e1, block_acceleration(m, x, u));
+}
+
+ImuReading imu_from_block_acceleration(const Model& m, const StateVector& x, const Vec3& e1,
+                                       Vec3 a_P) {
   const Design& d = m.design();
-  const Kinematics k = kinematics(m, x);
   const Eigen::Quaterniond q_WB =
       Eigen::Quaterniond(x[kQw], x[kQx], x[kQy], x[kQz]).normalized();
   const Eigen::Quaterniond q_BI(Eigen::AngleAxisd(x[kPhi], Vec3::UnitX()));
   ImuReading out;
   out.q_WI = q_WB * q_BI;
   const Mat3 R_IW = out.q_WI.toRotationMatrix().transpose();
-  Vec3 a_P = block_acceleration(m, x, u);
   a_P.z() += d.g;  // specific force: a - g_vec with g_vec = -g e_z
   out.accel = R_IW * a_P;
-  out.gyro = R_IW * (k.w + k.phidot * k.e1);
+  const Vec3 w(x[kWx], x[kWy], x[kWz]);  // Kinematics::w
+  out.gyro = R_IW * (w + x[kPhidot] * e1);
   return out;
 }
 

@@ -106,6 +106,11 @@ double motor_rate_stiffness_estimate(const Model& m, const StateVector& x);
 // motor_rate_stiffness (its bits fix the step count, so they are kept). Where the estimate
 // says lambda h is below the limit by far more than rounding, lambda is not computed.
 double stiffness_limited_step(const Model& m, const StateVector& x, double h, double limit);
+// The same step with the estimate's last LDL^T pivot d_44 given: the right-hand side at x
+// computes that pivot with the estimate's operations (rhs_kernel.hpp, ldlt_solve4), so the
+// SIMD lanes take it from their first stage instead of assembling M again (same bits).
+double stiffness_limited_step_from_pivot(const Model& m, const StateVector& x, double h,
+                                         double limit, double pivot);
 
 // Total energy: kinetic (1/2 nu^T M nu) plus potential with the floor at zero height.
 double energy(const Model& m, const StateVector& x);
@@ -142,6 +147,10 @@ struct ImuReading {
   Eigen::Quaterniond q_WI;    // IMU frame -> world
 };
 ImuReading imu(const Model& m, const StateVector& x, double u);
+// imu() from the parts the right-hand side's kernel computes: e1 = R_WB e_x and
+// a_P = block_acceleration(m, x, u) at x (the SIMD lanes' imu_lanes, same bits).
+ImuReading imu_from_block_acceleration(const Model& m, const StateVector& x, const Vec3& e1,
+                                       Vec3 a_P);
 
 // Touchdown projection (SPEC §4). Given an arbitrary sampled velocity state (centre
 // velocity v_WO, which need not satisfy rolling, shell w and phidot) at a pose, return the

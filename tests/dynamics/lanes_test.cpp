@@ -125,3 +125,49 @@ TEST_CASE("lanes: RK4 advances side by side equal the scalar advances", "[lanes]
     }
   }
 }
+
+TEST_CASE("lanes: stiffness-limited advances size their steps as the scalar path does", "[lanes]") {
+  // The lanes size an advance's steps from their first stage's LDL^T pivot, the scalar
+  // path from the stiffness estimate's own assembly; light blocks make the screen bind
+  // (lambda h near or above the limit), so the exact lambda sets the step count.
+  Rng rng(4242);
+  IntegratorOptions o;
+  o.method = IntegrationMethod::kRk4;
+  o.rk4_step = 0.01;
+  const int n = 5;
+  std::vector<std::unique_ptr<Model>> models;
+  std::vector<std::unique_ptr<Integrator>> lanes, scalar;
+  for (int i = 0; i < n; ++i) {
+    Design d = random_design(rng, i % 2 == 0);
+    d.m_b *= i == 4 ? 1.0 : 0.01;  // one unlimited lane among the limited ones
+    d.motor_damping = i % 2 ? 1e-3 : 0.0;
+    models.push_back(std::make_unique<Model>(d));
+    const StateVector x0 = random_state(rng, 3.0, 5.0);
+    lanes.push_back(std::make_unique<Integrator>(*models[i], o));
+    scalar.push_back(std::make_unique<Integrator>(*models[i], o));
+    lanes[i]->reset(x0);
+    scalar[i]->reset(x0);
+  }
+  long limited = 0;
+  for (int tick = 0; tick < 20; ++tick) {
+    const double t1 = 0.1 * (tick + 1);
+    std::vector<Integrator*> active;
+    for (int i = 0; i < n; ++i) {
+      const double u = rng.uniform(-1.0, 1.0);
+      lanes[i]->set_control(u, t1);
+      scalar[i]->set_control(u, t1);
+      lanes[i]->begin_advance(t1);
+      active.push_back(lanes[i].get());
+    }
+    run_lanes(active);
+    for (int i = 0; i < n; ++i) {
+      const long before = scalar[i]->rhs_evaluations();
+      scalar[i]->advance(t1);
+      if (scalar[i]->rhs_evaluations() - before > 40) ++limited;  // more than 10 steps of 0.01 s
+      REQUIRE(lanes[i]->rhs_evaluations() == scalar[i]->rhs_evaluations());
+      REQUIRE(lanes[i]->time() == scalar[i]->time());
+      for (int j = 0; j < 11; ++j) REQUIRE(lanes[i]->state()[j] == scalar[i]->state()[j]);
+    }
+  }
+  CHECK(limited > 0);
+}
