@@ -14,3 +14,6 @@ target_link_libraries(fizzy_bench PUBLIC fizzy_optimize)
 # A callgrind driver for the 20-trial VMC proxy (bench/proxy_driver.cpp; not a test).
 add_executable(proxy_driver proxy_driver.cpp)
 target_link_libraries(proxy_driver PRIVATE fizzy_controllers fizzy_warnings)
+# A callgrind and CPU driver for the 16-env VecEnv (bench/vec_env_driver.cpp; not a test).
+add_executable(vec_env_driver vec_env_driver.cpp)
+target_link_libraries(vec_env_driver PRIVATE fizzy_learning fizzy_warnings)
