@@ -107,8 +107,11 @@ void add_sensitivity(CLI::App& parent) {
   cmd->add_option("--seed", a->seed, "Seed of the trial set")->capture_default_str();
   cmd->add_option("--threads", a->threads, "Worker threads (0: all cores)")->capture_default_str();
   cmd->add_option("--out", *out, "Folder for sensitivity.json / .csv")->capture_default_str();
+  auto contact = std::make_shared<std::string>(to_string(a->contact));
+  add_contact_option(*cmd, *contact);
   cmd->add_flag("--json", *json, "Print as JSON");
-  cmd->callback([a, out, json] {
+  cmd->callback([a, out, json, contact] {
+    a->contact = parse_contact_model(*contact);  // before anything is written
     require_folder(*out);
     const SensitivityStudy s = run_sensitivity_study(*a);
     write_outputs(s, *out);

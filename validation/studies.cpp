@@ -377,6 +377,8 @@ SensitivityStudy run_sensitivity_study(const SensitivityOptions& o) {
   const std::vector<TrialSpec> trials = random_trials(o.seed, o.trials);
   const std::vector<double> taus = {0.05, 0.1, 0.2, 0.4};
   const std::vector<double> speeds = {5.0, 10.0, 20.0, 40.0, 0.0};  // 0: ideal source
+  IntegratorOptions integrator = rollout_integrator();
+  integrator.contact = o.contact;
   double best = std::numeric_limits<double>::infinity();
   for (double tau : taus) {
     for (double w0 : speeds) {
@@ -391,7 +393,7 @@ SensitivityStudy run_sensitivity_study(const SensitivityOptions& o) {
       EvaluationOptions eo;
       eo.threads = o.threads;
       const auto res = run_trials(model, [] { return std::make_unique<VmcController>(); },
-                                  analytic_simulator(rollout_integrator()), trials, eo);
+                                  analytic_simulator(integrator), trials, eo);
       SensitivityRow row;
       row.tau_max = tau;
       row.no_load_speed = w0;
@@ -429,6 +431,7 @@ nlohmann::json to_json(const SensitivityStudy& s) {
   nlohmann::json j;
   j["trials"] = s.options.trials;
   j["seed"] = s.options.seed;
+  j["contact"] = to_string(s.options.contact);
   const paper::TableIRow& paper_vmc = paper::kTableIOriginalVmc;
   j["paper_original"] = {{"success_rate", paper_vmc.success_rate}, {"median_time_s", paper_vmc.median_time_s}};
   for (const SensitivityRow& r : s.rows) j["rows"].push_back(sensitivity_row_json(r));
@@ -439,6 +442,7 @@ nlohmann::json to_json(const SensitivityStudy& s) {
 std::string brief_report(const SensitivityStudy& s) {
   std::ostringstream o;
   char buf[256];
+  o << "contact model: " << to_string(s.options.contact) << "\n";
   std::snprintf(buf, sizeof buf, "%8s %8s %9s %9s %16s %9s %9s\n", "tau_max", "w0", "success",
                 "median_s", "p05-p95 s", "liftoff", "friction");
   o << buf;

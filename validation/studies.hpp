@@ -116,6 +116,7 @@ struct SensitivityOptions {
   int trials = 200;
   std::uint64_t seed = 2024;
   int threads = 0;
+  ContactModel contact = kTaskContactModel;  // `--contact`: the analytic contact model
 };
 struct SensitivityRow {
   double tau_max = 0;             // N m

@@ -131,7 +131,7 @@ TEST_CASE("the task's contact model is hybrid by default; --contact rolling give
   CliScratch s("evaldefault");
   // Every command that takes --contact names hybrid as its default.
   for (const std::string cmd : {"evaluate", "simulate", "optimize", "train", "study proxy-fidelity",
-                                "validate stats", "reproduce", "calibrate", "codesign"}) {
+                                "validate stats", "validate sensitivity", "reproduce", "calibrate", "codesign"}) {
     const auto h = s.fizzy(cmd + " --help");
     INFO(cmd);
     REQUIRE(h.status == 0);
