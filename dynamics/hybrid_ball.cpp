@@ -466,6 +466,7 @@ bool HybridOptions::IsValid(std::string* why) const {
   }
   if (!(painleve_margin >= 0 && painleve_margin < 1)) return fail("painleve_margin must be in [0, 1)");
   if (!(rk4_energy_tol > 0)) return fail("rk4_energy_tol must be > 0 (infinity: no energy test)");
+  if (!(rk4_rotation_limit > 0)) return fail("rk4_rotation_limit must be > 0 rad (infinity: no limit)");
   return true;
 }
 
@@ -942,6 +943,17 @@ void HybridIntegrator::begin_advance(double t_target, const StopFunction* stop) 
   Rk4Run& r = rk4_;
   r.active = false;
   r.hit = false;
+  if (!x_.allFinite()) {
+    // A trial whose state has gone non-finite has failed and stays so; it runs on to its
+    // time limit. Stepping it would only cost: every step's end is non-finite, so each is
+    // rejected down to rk4_step / 64 (5,081 right-hand sides per 0.1 s tick, 90 % of the
+    // ideal source's hybrid cost before rk4_rotation_limit). It is carried to the target.
+    add_mode_time(events_, mode_, t_target - t_);
+    t_ = t_target;
+    sync();
+    offer_.valid = false;
+    return;
+  }
   r.stop = stop;
   r.t_target = t_target;
   r.stuck = 0;
@@ -995,6 +1007,11 @@ void HybridIntegrator::rk4_next_span(bool fresh) {
       }
     }
     if (lambda * r.h_base > io.rk4_stiffness_limit) r.h_base = io.rk4_stiffness_limit / lambda;
+    // Fast rotation (HybridOptions::rk4_rotation_limit): Omega h <= limit, Omega the faster
+    // of the block's rate on its axle and the shell's. The ideal torque source has no
+    // back-EMF, hence no stiffness limit, and spins the block to thousands of rad/s in flight.
+    const double omega = std::max(std::abs(x_[kPhidot]), x_.segment<3>(kWx).norm());
+    if (omega * r.h_base > options_.rk4_rotation_limit) r.h_base = options_.rk4_rotation_limit / omega;
   }
   // Level L of refinement: steps of h_base / 2^L over the interval being refined.
   const double h_max = std::ldexp(r.h_base, -r.level);

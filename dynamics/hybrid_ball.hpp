@@ -137,6 +137,18 @@ struct HybridOptions {
   // accuracy control (tighter values move trials toward CVODE's at more refinement:
   // docs/dynamics.md §12.2 "Energy test"), and leaves every published row's bits as they were.
   double rk4_energy_tol = 0.1;
+  // RK4 only: a span's step is shortened so that Omega h <= this (rad), Omega = max(|phidot|,
+  // |w|) at the span's start, the faster of the block's rotation on its axle and the shell's.
+  // RK4 follows a rotation only while Omega h is small (it is unstable beyond 2.83), and the
+  // stiffness limit does not see it: the ideal torque source (no back-EMF) spins the block to
+  // 1000-4000 rad/s in flight, 10-40 rad per 0.01 s step, and the fixed step gained energy
+  // (the balance B = E + W_lost - W_motor from 0.4 J to 40-130 J) until 7 of 10 VMC trials
+  // went non-finite (docs/dynamics.md §12.2 "The ideal torque source"). At 1 rad B still
+  // drifted by up to 23 % of the work done, at 0.5 by < 2.5 %. At 0.01 s it acts above 50
+  // rad/s, which the DC motors' spans do not reach on `original`, `optimized` and the found
+  // body (at most 27-38 rad/s: their trials are bit for bit as before); the 0.4 N m, 40 rad/s
+  // motor reaches 53 rad/s just after impacts, and its trials moved in the last bits.
+  double rk4_rotation_limit = 0.5;
   bool IsValid(std::string* why = nullptr) const;
 };
 

@@ -33,6 +33,17 @@ inline constexpr double kHybridSuccessAbs = 0.125;
 // near D = 0): measured worst 0.022 over 160 runs; before a step that met the margin was
 // rejected also when its end showed an event, runs went to NaN.
 inline constexpr double kHybridRk4NearPainleveBalance = 0.25;
+// Hybrid RK4 at the rollout step, flight with the ideal source's block at 2000 rad/s for
+// 0.1 s under rk4_rotation_limit (0.5 rad per step, 400 steps): the COM against its parabola
+// (m; RK4's phase error in phi moves the block's 3 cm lever), and H_G and the energy balance
+// relative to |H_G(0)| and E(0). Measured 6.8e-3 m, 9.7e-4 and 1.5e-4; without the limit
+// 0.83 m, 1.7 and 0.80.
+inline constexpr double kHybridRk4FastSpinCom = 0.02;
+inline constexpr double kHybridRk4FastSpinRel = 5e-3;
+// Hybrid RK4 at the rollout step, 10 VMC trials with the ideal source (20 s, ~90 % in flight,
+// ~90 impacts each): |B - B(0)| against the work done (motor work + dissipated), measured at
+// most 0.0031; before rk4_rotation_limit 7 of the 10 went non-finite.
+inline constexpr double kHybridIdealSourceBalance = 0.02;
 // A number written to a CSV with 9 significant digits and read back.
 inline constexpr double kCsvRoundTripRel = 1e-8;
 // A quantity recomputed from a CSV row's (9-digit) state: the rounding of ~11 inputs,

@@ -6,6 +6,9 @@
 
 #include "common/random.hpp"
 #include "controllers/evaluation.hpp"
+#include "controllers/goal_task.hpp"
+#include "controllers/vmc.hpp"
+#include "dynamics/hybrid_ball.hpp"
 #include "tests/tolerances.hpp"
 
 using namespace fizzy;
@@ -113,4 +116,40 @@ TEST_CASE("hybrid RK4 at the rollout step follows CVODE on a Painleve-prone body
   const EvaluationSummary sa = summarize(a), sb = summarize(b);
   CHECK(std::abs(sa.sliding_share - sb.sliding_share) < test::kHybridModeShareAbs);
   CHECK(std::abs(sa.success_rate - sb.success_rate) < test::kHybridSuccessAbs);
+}
+
+TEST_CASE("hybrid RK4 with the ideal torque source: VMC trials end finite and balanced at a bounded cost",
+          "[eval][hybrid]") {
+  // The ideal-source cell of `fizzy validate sensitivity` (tau_max 0.2 N m, its seed 2024):
+  // the ball flies ~90 % of the time with the block at up to ~1000 rad/s. At the rollout
+  // step without a bound on Omega h, 7 of these 10 trials went non-finite (the balance B =
+  // E + W_lost - W_motor grew from 0.4 J to 40-130 J in the others) and the 10 cost 3.66
+  // million right-hand sides, 3.32 million of them stepping NaN states (docs/dynamics.md §12.2
+  // "The ideal torque source"). Measured now: all finite, |B - B(0)| <= 0.31 % of the work
+  // done, 408,000 right-hand sides.
+  Design d = preset_design("original");
+  d.tau_max = 0.2;
+  d.no_load_speed.reset();
+  const Model model(d);
+  HybridOptions ho;
+  ho.integrator = rollout_integrator();
+  const TaskOptions to;
+  long rhs = 0;
+  for (const TrialSpec& spec : random_trials(2024, 10)) {
+    auto sim = std::make_unique<HybridIntegrator>(model, ho);
+    HybridIntegrator& h = *sim;
+    GoalTask task(model, to, std::move(sim));
+    VmcController vmc;
+    const TaskStart start = sample_task_start(model, to, spec.seed);
+    task.reset(start.x0, start.target);
+    const double B0 = h.model_energy();
+    for (bool done = false; !done;) done = task.step(vmc.command(task)).done;
+    const HybridVector& x = h.hybrid_state();
+    INFO("trial seed " << spec.seed);
+    REQUIRE(x.allFinite());
+    const double B = h.model_energy() + x[kWorkLost] - x[kWorkMotor];
+    CHECK(std::abs(B - B0) <= test::kHybridIdealSourceBalance * (std::abs(x[kWorkMotor]) + x[kWorkLost]));
+    rhs += h.rhs_evaluations();
+  }
+  CHECK(rhs < 10 * 100000);
 }

@@ -638,6 +638,9 @@ TEST_CASE("hybrid RK4: a sliding start whose fixed step goes unstable is re-step
   auto run = [&](double energy_tol) {
     HybridOptions o = rk4_hybrid(0.01);
     o.rk4_energy_tol = energy_tol;
+    // The code before the energy test had no rotation limit either; the limit alone, acting
+    // on the spans after the unstable step (phidot 1,270 rad/s), keeps this tick finite too.
+    if (!std::isfinite(energy_tol)) o.rk4_rotation_limit = energy_tol;
     HybridIntegrator sim(m, o);
     const double t0 = 2.600000000000001, t1 = t0 + 0.1;  // the tick as GoalTask steps it
     sim.set_control(1.0, t0);
@@ -697,6 +700,87 @@ TEST_CASE("hybrid RK4: a slide that meets the Painleve margin as it starts does 
   CHECK(sim.rhs_evaluations() < 1000);
 }
 
+TEST_CASE("hybrid RK4: a fast-spinning block in flight is stepped at the rotation limit",
+          "[hybrid][flight]") {
+  // `original` with the ideal torque source (tau = tau_max u, no back-EMF: no stiffness
+  // limit), flying 0.5 m up with the block at 2000 rad/s on its axle and the motor on, one
+  // 0.1 s tick at the rollout step. VMC trials with this motor reach 1000-4000 rad/s in
+  // flight (docs/dynamics.md §12.2 "The ideal torque source"). At 0.01 s (20 rad per step)
+  // the fixed step gained energy tick after tick until the trials went non-finite; with
+  // Omega h <= rk4_rotation_limit the flight's invariants hold: the centre of mass on its
+  // parabola, H_G (the motor torque is internal) and E - E(0) = motor work.
+  Design d = preset_design("original");
+  d.no_load_speed.reset();
+  const Model m(d);
+  StateVector x = StateVector::Zero();
+  x[kQw] = 1.0;
+  x[kWx] = 0.3;
+  x[kWy] = -1.2;
+  x[kPhidot] = 2000.0;
+  HybridVector x0 = hybrid_from_rolling(m, x);
+  x0[kZ] = d.R + 0.5;
+  x0[kVz] = 1.0;
+  const Vec3 G0 = hybrid_com(m, x0), V0 = hybrid_com_velocity(m, x0);
+  const Vec3 H0 = hybrid_angular_momentum_about_com(m, x0);
+  const double E0 = hybrid_energy(m, x0);
+  struct Run {
+    double com_err, h_err, balance;
+    long rhs;
+    bool finite;
+  };
+  auto run = [&](double limit) {
+    HybridOptions o = rk4_hybrid(0.01);
+    o.rk4_rotation_limit = limit;
+    HybridIntegrator sim(m, o);
+    sim.set_control(1.0, 0.0);
+    sim.reset_hybrid(x0, ContactMode::kFlight);
+    sim.set_control(1.0, 0.1);
+    sim.advance(0.1);
+    const HybridVector& h = sim.hybrid_state();
+    const double t = sim.time();
+    const Vec3 G_exact = G0 + V0 * t + Vec3(0, 0, -0.5 * d.g * t * t);
+    return Run{(hybrid_com(m, h) - G_exact).norm(), (hybrid_angular_momentum_about_com(m, h) - H0).norm(),
+               hybrid_energy(m, h) - E0 - h[kWorkMotor], sim.rhs_evaluations(), h.allFinite()};
+  };
+  const Run limited = run(HybridOptions{}.rk4_rotation_limit);
+  INFO("com " << limited.com_err << " H " << limited.h_err << " of " << H0.norm() << " balance " << limited.balance
+              << " of " << E0 << " rhs " << limited.rhs);
+  REQUIRE(limited.finite);
+  CHECK(limited.com_err < kHybridRk4FastSpinCom);
+  CHECK(limited.h_err < kHybridRk4FastSpinRel * H0.norm());
+  CHECK(std::abs(limited.balance) < kHybridRk4FastSpinRel * E0);
+  // 2000 rad/s at 0.5 rad per step: 400 steps (and the energy test's refinements).
+  CHECK(limited.rhs < 4000);
+  // Without the limit the same tick is not followed (the check that this test can fail).
+  const Run unlimited = run(std::numeric_limits<double>::infinity());
+  INFO("unlimited: com " << unlimited.com_err << " H " << unlimited.h_err << " balance " << unlimited.balance);
+  CHECK_FALSE((unlimited.finite && std::abs(unlimited.balance) < kHybridRk4FastSpinRel * E0 &&
+               unlimited.h_err < kHybridRk4FastSpinRel * H0.norm()));
+}
+
+TEST_CASE("hybrid RK4: a state gone non-finite is carried to the target without stepping", "[hybrid]") {
+  // A trial whose state is NaN has failed; it runs on to its time limit. Each of its steps
+  // used to be rejected down to rk4_step / 64: 5,081 right-hand sides per 0.1 s tick.
+  Design d = preset_design("original");
+  const Model m(d);
+  HybridIntegrator sim(m, rk4_hybrid(0.01));
+  StateVector x = StateVector::Zero();
+  x[kQw] = 1.0;
+  sim.set_control(0.0, 0.0);
+  sim.reset(x);
+  HybridVector bad = sim.hybrid_state();
+  bad[kPhidot] = std::numeric_limits<double>::quiet_NaN();
+  sim.reset_hybrid(bad, ContactMode::kRolling);
+  const long rhs0 = sim.rhs_evaluations();
+  sim.set_control(0.5, 0.1);
+  CHECK_FALSE(sim.advance(0.1));
+  CHECK(sim.time() == 0.1);
+  CHECK(sim.rhs_evaluations() == rhs0);
+  CHECK_FALSE(sim.state().allFinite());
+  const ContactEvents& e = sim.contact_events();
+  CHECK(e.time_rolling + e.time_sliding + e.time_flight == Approx(0.1));
+}
+
 TEST_CASE("hybrid options: the RK4 stick rule's step count is checked", "[hybrid]") {
   HybridOptions o;
   CHECK(o.IsValid());
@@ -714,6 +798,13 @@ TEST_CASE("hybrid options: the RK4 stick rule's step count is checked", "[hybrid
     std::string why;
     CHECK_FALSE(e.IsValid(&why));
     CHECK(why.find("rk4_energy_tol") != std::string::npos);
+  }
+  for (const double bad : {0.0, -0.5, std::nan("")}) {
+    HybridOptions e;
+    e.rk4_rotation_limit = bad;
+    std::string why;
+    CHECK_FALSE(e.IsValid(&why));
+    CHECK(why.find("rk4_rotation_limit") != std::string::npos);
   }
 }
 
