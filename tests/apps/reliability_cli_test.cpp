@@ -166,7 +166,9 @@ TEST_CASE("reliability: a diverging RK4 run is an error, not a CSV of NaN", "[cl
   std::string c = kCase;
   c.replace(c.find("\"angular_velocity\": [0, 0, 0]"), 29, "\"angular_velocity\": [1e6, 1e6, 1e6]");
   s.write("fast.json", c);
-  const auto r = s.fizzy("simulate --case '" + s.path("fast.json").string() + "' --method rk4 --output '" +
+  // The rolling model's RK4 (the hybrid one bounds its step by the rotation rate and follows
+  // even 1e6 rad/s: docs/dynamics.md §12.2 "The ideal torque source").
+  const auto r = s.fizzy("simulate --case '" + s.path("fast.json").string() + "' --method rk4 --contact rolling --output '" +
                          s.path("out.csv").string() + "'");
   CHECK(r.status == 1);
   CHECK(r.err.find("non-finite") != std::string::npos);
@@ -176,12 +178,13 @@ TEST_CASE("reliability: a diverging RK4 run is an error, not a CSV of NaN", "[cl
 
 TEST_CASE("reliability: training that diverges is an error, not a NaN policy", "[cli][reliability]") {
   // The original body with an ideal torque source (no no_load_speed): PPO's exploration at
-  // full torque spins the block without bound and RK4 blows up within the first rollout.
+  // full torque spins the block without bound and the rolling model's RK4 blows up within the
+  // first rollout (the hybrid RK4 follows it: docs/dynamics.md §12.2 "The ideal torque source").
   CliScratch s("reliability_train_nan");
   s.write("ideal.json", R"({"R": 0.1, "m_s": 0.15, "m_a": 0.027, "m_b": 0.15, "a": 0.0136,
                             "r": 0.0316, "b": 0.0248, "tau_max": 0.2})");
   const auto r = s.fizzy("train --algorithm ppo --env fizzy --design '" + s.path("ideal.json").string() +
-                         "' --steps 4096 --no-plot --out '" + s.path("run").string() + "'");
+                         "' --steps 4096 --contact rolling --no-plot --out '" + s.path("run").string() + "'");
   CHECK(r.status == 1);
   CHECK(fizzy::test::count_lines(r.err) == 1);
   CHECK(r.err.find("diverged") != std::string::npos);

@@ -157,10 +157,13 @@ TEST_CASE("A hybrid proxy-fidelity study scores the rolling study's designs unde
   CHECK(run(ho, s.path("hybrid"), true) == hybrid);
 }
 
-TEST_CASE("A PPO design job whose hybrid simulation diverges scores the time limit; under rolling it stays an error",
+TEST_CASE("A PPO design job whose simulation diverges under rolling stays an error; under hybrid it trains",
           "[experiments][proxy_fidelity][hybrid]") {
-  // An ideal torque source (no no_load_speed) spins the block without bound and RK4 blows
-  // up within the first rollout (issue 13), under either contact model.
+  // An ideal torque source (no no_load_speed) spins the block without bound and the rolling
+  // model's RK4 blows up within the first rollout (issue 13). The hybrid RK4 used to as well
+  // (then the job scored the time limit, named as diverged); since it bounds its step by the
+  // rotation rate it follows the spin (docs/dynamics.md §12.2 "The ideal torque source"), so
+  // the job trains and is scored. (jobs.cpp's hybrid "diverged" branch has no trigger here now.)
   Design ideal = preset_design("original");
   ideal.no_load_speed.reset();
   learning::DesignTrainingOptions t;
@@ -171,7 +174,7 @@ TEST_CASE("A PPO design job whose hybrid simulation diverges scores the time lim
   CHECK_THROWS_AS(run_job(ppo_design_job(ideal, 1, 2, t, 1)), learning::EnvDiverged);
   t.contact = ContactModel::kHybrid;
   const nlohmann::json r = run_job(ppo_design_job(ideal, 1, 2, t, 1));
-  CHECK(r.at("score").get<double>() == t.task.time_limit);
-  CHECK(r.at("summary").is_null());
-  CHECK(r.at("diverged").get<std::string>().find("diverged") != std::string::npos);
+  CHECK_FALSE(r.contains("diverged"));
+  CHECK(r.at("score").get<double>() <= t.task.time_limit);
+  CHECK_FALSE(r.at("summary").is_null());
 }

@@ -132,15 +132,17 @@ TEST_CASE("Fizzy VecEnv in SIMD lanes equals one env at a time, per-lane designs
 TEST_CASE("A diverging Fizzy VecEnv stops with a named error instead of returning NaN",
           "[learning][fizzy][reliability]") {
   // An ideal torque source (no no_load_speed) held at full torque spins the block without
-  // bound, and the RK4 rollout blows up within a few simulated seconds (issue 13: training
-  // on it used to write a NaN policy). Both stepping paths must refuse the NaN.
+  // bound, and the rolling model's RK4 rollout blows up within a few simulated seconds (issue
+  // 13: training on it used to write a NaN policy). Both stepping paths must refuse the NaN.
+  // (The hybrid RK4 bounds its step by the rotation rate and follows it: docs/dynamics.md
+  // §12.2 "The ideal torque source".)
   Design ideal = preset_design("original");
   ideal.no_load_speed.reset();
   const Model model(ideal);
   for (bool lanes : {true, false}) {
     ThreadPool pool(1);
     std::vector<std::unique_ptr<Env>> envs;
-    for (int i = 0; i < 4; ++i) envs.push_back(std::make_unique<FizzyEnv>(model));
+    for (int i = 0; i < 4; ++i) envs.push_back(std::make_unique<FizzyEnv>(model, TaskOptions{}, ContactModel::kRolling));
     VecEnv v(std::move(envs), 3, pool);
     v.set_lanes(lanes);
     v.reset();
