@@ -11,6 +11,7 @@
 #include "apps/commands.hpp"
 #include "common/error.hpp"
 #include "common/io.hpp"
+#include "dynamics/simulator.hpp"
 #include "experiments/job_pool.hpp"
 #include "experiments/jobs.hpp"
 #include "experiments/proxy_fidelity.hpp"
@@ -89,9 +90,10 @@ void add_study_command(CLI::App& app) {
     if (resume && contact_flag->count() == 0 && fs::exists(dir / "study.json")) {
       try {
         const nlohmann::json then = read_json_file(dir / "study.json");
-        a->o.contact = parse_contact_model(then.at("settings").value("contact", std::string("rolling")));
+        a->o.contact = recorded_contact(then.at("settings"), "study.json settings");
       } catch (const std::exception&) {
-        // unreadable or not a study: run_proxy_fidelity refuses it naming the file
+        // unreadable, not a study or a malformed "contact": run_proxy_fidelity refuses it
+        // naming the file
       }
     }
     experiments::run_with_ranks(experiments::run_job, [&](experiments::JobPool& pool) {

@@ -9,6 +9,7 @@ add_library(fizzy_dynamics
   lanes_avx2.cpp
   simulation_case.cpp
   hybrid_ball.cpp
+  simulator.cpp
 )
 target_link_libraries(fizzy_dynamics
   PUBLIC fizzy_common Eigen3::Eigen nlohmann_json::nlohmann_json

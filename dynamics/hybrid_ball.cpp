@@ -17,25 +17,6 @@
 
 namespace fizzy {
 
-std::string to_string(ContactMode m) {
-  switch (m) {
-    case ContactMode::kRolling: return "rolling";
-    case ContactMode::kSliding: return "sliding";
-    case ContactMode::kFlight: return "flight";
-  }
-  return "?";
-}
-
-ContactModel parse_contact_model(const std::string& name) {
-  if (name == "rolling") return ContactModel::kRolling;
-  if (name == "hybrid") return ContactModel::kHybrid;
-  throw InputError("--contact: unknown contact model '" + name + "' (allowed: rolling, hybrid)");
-}
-
-std::string to_string(ContactModel m) {
-  return m == ContactModel::kHybrid ? "hybrid" : "rolling";
-}
-
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();

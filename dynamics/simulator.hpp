@@ -7,6 +7,9 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <string_view>
+
+#include <nlohmann/json_fwd.hpp>
 
 #include "dynamics/model.hpp"
 #include "dynamics/rolling_ball.hpp"
@@ -25,6 +28,16 @@ enum class ContactModel { kRolling, kHybrid };
 // "rolling" | "hybrid"; anything else is an InputError naming the allowed values.
 ContactModel parse_contact_model(const std::string& name);
 std::string to_string(ContactModel m);
+// The contact model a settings or options record names (a checkpoint's settings, a proxy's
+// or a training record): its "contact", written only when not rolling, so absent (as in every
+// file from before the hybrid model, and a record that is not an object) reads as rolling,
+// whatever kTaskContactModel is now. A value other than "rolling" or "hybrid" is an
+// InputError naming `where` (the record and its file), the field and the allowed values.
+ContactModel recorded_contact(const nlohmann::json& record, std::string_view where);
+// A resumed run keeps the contact model it was started under: `asked` (the --contact given,
+// or the recorded one when none was) other than `recorded` is an InputError naming both and
+// how to resume the run in `run_dir`. The one wording of every command that resumes.
+void require_recorded_contact(ContactModel asked, ContactModel recorded, std::string_view run_dir);
 // The contact model of the goal-reaching task, in this one place (docs/dynamics.md §12.4,
 // docs/architecture.md): the task's integrators (rollout_integrator(), proxy_integrator() in
 // controllers/evaluation.hpp, hence the evaluation harness, the design-search proxy, the

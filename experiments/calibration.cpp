@@ -14,6 +14,7 @@
 #include "common/io.hpp"
 #include "common/random.hpp"
 #include "common/run_clock.hpp"
+#include "dynamics/simulator.hpp"
 #include "experiments/figures.hpp"
 #include "optimize/cmaes.hpp"
 #include "optimize/vmc_objective.hpp"
@@ -50,11 +51,9 @@ optimize::ProxyOptions proxy_options(const CalibrationOptions& o) {
   return p;
 }
 
-// The contact model a settings record names: "contact", absent in rolling runs and in every
-// run written before the flag (docs/dynamics.md §12.4, "Files keep their meaning").
-ContactModel settings_contact(const nlohmann::json& settings) {
-  if (!settings.is_object() || !settings.contains("contact")) return ContactModel::kRolling;
-  return parse_contact_model(json_fields::string(settings, "settings", "contact"));
+// Where recorded_contact names a malformed "contact" of the run in `dir`.
+std::string contact_where(const fs::path& dir) {
+  return "--resume: '" + (dir / "checkpoint.json").string() + "' settings";
 }
 
 // A record of the checkpoint, whole (every field, no other keys), or InputError naming where.key.
@@ -409,6 +408,8 @@ CalibrationOptions calibration_options_from_checkpoint(const fs::path& dir) {
                                                         {"settings", "generations", "state", "history",
                                                          "profiles", "optimizer"});
   CalibrationOptions o;
+  // Absent in rolling runs and in every run from before the flag (docs/dynamics.md §12.4).
+  o.contact = recorded_contact(ck.at("settings"), contact_where(dir));
   try {
     // The recorded settings, whole; "proxy" follows from them (run_calibration compares it).
     nlohmann::json s = ck.at("settings");
@@ -419,7 +420,6 @@ CalibrationOptions calibration_options_from_checkpoint(const fs::path& dir) {
         o.residual = s.at("residual").get<std::string>();
         s.erase("residual");
       }
-      o.contact = settings_contact(s);
       s.erase("contact");
     }
     json_fields::fields_from_json(s, "settings", o, json_fields::Missing::kRefuse);
@@ -441,17 +441,7 @@ CalibrationResult run_calibration(const CalibrationOptions& o, std::ostream& log
     ck = checkpoint::read_checkpoint(dir / "checkpoint.json", kFormat,
                                      {"settings", "generations", "state", "history", "profiles", "optimizer"});
     // The model first, in its own line: a resume never changes model midway.
-    ContactModel saved = ContactModel::kRolling;
-    try {
-      saved = settings_contact(ck->at("settings"));
-    } catch (const InputError& e) {
-      throw InputError(std::string("--resume: malformed calibration checkpoint settings: ") + e.what());
-    }
-    if (saved != o.contact) {
-      throw InputError("--contact " + to_string(o.contact) + ": the run in '" + dir.string() +
-                       "' is under --contact " + to_string(saved) +
-                       "; resume it without --contact (or with --contact " + to_string(saved) + ")");
-    }
+    require_recorded_contact(o.contact, recorded_contact(ck->at("settings"), contact_where(dir)), dir.string());
     checkpoint::require_same_settings(ck->at("settings"), calibration_settings_json(o));
   } else {
     if (fs::exists(dir / "checkpoint.json")) {

@@ -16,6 +16,7 @@
 #include "controllers/evaluation.hpp"
 #include "controllers/vmc.hpp"
 #include "dynamics/model.hpp"
+#include "dynamics/simulator.hpp"
 #include "experiments/stage_engine.hpp"
 #include "learning/design_env.hpp"
 #include "learning/design_training.hpp"
@@ -338,12 +339,9 @@ json CodesignOptions::settings() const {
 
 namespace {
 
-// The contact model a run's settings name (absent: rolling, every run from before the flag).
-ContactModel settings_contact(const json& s) {
-  if (!s.is_object() || !s.contains("contact")) return ContactModel::kRolling;
-  const json& c = s.at("contact");
-  if (!c.is_string()) throw InputError("--resume: checkpoint field 'settings.contact' must be a string");
-  return parse_contact_model(c.get<std::string>());
+// Where recorded_contact names a malformed "contact" of the run in `dir`.
+std::string contact_where(const fs::path& dir) {
+  return "--resume: '" + (dir / "checkpoint.json").string() + "' settings";
 }
 
 }  // namespace
@@ -368,7 +366,7 @@ CodesignOptions codesign_options_from_run(const fs::path& dir) {
     if (s.contains("distribution")) o.distribution = learning::DesignDistributionOptions::FromJson(s.at("distribution"));
     if (s.contains("warmup_fraction")) o.warmup_fraction = s.at("warmup_fraction").get<double>();
     if (s.contains("segment_iterations")) o.segment_iterations = s.at("segment_iterations").get<int>();
-    o.contact = settings_contact(s);
+    o.contact = recorded_contact(s, contact_where(dir));  // absent: rolling, every run from before the flag
   } catch (const json::exception& e) {
     throw InputError("--resume: malformed checkpoint.json: " + std::string(e.what()));
   }
@@ -396,12 +394,7 @@ json run_codesign(const CodesignOptions& o, std::ostream& log) {
   if (o.resume) {
     const json saved = checkpoint::read_checkpoint(settings_file, kRunFormat, {"settings"});
     // The model first, in its own line: a resume never changes model midway.
-    const ContactModel then = settings_contact(saved.at("settings"));
-    if (then != o.contact) {
-      throw InputError("--contact " + to_string(o.contact) + ": the run in '" + o.out.string() +
-                       "' is under --contact " + to_string(then) + "; resume it without --contact (or with --contact " +
-                       to_string(then) + ")");
-    }
+    require_recorded_contact(o.contact, recorded_contact(saved.at("settings"), contact_where(o.out)), o.out.string());
     checkpoint::require_same_settings(saved.at("settings"), settings);
   } else {
     if (fs::exists(settings_file)) {

@@ -8,6 +8,7 @@
 #include "common/folder_lock.hpp"
 #include "common/io.hpp"
 #include "controllers/constants.hpp"
+#include "dynamics/simulator.hpp"
 #include "experiments/design_objectives.hpp"
 #include "experiments/figures.hpp"
 #include "learning/design_training.hpp"
@@ -87,6 +88,11 @@ ResolvedRun resolve(const DesignSearchRunOptions& a) {
     if (a.objective && *a.objective != run.objective) {
       throw InputError("--resume: --objective " + *a.objective + " conflicts with the checkpoint's " + run.objective);
     }
+    // A malformed "contact" named with its file first (the readers below know the record only).
+    const bool training = run.objective == "ppo" && info.contains("training");
+    recorded_contact(training ? info.at("training") : info,
+                     "--resume: '" + (a.dir / "checkpoint.json").string() + "' settings.objective" +
+                         (training ? ".training" : ""));
     if (run.objective == "ppo") {
       ppo = learning::DesignTrainingOptions::FromJson(info.at("training"));
     } else if (!info.is_object() || !info.contains("trials") || !info.at("trials").is_number_integer()) {
@@ -95,9 +101,13 @@ ResolvedRun resolve(const DesignSearchRunOptions& a) {
       proxy.n_trials = info.at("trials").get<int>();
       // The checkpoint's VMC constants; another --constants is named by the diff below.
       proxy.vmc = optimize::proxy_options_from_info(info).vmc;
-      // The checkpoint's contact model (absent: rolling); another --contact is then named
-      // by the settings diff below.
+      // The checkpoint's contact model (absent: rolling).
       proxy.integrator.contact = optimize::proxy_options_from_info(info).integrator.contact;
+    }
+    // The model first, in its own line: a resume never changes model midway.
+    if (a.contact) {
+      require_recorded_contact(parse_contact_model(*a.contact),
+                               run.objective == "ppo" ? ppo.contact : proxy.integrator.contact, a.dir.string());
     }
     if (run.objective == "vmc" && a.trials && *a.trials != proxy.n_trials) {
       throw InputError("--resume: --trials " + std::to_string(*a.trials) +

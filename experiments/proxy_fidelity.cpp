@@ -15,6 +15,7 @@
 #include "common/io.hpp"
 #include "common/random.hpp"
 #include "common/run_clock.hpp"
+#include "dynamics/simulator.hpp"
 #include "experiments/design_objectives.hpp"
 #include "experiments/figures.hpp"
 #include "experiments/jobs.hpp"
@@ -260,6 +261,10 @@ nlohmann::json run_proxy_fidelity(const ProxyFidelityOptions& o, const std::file
     if (then.value("format", std::string()) != kFormat || then.value("version", -1) != kVersion) {
       throw InputError("--resume: '" + study_file.string() + "' is not a proxy-fidelity study (version 1)");
     }
+    // The model first, in its own line: a resume never changes model midway.
+    require_recorded_contact(o.contact,
+                             recorded_contact(then.at("settings"), "--resume: '" + study_file.string() + "' settings"),
+                             dir.string());
     const std::string d = settings_differences(settings, then.at("settings"));
     if (!d.empty()) throw InputError("--resume: settings differ from the study's: " + d);
   } else {

@@ -7,6 +7,7 @@
 #include "common/random.hpp"
 #include "common/run_clock.hpp"
 #include "dynamics/model.hpp"
+#include "dynamics/simulator.hpp"
 #include "learning/fizzy_env.hpp"
 #include "learning/policy_controller.hpp"
 #include "learning/thread_pool.hpp"
@@ -54,8 +55,7 @@ DesignTrainingOptions DesignTrainingOptions::FromJson(const nlohmann::json& j) {
   nlohmann::json fields = j;
   fields.erase("contact");
   json_fields::fields_from_json(fields, "training", o, json_fields::Missing::kRefuse);
-  o.contact = j.contains("contact") ? parse_contact_model(json_fields::string(j, "training", "contact"))
-                                    : ContactModel::kRolling;  // written before the option, or rolling
+  o.contact = recorded_contact(j, "training");  // absent: written before the option, or rolling
   std::string why;
   if (!o.IsValid(&why)) throw InputError(why);
   return o;

@@ -17,6 +17,7 @@
 #include "common/random.hpp"
 #include "dynamics/design.hpp"
 #include "dynamics/model.hpp"
+#include "dynamics/simulator.hpp"
 #include "learning/fizzy_env.hpp"
 #include "controllers/constants.hpp"
 #include "controllers/evaluation.hpp"
@@ -281,14 +282,11 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
       // The contact model is part of the dynamics the policy was trained on: continuing
       // under another would mix two tasks in one run. (Checkpoints from before the flag
       // were all rolling.)
-      const std::string ck_contact = c.contains("contact") ? c.at("contact").get<std::string>() : "rolling";
-      const std::string asked = config_in.contact.empty() ? ck_contact : config_in.contact;
-      if (asked != ck_contact) {
-        throw InputError("--contact " + asked + ": the run in '" + config.resume.string() +
-                         "' was trained with --contact " + ck_contact +
-                         "; resume it with that contact model or start a new run");
-      }
-      config.contact = ck_contact;
+      const ContactModel ck_contact =
+          recorded_contact(c, "--resume: '" + (config.resume / "checkpoint.json").string() + "' config");
+      require_recorded_contact(config_in.contact.empty() ? ck_contact : parse_contact_model(config_in.contact),
+                               ck_contact, config.resume.string());
+      config.contact = to_string(ck_contact);
       if (config.env != "fizzy" && !config_in.constants.empty()) throw InputError(kConstantsFizzyOnly);
       // The motor constants likewise (checkpoints from before the flag: the SPEC set).
       const nlohmann::json ck_constants = c.contains("constants") ? c.at("constants") : ModelConstants{}.ToJson();

@@ -8,6 +8,7 @@
 #include "dynamics/hybrid_ball.hpp"
 #include "controllers/lanes.hpp"
 #include "dynamics/integrator.hpp"
+#include "dynamics/simulator.hpp"
 
 namespace fizzy::optimize {
 
@@ -143,14 +144,12 @@ ProxyOptions proxy_options_from_info(const nlohmann::json& info) {
     fields.erase("name");
     fields.erase("contact");
     json_fields::fields_from_json(fields, "objective", p, json_fields::Missing::kRefuse);
-    // Absent: rolling (records from before the hybrid model, and rolling runs, write none),
-    // whatever the task's default is now.
-    p.integrator.contact = info.contains("contact")
-                               ? parse_contact_model(json_fields::string(info, "objective", "contact"))
-                               : ContactModel::kRolling;
   } catch (const InputError& e) {
     throw InputError(std::string("VMC proxy settings: ") + e.what());
   }
+  // Absent: rolling (records from before the hybrid model, and rolling runs, write none),
+  // whatever the task's default is now.
+  p.integrator.contact = recorded_contact(info, "VMC proxy settings 'objective'");
   std::string why;
   if (!p.IsValid(&why)) throw InputError("VMC proxy settings: " + why);
   return p;

@@ -23,7 +23,7 @@ fizzy_test(dynamics_tests
   SOURCES dynamics/design_test.cpp dynamics/rolling_ball_test.cpp dynamics/integrator_test.cpp
           dynamics/lanes_test.cpp dynamics/cvode_handle_test.cpp
           dynamics/simulation_case_test.cpp dynamics/cli_test.cpp dynamics/hybrid_ball_test.cpp
-          dynamics/small_llt_test.cpp
+          dynamics/small_llt_test.cpp dynamics/contact_model_test.cpp
   LIBS fizzy_dynamics)
 target_compile_definitions(dynamics_tests PRIVATE FIZZY_EXE="${FIZZY_EXE}")
 add_dependencies(dynamics_tests fizzy)

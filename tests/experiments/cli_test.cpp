@@ -148,7 +148,8 @@ TEST_CASE("study proxy-fidelity --contact: hybrid is the default, rolling keeps 
   const CliRun back = s.fizzy(kStudy + " --contact rolling --resume " + hybrid.string());
   CHECK(back.status == 2);
   CHECK(count_lines(back.err) == 1);
-  CHECK(back.err.find("contact missing") != std::string::npos);
+  CHECK(back.err.find("--contact rolling: the run in '" + hybrid.string() + "' is under --contact hybrid") !=
+        std::string::npos);
   const CliRun same = s.fizzy(kStudy + " --resume " + hybrid.string());
   INFO(same.err);
   CHECK(same.status == 0);

@@ -150,10 +150,15 @@ TEST_CASE("A hybrid proxy-fidelity study scores the rolling study's designs unde
   for (std::size_t i = 0; i < rd.size(); ++i) differs = differs || hd[i].at("vmc") != rd[i].at("vmc");
   CHECK(differs);
 
-  // A resume under the other contact model is refused, naming it; under the same one it
-  // trains nothing and writes the same result.
-  CHECK(resume_error(ho, s.path("rolling")) == R"(--resume: settings differ from the study's: contact = "hybrid" (checkpoint: missing))");
-  CHECK(resume_error(ro, s.path("hybrid")) == R"(--resume: settings differ from the study's: contact missing (checkpoint: "hybrid"))");
+  // A resume under the other contact model is refused, naming both (the wording of every
+  // resuming command, require_recorded_contact); under the same one it trains nothing and
+  // writes the same result.
+  CHECK(resume_error(ho, s.path("rolling")) == "--contact hybrid: the run in '" + s.path("rolling").string() +
+                                                   "' is under --contact rolling; resume it without --contact (or with "
+                                                   "--contact rolling)");
+  CHECK(resume_error(ro, s.path("hybrid")) == "--contact rolling: the run in '" + s.path("hybrid").string() +
+                                                  "' is under --contact hybrid; resume it without --contact (or with "
+                                                  "--contact hybrid)");
   CHECK(run(ho, s.path("hybrid"), true) == hybrid);
 }
 

@@ -192,7 +192,8 @@ TEST_CASE("Design-training records name the contact model only when it is not ro
   CHECK(DesignTrainingOptions::FromJson(hybrid).ToJson() == hybrid);
   CHECK(DesignTrainingOptions::FromJson(rolling).contact == ContactModel::kRolling);
   hybrid["contact"] = "soft";
-  CHECK_THROWS_WITH(DesignTrainingOptions::FromJson(hybrid), Catch::Contains("unknown contact model 'soft'"));
+  CHECK_THROWS_WITH(DesignTrainingOptions::FromJson(hybrid),
+                    R"(training: "contact" must be "rolling" or "hybrid" (absent: rolling), not "soft")");
   hybrid["contact"] = 3;
   CHECK_THROWS_AS(DesignTrainingOptions::FromJson(hybrid), InputError);
 }

@@ -142,6 +142,15 @@ TEST_CASE("fizzy optimize --contact: kept in the checkpoint, another refused on 
   const Run same = fizzy("optimize --resume " + dir.string() + " --no-plot");
   INFO(same.err);
   CHECK(same.status == 0);
+  // A malformed "contact" in the checkpoint: one line naming the file and the field.
+  nlohmann::json bad = nlohmann::json::parse(fizzy::read_text_file(dir / "checkpoint.json"));
+  bad["settings"]["objective"]["contact"] = "soft";
+  fizzy::write_text_atomic(dir / "checkpoint.json", bad.dump());
+  const Run malformed = fizzy("optimize --resume " + dir.string() + " --no-plot");
+  CHECK(malformed.status == 2);
+  CHECK(lines(malformed.err) == 1);
+  CHECK(malformed.err.find("'" + (dir / "checkpoint.json").string() +
+                           "' settings.objective: \"contact\" must be \"rolling\" or \"hybrid\"") != std::string::npos);
   fs::remove_all(dir);
 }
 
