@@ -828,6 +828,11 @@ void add_mode_time(ContactEvents& ev, ContactMode mode, double dt) {
 // Events at (nearly) one instant beyond this many mean a grazing / Zeno configuration
 // the event logic cannot resolve.
 constexpr int kMaxEventsAtOneTime = 64;
+// The energy test at rk4_step / 64, where a step cannot be refined: a blow-up only, |ΔB| above
+// the whole scale m g R + T(x0). A sound step there is off by ~1e-6 of it; the worst state
+// taken in VMC 500 trials, seeds 0-8, is 0.97 of it, on the found body (an error left open,
+// docs/dynamics.md §12.2 "The energy test at the finest level"), the chatter's 2.4e5.
+constexpr double kFinestEnergyTol = 1.0;
 // x.allFinite() && y.allFinite() in one vectorized pass (it runs at every RK4 step end):
 // v * 0 is +-0 for a finite v and NaN for an infinite or NaN one, and a sum of +-0 terms
 // is +-0 while a NaN term makes it NaN.
@@ -1167,17 +1172,30 @@ void HybridIntegrator::rk4_end_step(const HybridVector& f1, const HybridContact&
   // Nor is a sliding or flight step that breaks the energy balance (HybridOptions::
   // rk4_energy_tol): |ΔB| > tol (m g R + T(x0)), B = E + W_lost − W_motor. Rolling steps are
   // the rolling model's (stiffness-limited, smooth) and are not tested, so they keep its bits.
-  if (mode_ != ContactMode::kRolling && r.level < Rk4Run::kMaxLevel &&
-      std::isfinite(options_.rk4_energy_tol)) {
+  // At rk4_step / 64 (no finer step to try) the test is made on the state taken, the step's
+  // end or the event located inside it, against finest_bound (NaN: no test).
+  double finest_B0 = 0.0, finest_bound = std::numeric_limits<double>::quiet_NaN();
+  if (mode_ != ContactMode::kRolling && finite && std::isfinite(options_.rk4_energy_tol)) {
     const Design& d = model_.design();
     const Kinematics k0 = kinematics(model_, head11(x_));
     const double T0 = kinetic_energy_at(model_, k0, x_);  // once: the scale and B(x0) share it
     const double B0 = T0 + potential_energy_at(model_, k0, x_) + x_[kWorkLost] - x_[kWorkMotor];
     const double B1 = hybrid_energy(model_, r.x1) + r.x1[kWorkLost] - r.x1[kWorkMotor];
     const double scale = model_.m_total() * d.g * d.R + T0;
-    if (!(std::abs(B1 - B0) <= options_.rk4_energy_tol * scale)) {
-      rk4_reject();
-      return;
+    if (r.level < Rk4Run::kMaxLevel) {
+      if (!(std::abs(B1 - B0) <= options_.rk4_energy_tol * scale)) {
+        rk4_reject();
+        return;
+      }
+    } else {
+      // There a step is taken as it comes unless it blew up, making or losing more than the
+      // whole scale (a chatter at a Painleve pose made 4,079 J out of 0.29 J in one such
+      // step, docs/dynamics.md §12.2). Such a state is not one of the ball: it is made
+      // non-finite, so that the trial ends as the diverged simulation it is (a failure;
+      // VecEnv's EnvDiverged), not going on from it.
+      finest_B0 = B0;
+      finest_bound = std::max(options_.rk4_energy_tol, kFinestEnergyTol) * scale;
+      if (!crossed && !(std::abs(B1 - B0) <= finest_bound)) r.x1.setConstant(std::numeric_limits<double>::quiet_NaN());
     }
   }
   if (!crossed) {
@@ -1236,6 +1254,11 @@ void HybridIntegrator::rk4_end_step(const HybridVector& f1, const HybridContact&
     }
   }
   x_ = interp(s_hit);
+  if (std::isfinite(finest_bound) &&
+      !(std::abs(hybrid_energy(model_, x_) + x_[kWorkLost] - x_[kWorkMotor] - finest_B0) <= finest_bound)) {
+    x_.setConstant(std::numeric_limits<double>::quiet_NaN());  // blown up (above), not an event
+    which = -1;
+  }
   add_mode_time(events_, mode_, s_hit * hh);
   t_ = t0 + s_hit * hh;
   if (which == 3) {
