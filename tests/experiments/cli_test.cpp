@@ -28,8 +28,14 @@ using fizzy::test::slurp;
 CliRun ranks(const CliScratch& s, int k, const std::string& args) {
   if (k == 0) return s.fizzy(args);
   // OpenMPI refuses root without these (containers run tests as root); --oversubscribe lets
-  // three ranks share two cores.
+  // three ranks share two cores. When a rank dies, mpirun sends the others SIGCONT, then
+  // SIGTERM, then SIGKILL, odls_base_sigkill_timeout seconds apart (1 by default): rank 0's
+  // one line is its answer to SIGTERM, so a rank 0 that does not run within that second is
+  // killed without a word (with 0 it always is), the likely cause of the one failure of "A
+  // rank that dies" at load 8. 5 s: a margin under load, for 8 s more per killed run (the two
+  // waits are fixed), nothing for a run that ends normally.
   const std::string cmd = "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 "
+                          "OMPI_MCA_odls_base_sigkill_timeout=5 "
                           "mpirun --oversubscribe -n " + std::to_string(k) + " '" + FIZZY_EXE + "' " + args +
                           " >'" + s.path("stdout").string() + "' 2>'" + s.path("stderr").string() + "'";
   const int raw = std::system(cmd.c_str());
