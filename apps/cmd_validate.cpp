@@ -106,7 +106,7 @@ void add_sensitivity(CLI::App& parent) {
       ->capture_default_str()->check(CLI::Range(10, 100000));
   cmd->add_option("--seed", a->seed, "Seed of the trial set")->capture_default_str();
   cmd->add_option("--threads", a->threads, "Worker threads (0: all cores)")->capture_default_str();
-  cmd->add_option("--out", *out, "Folder for sensitivity.json / .csv")->capture_default_str();
+  cmd->add_option("--out", *out, "Folder for sensitivity.json")->capture_default_str();
   auto contact = std::make_shared<std::string>(to_string(a->contact));
   add_contact_option(*cmd, *contact);
   cmd->add_flag("--json", *json, "Print as JSON");
