@@ -86,6 +86,19 @@ void state_derivative_lanes(int n, const Model* const* models, const StateVector
   rhs_batch(n, cp, models, x, u, x_dot, cf);
 }
 
+namespace {
+// Lane i of a structure-of-arrays pack (lanes_soa.hpp: each holds c[16][4] and uc[4]): the
+// model's kernel constants, field by field, and the clipped command.
+template <class Soa>
+void load_lane_inputs(Soa& s, int i, const Model& m, double u) {
+  static_assert(sizeof(kernel::Consts<double>) == sizeof(s.c) / kLaneWidth);
+  const kernel::Consts<double> c = kernel::constants_of(m);
+  const double* cd = reinterpret_cast<const double*>(&c);
+  for (int j = 0; j < 16; ++j) s.c[j][i] = cd[j];
+  s.uc[i] = std::clamp(u, -1.0, 1.0);
+}
+}  // namespace
+
 void imu_lanes(int n, const Model* const* models, const StateVector* const* x, const double* u,
                ImuReading* const* out) {
   // A braked motor takes the kernel's other solve (as state_derivative_lanes).
@@ -98,10 +111,7 @@ void imu_lanes(int n, const Model* const* models, const StateVector* const* x, c
   detail::BlockAccelerationSoa s;
   for (int i = 0; i < kLaneWidth; ++i) {
     const int l = i < n ? i : 0;  // unused lanes repeat lane 0
-    const kernel::Consts<double> c = kernel::constants_of(*models[l]);
-    const double* cd = reinterpret_cast<const double*>(&c);
-    for (int j = 0; j < 16; ++j) s.c[j][i] = cd[j];
-    s.uc[i] = std::clamp(u[l], -1.0, 1.0);
+    load_lane_inputs(s, i, *models[l], u[l]);
     for (int j = 0; j < 11; ++j) s.x[j][i] = (*x[l])[j];
   }
   s.live = (1 << n) - 1;
@@ -195,10 +205,7 @@ void run_soa_group(Integrator* const* group, int n) {
   bool want_force = false, unsized = false;
   for (int i = 0; i < kLaneWidth; ++i) {
     const Integrator& in = *group[i < n ? i : 0];
-    const kernel::Consts<double> c = kernel::constants_of(in.model());
-    const double* cd = reinterpret_cast<const double*>(&c);
-    for (int j = 0; j < 16; ++j) s.c[j][i] = cd[j];
-    s.uc[i] = std::clamp(in.control(), -1.0, 1.0);
+    load_lane_inputs(s, i, in.model(), in.control());
     s.h[i] = in.rk4_step_size();
     for (int j = 0; j < 11; ++j) s.x[j][i] = in.state()[j];
     if (i < n) {
@@ -281,10 +288,7 @@ void run_hybrid_soa_group(HybridIntegrator* const* group, int n) {
   detail::HybridRk4Soa s;
   for (int i = 0; i < kLaneWidth; ++i) {
     const HybridIntegrator& hy = *group[i < n ? i : 0];
-    const kernel::Consts<double> c = kernel::constants_of(hy.model());
-    const double* cd = reinterpret_cast<const double*>(&c);
-    for (int j = 0; j < 16; ++j) s.c[j][i] = cd[j];
-    s.uc[i] = std::clamp(hy.control(), -1.0, 1.0);
+    load_lane_inputs(s, i, hy.model(), hy.control());
     load_hybrid_lane(s, i, hy);
   }
   s.live = (1 << n) - 1;

@@ -79,12 +79,11 @@ namespace {
 inline P4 load(const double* p) { return _mm256_load_pd(p); }
 inline void store(double* p, P4 v) { _mm256_store_pd(p, v.v); }
 
-// One right-hand side of the four lanes at X (the stage state): the derivative into K and,
-// with F, the contact force. cos and sin of phi lane by lane through libm, as the scalar
-// path takes them, for the live lanes only (the others' results are not used). With pivot:
-// the mass matrix's last LDL^T pivot there (the RK4 stiffness screen's).
-__attribute__((always_inline)) inline void stage(const kernel::Consts<P4>& c, P4 uc, const P4* X, int live, P4* K,
-                  kernel::V3<P4>* F, P4* pivot = nullptr) {
+// The kernel's kinematics of the four lanes at X, cos and sin of phi lane by lane through
+// libm, as the scalar path takes them, for the live lanes only (the others' results are not
+// used).
+__attribute__((always_inline)) inline kernel::Kin<P4> kinematics_of_live(const kernel::Consts<P4>& c, const P4* X,
+                                                                        int live) {
   alignas(32) double ph[4], cs[4] = {1.0, 1.0, 1.0, 1.0}, sn[4] = {0.0, 0.0, 0.0, 0.0};
   store(ph, X[6]);
   for (int i = 0; i < 4; ++i) {
@@ -93,7 +92,15 @@ __attribute__((always_inline)) inline void stage(const kernel::Consts<P4>& c, P4
       sn[i] = std::sin(ph[i]);
     }
   }
-  const kernel::Kin<P4> k = kernel::kinematics(c, X, load(cs), load(sn));
+  return kernel::kinematics(c, X, load(cs), load(sn));
+}
+
+// One right-hand side of the four lanes at X (the stage state): the derivative into K and,
+// with F, the contact force (kinematics_of_live: libm for the live lanes only). With pivot:
+// the mass matrix's last LDL^T pivot there (the RK4 stiffness screen's).
+__attribute__((always_inline)) inline void stage(const kernel::Consts<P4>& c, P4 uc, const P4* X, int live, P4* K,
+                  kernel::V3<P4>* F, P4* pivot = nullptr) {
+  const kernel::Kin<P4> k = kinematics_of_live(c, X, live);
   P4 acc[4];
   kernel::accelerations(c, k, uc, acc, pivot);
   kernel::state_rates(c, k, X, acc, K);
@@ -125,19 +132,27 @@ inline __m256d live_mask(int live) {
 }
 }  // namespace
 
-void rk4_first_stage_lanes_avx2(Rk4Soa& s, bool want_force) {
-  const kernel::Consts<P4> c = load_consts(s.c);
-  P4 X[11], K[11], pivot;
-  for (int j = 0; j < 11; ++j) X[j] = load(s.x[j]);
+namespace {
+// The step's first stage at X into K, s.k1 and (want_force) s.F, with pivot: the pivot.
+__attribute__((always_inline)) inline void first_stage(Rk4Soa& s, const kernel::Consts<P4>& c, P4 uc, const P4* X,
+                                                       bool want_force, P4* K, P4* pivot = nullptr) {
   kernel::V3<P4> F;
-  stage(c, load(s.uc), X, s.live, K, want_force ? &F : nullptr, &pivot);
+  stage(c, uc, X, s.live, K, want_force ? &F : nullptr, pivot);
   for (int j = 0; j < 11; ++j) store(s.k1[j], K[j]);
-  store(s.d3, pivot);
   if (want_force) {
     store(s.F[0], F.x);
     store(s.F[1], F.y);
     store(s.F[2], F.z);
   }
+}
+}  // namespace
+
+void rk4_first_stage_lanes_avx2(Rk4Soa& s, bool want_force) {
+  const kernel::Consts<P4> c = load_consts(s.c);
+  P4 X[11], K[11], pivot;
+  for (int j = 0; j < 11; ++j) X[j] = load(s.x[j]);
+  first_stage(s, c, load(s.uc), X, want_force, K, &pivot);
+  store(s.d3, pivot);
 }
 
 void rk4_step_lanes_avx2(Rk4Soa& s, bool want_force, bool k1_given) {
@@ -151,14 +166,7 @@ void rk4_step_lanes_avx2(Rk4Soa& s, bool want_force, bool k1_given) {
   if (k1_given) {
     for (int j = 0; j < 11; ++j) K[j] = load(s.k1[j]);
   } else {
-    kernel::V3<P4> F;
-    stage(c, uc, X, s.live, K, want_force ? &F : nullptr);
-    for (int j = 0; j < 11; ++j) store(s.k1[j], K[j]);
-    if (want_force) {
-      store(s.F[0], F.x);
-      store(s.F[1], F.y);
-      store(s.F[2], F.z);
-    }
+    first_stage(s, c, uc, X, want_force, K);
   }
   for (int j = 0; j < 11; ++j) {
     sum[j] = K[j];
@@ -187,14 +195,7 @@ void block_acceleration_lanes_avx2(BlockAccelerationSoa& s) {
   const kernel::Consts<P4> c = load_consts(s.c);
   P4 X[11];
   for (int j = 0; j < 11; ++j) X[j] = load(s.x[j]);
-  alignas(32) double cs[4] = {1.0, 1.0, 1.0, 1.0}, sn[4] = {0.0, 0.0, 0.0, 0.0};
-  for (int i = 0; i < 4; ++i) {
-    if (s.live & (1 << i)) {
-      cs[i] = std::cos(s.x[6][i]);
-      sn[i] = std::sin(s.x[6][i]);
-    }
-  }
-  const kernel::Kin<P4> k = kernel::kinematics(c, X, load(cs), load(sn));
+  const kernel::Kin<P4> k = kinematics_of_live(c, X, s.live);
   P4 acc[4];
   kernel::accelerations(c, k, load(s.uc), acc);
   kernel::V3<P4> beta_A, beta_P;

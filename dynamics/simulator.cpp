@@ -17,9 +17,17 @@ std::string to_string(ContactMode m) {
   return "?";
 }
 
-ContactModel parse_contact_model(const std::string& name) {
+namespace {
+// The model a name names, if any: the one list of names, for the flag and for records.
+std::optional<ContactModel> contact_model_named(std::string_view name) {
   if (name == "rolling") return ContactModel::kRolling;
   if (name == "hybrid") return ContactModel::kHybrid;
+  return std::nullopt;
+}
+}  // namespace
+
+ContactModel parse_contact_model(const std::string& name) {
+  if (const auto m = contact_model_named(name)) return *m;
   throw InputError("--contact: unknown contact model '" + name + "' (allowed: rolling, hybrid)");
 }
 
@@ -31,9 +39,7 @@ ContactModel recorded_contact(const nlohmann::json& record, std::string_view whe
   if (!record.is_object() || !record.contains("contact")) return ContactModel::kRolling;
   const nlohmann::json& c = record.at("contact");
   if (c.is_string()) {
-    const std::string& name = c.get_ref<const std::string&>();
-    if (name == "rolling") return ContactModel::kRolling;
-    if (name == "hybrid") return ContactModel::kHybrid;
+    if (const auto m = contact_model_named(c.get_ref<const std::string&>())) return *m;
   }
   throw InputError(std::string(where) + ": \"contact\" must be \"rolling\" or \"hybrid\" (absent: rolling), not " +
                    c.dump());

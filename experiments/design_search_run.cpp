@@ -99,10 +99,11 @@ ResolvedRun resolve(const DesignSearchRunOptions& a) {
       throw InputError("--resume: checkpoint does not describe a VMC-proxy objective");
     } else {
       proxy.n_trials = info.at("trials").get<int>();
-      // The checkpoint's VMC constants; another --constants is named by the diff below.
-      proxy.vmc = optimize::proxy_options_from_info(info).vmc;
-      // The checkpoint's contact model (absent: rolling).
-      proxy.integrator.contact = optimize::proxy_options_from_info(info).integrator.contact;
+      // The checkpoint's VMC constants (another --constants is named by the diff below) and
+      // contact model (absent: rolling), read once.
+      const optimize::ProxyOptions recorded = optimize::proxy_options_from_info(info);
+      proxy.vmc = recorded.vmc;
+      proxy.integrator.contact = recorded.integrator.contact;
     }
     // The model first, in its own line: a resume never changes model midway.
     if (a.contact) {
