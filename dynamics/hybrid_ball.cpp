@@ -324,6 +324,14 @@ bool friction_circle_direction(const Mat3& G, const Vec3& b, double mu, const Ve
   return found;
 }
 
+// P(h) = -G^-1 (v_C + h b) = stop_impulse + h rolling_force; both in the cone (n = e_z).
+bool stick_within(const HybridContact& c, double h, double mu) {
+  const Vec3& F = c.rolling_force;
+  const Vec3 P = c.stop_impulse + h * F;
+  return F.z() > 0.0 && F.head<2>().norm() < mu * F.z() && P.z() > 0.0 &&
+         P.head<2>().norm() <= mu * P.z();
+}
+
 void hybrid_derivative(const Model& m, const HybridVector& x, double u, ContactMode mode,
                        const Vec2& slip_hint, HybridVector& xd, HybridContact* c,
                        double dir_speed) {
@@ -371,6 +379,11 @@ void hybrid_derivative(const Model& m, const HybridVector& x, double u, ContactM
     info.slip = s;
     info.slip_dir = dir;
     info.painleve_denominator = Gn.z() / G(2, 2);
+    if (c) {
+      const Mat3 Gi = G.inverse();
+      info.stop_impulse = -(Gi * s);
+      info.rolling_force = -(Gi * b);
+    }
     xd[kWorkLost] = d.mu * N * speed;  // -F . v_C = mu N |v_C|
     nudot[2] = 0.0;                    // the height constraint, exactly
   } else {
@@ -600,6 +613,12 @@ void HybridIntegrator::resolve_painleve(double t) {
 
 // Impulsive stick onto rolling (touchdown projection: the momentum about C and the block's
 // axle momentum are unchanged); its energy loss is dissipated work.
+bool HybridIntegrator::rk4_stick_reachable(const HybridContact& c) const {
+  const double h = options_.rk4_stick_steps * options_.integrator.rk4_step;
+  return options_.integrator.method == IntegrationMethod::kRk4 && h > 0.0 &&
+         model_.design().mu > 0.0 && stick_within(c, h, model_.design().mu);
+}
+
 void HybridIntegrator::stick_impulse(double t) {
   const double E0 = hybrid_energy(model_, x_);
   const BallState s = from_vector(x_.head<11>());
@@ -704,14 +723,15 @@ void HybridIntegrator::resolve_mode(double t) {
         }
         // The slip that ends in the stick: below 10 stick_speed, or (RK4) one that the present
         // deceleration along the slip, -a_t.d with a_t the tangential slip acceleration
-        // J nu' of (H3), removes within rk4_stick_steps steps.
+        // J nu' of (H3), removes within rk4_stick_steps steps, or (RK4) one that an impulse in
+        // the cone stops within them (rk4_stick_reachable: also a slip whose direction turns).
         double v_stick = 10.0 * options_.stick_speed;
         if (options_.integrator.method == IntegrationMethod::kRk4 && speed > 0.0) {
           const Vec2 a_t(xd[kVx] - R * xd[kWy], xd[kVy] + R * xd[kWx]);
           const double decel = -a_t.dot(c.slip.head<2>()) / speed;
           v_stick = std::max(v_stick, options_.rk4_stick_steps * options_.integrator.rk4_step * decel);
         }
-        if (speed <= v_stick && d.mu > 0.0) {
+        if ((speed <= v_stick || rk4_stick_reachable(c)) && d.mu > 0.0) {
           if (slip_starting) return;
           stick_impulse(t);
           continue;
@@ -1073,6 +1093,14 @@ void HybridIntegrator::rk4_begin_step_rest(const double* g_end) {
     std::copy(g_end, g_end + kNumEvents, r.g0);
   } else {
     event_values(x_, r.c0, r.stop, r.g0);
+  }
+  if (mode_ == ContactMode::kSliding && t_ - t_slip_start_ > 1e-12 && rk4_stick_reachable(r.c0) &&
+      rk4_restart_here()) {
+    // A slip that friction stops within the step is stuck at its start, not stepped: near
+    // stick the sliding ODE is stiff beyond RK4's reach (docs/dynamics.md §12.2 "Sliding near
+    // stick"). (A slide started at this instant starts from zero slip, outside the test.)
+    rk4_resolve_and_replan();
+    return;
   }
   if (mode_ == ContactMode::kSliding && (r.g0[0] < 0.0 || r.g0[2] <= 0.0)) {
     // A sliding step must start inside the sliding mode's domain (N >= 0, D above the

@@ -80,8 +80,22 @@ struct HybridContact {
   Vec3 slip = Vec3::Zero();     // v_C
   Vec2 slip_dir = Vec2::Zero(); // d used by the sliding law
   double painleve_denominator = 1.0;  // (G n)_z / G_zz in sliding (<= 0: Painleve)
+  // Sliding only: the impulse at C that stops the slip at once, -G^-1 v_C, and the force
+  // that holds C at rest, -G^-1 b (the rolling force at this state): the impulse that
+  // stops the slip within a time h is P(h) = stop_impulse + h rolling_force (G, b of H4).
+  Vec3 stop_impulse = Vec3::Zero();
+  Vec3 rolling_force = Vec3::Zero();
   double tau = 0.0;             // motor torque (brake torque when locked)
 };
+
+// Sliding: does friction stop the slip within a time h? The impulse at C that brings v_C to
+// rest by then, with the free slip acceleration b meanwhile, solves v_C + h b + G P = 0:
+//   P(h) = -G^-1 (v_C + h b) = stop_impulse + h rolling_force;
+// the slip stops (Moreau's time-stepping rule, the impact law's stick) where P(h) lies in
+// the Coulomb cone, |P_t| <= mu P_z, and the rolling force it leaves for after the stick
+// does too, |F_t| < mu F_z. Unlike the deceleration along the slip it also covers a slip
+// whose direction turns as it stops (docs/dynamics.md §12.2 "Sliding near stick").
+bool stick_within(const HybridContact& c, double h, double mu);
 
 // x' in `mode` (slip_hint: the slip direction used while |v_C| is below `dir_speed`).
 void hybrid_derivative(const Model& m, const HybridVector& x, double u, ContactMode mode,
@@ -117,10 +131,12 @@ struct HybridOptions {
   // slip is removed by an impulsive stick (energy loss ~ m stick_speed^2, counted).
   double stick_speed = 1e-6;
   // RK4 only: sliding also ends in that stick where the slip is at most what its present
-  // deceleration removes in this many rk4_step (at a stick event or a restart). A fixed
-  // step cannot follow a slip that stops within a step (its direction turns as it nears
-  // zero, and the step is refined to rk4_step / 64 to see it), and a time-stepping scheme
-  // sticks it within the step (Moreau). 0: the stick speed alone, as CVODE.
+  // deceleration removes in this many rk4_step (at a stick event or a restart), or where an
+  // impulse in the cone stops it within them (stick_within; tested at every sliding step's
+  // start too). A fixed step cannot follow a slip that stops within a step (its direction
+  // turns as it nears zero, at a rate ~ mu N g_t / |v_C| that makes even rk4_step / 64
+  // unstable), and a time-stepping scheme sticks it within the step (Moreau). 0: the stick
+  // speed alone, as CVODE.
   double rk4_stick_steps = 1.0;
   // A bounce slower than this ends in contact (plastic), m/s: no Zeno chatter of ever
   // smaller hops (a 1 mm/s hop rises 5e-8 m).
@@ -293,6 +309,8 @@ class HybridIntegrator final : public BallSimulator {
   void rk4_reject();
   // Counts re-resolutions at (nearly) one instant; false beyond kMaxEventsAtOneTime.
   bool rk4_restart_here();
+  // RK4's stick test of a sliding contact c: stick_within rk4_stick_steps * rk4_step.
+  bool rk4_stick_reachable(const HybridContact& c) const;
   // resolve_mode() at t_, then re-plan the rest of the advance at the unrefined step.
   void rk4_resolve_and_replan();
   // g_end: the event values of the step that ended here, if known (rolling, flight reuse them).

@@ -33,6 +33,11 @@ inline constexpr double kHybridSuccessAbs = 0.125;
 // near D = 0): measured worst 0.022 over 160 runs; before a step that met the margin was
 // rejected also when its end showed an event, runs went to NaN.
 inline constexpr double kHybridRk4NearPainleveBalance = 0.25;
+// Hybrid RK4 at the rollout step, a 0.1 s tick of a slip decaying to stick on the found body:
+// |E(t) - E(0) - (motor work - dissipated work)| against m g R + T(0). Its sliding steps pass
+// the energy test (rk4_energy_tol, 0.1 of the scale per step); measured 0.043 (the slip's
+// first step). Before the impulse stick test one finest-level step made 1.2.
+inline constexpr double kHybridRk4StickBalance = 0.1;
 // Hybrid RK4 at the rollout step, flight with the ideal source's block at 2000 rad/s for
 // 0.1 s under rk4_rotation_limit (0.5 rad per step, 400 steps): the COM against its parabola
 // (m; RK4's phase error in phi moves the block's 3 cm lever), and H_G and the energy balance

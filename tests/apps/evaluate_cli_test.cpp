@@ -152,8 +152,8 @@ TEST_CASE("the task's contact model is hybrid by default; --contact rolling give
   CHECK(a["success_rate"].get<double>() == 0.646);
   CHECK(a["median_time_s"].get<double>() == 14.268224141001665);
   CHECK(b["contact"] == "hybrid");
-  CHECK(b["success_rate"].get<double>() == 0.626);
-  CHECK(b["median_time_s"].get<double>() == 14.699812866747342);
+  CHECK(b["success_rate"].get<double>() == 0.652);
+  CHECK(b["median_time_s"].get<double>() == 14.12744897037741);
   // MuJoCo without --contact runs (the flag is the analytic model's); an explicit hybrid is refused.
   const auto mj = s.fizzy("evaluate --backend mujoco --trials 2 --seed 0 --threads 1 --json");
   INFO(mj.err);

@@ -641,6 +641,9 @@ TEST_CASE("hybrid RK4: a sliding start whose fixed step goes unstable is re-step
     // The code before the energy test had no rotation limit either; the limit alone, acting
     // on the spans after the unstable step (phidot 1,270 rad/s), keeps this tick finite too.
     if (!std::isfinite(energy_tol)) o.rk4_rotation_limit = energy_tol;
+    // Nor the impulse stick test (session 11), which keeps this tick finite on its own too
+    // (rk4_stick_steps = 0 turns the deceleration rule off with it).
+    if (!std::isfinite(energy_tol)) o.rk4_stick_steps = 0.0;
     HybridIntegrator sim(m, o);
     const double t0 = 2.600000000000001, t1 = t0 + 0.1;  // the tick as GoalTask steps it
     sim.set_control(1.0, t0);
@@ -656,6 +659,45 @@ TEST_CASE("hybrid RK4: a sliding start whose fixed step goes unstable is re-step
   const auto [finite, balance] = run(HybridOptions{}.rk4_energy_tol);
   REQUIRE(finite);
   CHECK(std::abs(balance) < kHybridRk4NearPainleveBalance);
+}
+
+TEST_CASE("hybrid RK4: a small slip that friction stops within the step is stuck, not stepped",
+          "[hybrid][sliding]") {
+  // The rolling-found body (docs/validation/found_quick_design.json) in VMC trial 404 of
+  // `fizzy evaluate --trials 500 --seed 8`, the tick from t = 2.2 s (docs/dynamics.md §12.2
+  // "Sliding near stick"). Reset here, the ball starts sliding at once; the slip decays with
+  // the rolling force well inside the cone (19 % of mu N at the end). Near stick Coulomb's
+  // direction v_C/|v_C| turns with the slip at a rate ~ mu N g_t / |v_C|, beyond RK4's
+  // stability limit even at rk4_step / 64, while the slip's speed along its direction does not
+  // fall (the deceleration rule never fires): before the stick test below, one 0.14 ms step at
+  // |v_C| = 6.8 mm/s (t = 2.2163 s) sent w_x from -25 to -135 rad/s and the tick made 1.05 J,
+  // 1.2 times the energy scale. Now the slip is stuck where the impulse that stops it within
+  // the step lies in the cone (and the rolling force too): at 2.2136 s, at 0.34 m/s.
+  const Design d = design_from_json(nlohmann::json{
+      {"R", 0.1}, {"a", 0.0034916028712456792}, {"b", 0.006639893085677792}, {"g", 9.81},
+      {"m_a", 0.02744869818939226}, {"m_b", 0.2801633658916852}, {"m_s", 0.064168074163812}, {"mu", 1.0},
+      {"no_load_speed", 20.0}, {"r", 0.046442825856160025}, {"shell_inertia", "solid"}, {"tau_max", 0.2}});
+  const Model m(d);
+  StateVector x;
+  x << 1.3311641292289238, 1.6656572980070128, -0.071738986776214139, -0.00092003640424845399,
+      0.37142634322652318, -0.9256863091062274, -14.473241487993283, -19.47676054820181,
+      4.4379524061084084, 1.549721005856469, 3.2253942676029514;
+  double t0 = 0.0;
+  for (int k = 0; k < 22; ++k) t0 += 0.1;  // the tick's start as GoalTask steps it
+  const double t1 = t0 + 0.1, u = 0.56458482072609029;
+  HybridIntegrator sim(m, rk4_hybrid(0.01));
+  sim.set_control(u, t0);
+  sim.reset(x, t0);
+  REQUIRE(sim.mode() == ContactMode::kSliding);
+  const double B0 = hybrid_energy(m, sim.hybrid_state());
+  const double scale = m.m_total() * d.g * d.R + hybrid_kinetic_energy(m, sim.hybrid_state());
+  sim.set_control(u, t1);
+  sim.advance(t1);
+  const HybridVector& h = sim.hybrid_state();
+  REQUIRE(h.allFinite());
+  CHECK(std::abs(hybrid_energy(m, h) + h[kWorkLost] - h[kWorkMotor] - B0) < kHybridRk4StickBalance * scale);
+  CHECK(sim.mode() == ContactMode::kRolling);
+  CHECK(sim.rhs_evaluations() < 1000);
 }
 
 TEST_CASE("hybrid RK4: a slide that meets the Painleve margin as it starts does not chatter",
