@@ -1,6 +1,7 @@
 #include "dynamics/cvode_handle.hpp"
 
 #include <stdexcept>
+#include <string>
 
 #include "dynamics/cvode_vector_ops.hpp"
 
@@ -53,6 +54,23 @@ CvodeHandle::CvodeHandle(int n_, bool adams_) : n(n_), adams(adams_) {
     release();
     throw std::runtime_error("CVODE allocation failed");
   }
+  // CVODE prints its own multi-line messages on stderr; the flag returned by CVode carries
+  // the same information, turned into one line by check_cvode_step.
+  CVodeSetErrHandlerFn(mem, [](int, const char*, const char*, char*, void*) {}, nullptr);
+}
+
+void check_cvode_step(int flag, double t) {
+  if (flag >= 0) return;
+  std::string why;
+  switch (flag) {
+    case CV_TOO_MUCH_WORK: why = "too many internal steps (the state is too fast or stiff for these tolerances)"; break;
+    case CV_TOO_MUCH_ACC: why = "the tolerances cannot be met in double precision"; break;
+    case CV_ERR_FAILURE:
+    case CV_CONV_FAILURE: why = "repeated error-test or convergence failures (the motion is too violent)"; break;
+    default: why = "CVODE flag " + std::to_string(flag); break;
+  }
+  throw std::runtime_error("the integrator could not advance past t = " + std::to_string(t) + " s: " + why +
+                           "; use smaller initial speeds, a looser --rtol/--atol, or --method bdf");
 }
 
 CvodeHandle::~CvodeHandle() { release(); }

@@ -24,9 +24,14 @@ namespace fizzy {
 // the AVX2 build where the CPU has it and allow_avx2 (tests compare both builds).
 N_Vector new_cvode_vector(sunindextype n, SUNContext ctx, bool allow_avx2 = true);
 
+// A failed CVode call (flag < 0) becomes one line saying what to change (the input was
+// accepted, the integration failed: a runtime failure, exit 1); flag >= 0 passes.
+void check_cvode_step(int flag, double t);
+
 struct CvodeHandle {
-  // Context, state vector y (length n), CVODE memory for Adams or BDF. Throws
-  // std::runtime_error when SUNDIALS cannot allocate them.
+  // Context, state vector y (length n), CVODE memory for Adams or BDF, CVODE's own error
+  // printing silenced (check_cvode_step says it in one line). Throws std::runtime_error
+  // when SUNDIALS cannot allocate them.
   CvodeHandle(int n, bool adams);
   ~CvodeHandle();
   CvodeHandle(const CvodeHandle&) = delete;

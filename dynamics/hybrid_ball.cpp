@@ -546,6 +546,17 @@ void HybridIntegrator::event_values(const HybridVector& x, const HybridContact& 
       // slip stops, also if a step overshoots (|v_C| would not).
       // Without friction the slip passes through zero smoothly and never sticks.
       if (d.mu > 0.0) g[1] = c.slip.head<2>().dot(slip_hint_) - options_.stick_speed;
+      // A slip started from rest is below the stick speed from its start, so the function
+      // above cannot cross: if friction comes to suffice again before the slip has grown
+      // past it (the rolling force -G^-1 b back inside the cone), the slip hovers at
+      // 1e-8 m/s, where Coulomb's direction makes the ODE so stiff that CVODE crawled at 3e-9
+      // s steps into its step limit (`original`, VMC seed 2, trial 57). The event also fires
+      // there (both below zero), and the stick follows. (RK4's step-start stick test covers
+      // the case; RK4 is left as it was.)
+      if (d.mu > 0.0 && slip_from_rest_ && options_.integrator.method != IntegrationMethod::kRk4) {
+        const Vec3& F = c.rolling_force;
+        g[1] = std::max(g[1], F.head<2>().norm() - d.mu * F.z());
+      }
       g[2] = c.painleve_denominator - options_.painleve_margin;
       break;
     case ContactMode::kFlight:
@@ -713,6 +724,7 @@ void HybridIntegrator::resolve_mode(double t) {
         HybridContact c;
         hybrid_derivative(model_, x_, u_, mode_, slip_hint_, xd, &c);
         const double speed = c.slip.head<2>().norm();
+        slip_from_rest_ = speed <= options_.stick_speed;
         if (c.painleve_denominator <= options_.painleve_margin) {
           resolve_painleve(t);
           continue;
@@ -893,7 +905,7 @@ bool HybridIntegrator::advance_cvode(double t_target, const StopFunction* stop) 
     }
     realtype t_ret = t_;
     const int flag = CVode(c.mem, t_target, c.y, &t_ret, CV_NORMAL);
-    cv_check(flag, "CVode");
+    check_cvode_step(flag, t_ret);
     x_ = Eigen::Map<const HybridVector>(NV_DATA_S(c.y));
     const double t_new = flag == CV_ROOT_RETURN ? t_ret : t_target;
     add_mode_time(events_, mode_, t_new - t_);

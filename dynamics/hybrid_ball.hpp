@@ -353,6 +353,9 @@ class HybridIntegrator final : public BallSimulator {
   StateVector x11_ = StateVector::Zero();
   ContactMode mode_ = ContactMode::kRolling;
   Vec2 slip_hint_ = Vec2::UnitX();  // slip direction while |v_C| ~ 0 and the stick test's reference
+  // CVODE: the slide was (re)started with the slip at or below stick_speed (a slip start
+  // from rest): its stick event also fires where the rolling force re-enters the cone.
+  bool slip_from_rest_ = false;
   double t_ = 0.0, u_ = 0.0, t_hold_ = 0.0;
   // The instant the last slide started from rolling (friction limit), and an instant at which
   // such a slide ended in the Painleve rule's stick before it had any extent: the rolling

@@ -179,25 +179,6 @@ void check(int flag, const char* what) {
                                          " (flag " + std::to_string(flag) + ")");
 }
 
-// CVODE prints its own multi-line messages on stderr; the flag returned by CVode carries
-// the same information, turned into one line by check_step below.
-void silent_error_handler(int, const char*, const char*, char*, void*) {}
-
-// A failed CVode step becomes one line saying what to change (the input was accepted, the
-// integration failed: a runtime failure, exit 1).
-void check_step(int flag, double t) {
-  if (flag >= 0) return;
-  std::string why;
-  switch (flag) {
-    case CV_TOO_MUCH_WORK: why = "too many internal steps (the state is too fast or stiff for these tolerances)"; break;
-    case CV_TOO_MUCH_ACC: why = "the tolerances cannot be met in double precision"; break;
-    case CV_ERR_FAILURE:
-    case CV_CONV_FAILURE: why = "repeated error-test or convergence failures (the motion is too violent)"; break;
-    default: why = "CVODE flag " + std::to_string(flag); break;
-  }
-  throw std::runtime_error("the integrator could not advance past t = " + std::to_string(t) + " s: " + why +
-                           "; use smaller initial speeds, a looser --rtol/--atol, or --method bdf");
-}
 }  // namespace
 
 Integrator::Integrator(const Model& model, const IntegratorOptions& options)
@@ -208,7 +189,6 @@ Integrator::Integrator(const Model& model, const IntegratorOptions& options)
   // The state vector's operations are the optimized, bit-identical ones of
   // dynamics/cvode_handle.hpp, fused (one linear combination instead of several axpys).
   cv_ = std::make_unique<Cvode>(options_.method == IntegrationMethod::kCvodeAdams);
-  check(CVodeSetErrHandlerFn(cv_->mem, &silent_error_handler, nullptr), "CVodeSetErrHandlerFn");
 }
 
 Integrator::~Integrator() = default;
@@ -303,7 +283,7 @@ bool Integrator::advance_cvode(double t_target, const StopFunction* stop) {
   for (;;) {
     realtype t_ret = t_;
     const int flag = CVode(c.mem, t_target, c.y, &t_ret, CV_NORMAL);
-    check_step(flag, t_ret);
+    check_cvode_step(flag, t_ret);
     // The visible state carries the unit quaternion; CVODE keeps integrating its own
     // copy, whose norm drifts by about rtol (the dynamics read only the rotation).
     x_ = Eigen::Map<const StateVector>(NV_DATA_S(c.y));

@@ -700,6 +700,60 @@ TEST_CASE("hybrid RK4: a small slip that friction stops within the step is stuck
   CHECK(sim.rhs_evaluations() < 1000);
 }
 
+TEST_CASE("hybrid CVODE: a slip started from rest that friction stops again before it grows is stuck",
+          "[hybrid][sliding]") {
+  // `original`, VMC trial 57 of `fizzy evaluate --method adams --seed 2`, the tick from
+  // t = 4.4 s: the new command takes the rolling force out of the cone, the slip starts from
+  // rest, and within microseconds friction suffices again while the slip is still below the
+  // stick speed, so the stick event (the slip along its direction falling to stick_speed) could
+  // not cross. The slip hovered at ~1e-8 m/s, where Coulomb's direction is stiffer than any
+  // Adams step: 1,000,000 steps of 3e-9 s to t = 4.4043 s, and the whole evaluation stopped
+  // with "CVODE failed in CVode (flag -1)". The event now also fires where the rolling force
+  // re-enters the cone (docs/dynamics.md §12.2 "Sliding near stick").
+  const Model m(preset_design("original"));
+  StateVector x;
+  x << 0.48426560313688327, -2.5521735966588763, -0.78539297625128834, 0.51075472607575545,
+      -0.267307657358135, 0.22546418554646158, -8.1747849139060502, 9.9391928746756104,
+      -1.7541139204686176, 0.061963909856007311, 5.324155017178466;
+  double t0 = 0.0;
+  for (int k = 0; k < 44; ++k) t0 += 0.1;  // the tick's start as GoalTask steps it
+  const double t1 = t0 + 0.1, u = 0.46179797835065634;
+  HybridOptions o;
+  o.integrator.method = IntegrationMethod::kCvodeAdams;  // rtol 1e-6, atol 1e-8: evaluate's
+  o.integrator.max_steps = 100000;                        // fails fast if the crawl is back
+  HybridIntegrator sim(m, o);
+  sim.set_control(u, t0);
+  sim.reset(x, t0);
+  REQUIRE(sim.mode() == ContactMode::kSliding);
+  const double B0 = hybrid_energy(m, sim.hybrid_state());
+  sim.set_control(u, t1);
+  REQUIRE_NOTHROW(sim.advance(t1));
+  const HybridVector& h = sim.hybrid_state();
+  REQUIRE(h.allFinite());
+  CHECK(std::abs(hybrid_energy(m, h) + h[kWorkLost] - h[kWorkMotor] - B0) < kHybridRk4StickBalance * (m.m_total() * 9.81 * 0.1));
+  CHECK(sim.rhs_evaluations() < 20000);
+}
+
+TEST_CASE("hybrid CVODE: a step limit reached is one line saying what to change", "[hybrid]") {
+  const Model m(preset_design("original"));
+  HybridOptions o;
+  o.integrator.method = IntegrationMethod::kCvodeAdams;
+  o.integrator.max_steps = 5;
+  HybridIntegrator sim(m, o);
+  Rng rng(3);
+  sim.reset(random_state(rng), 0.0);
+  sim.set_control(0.5, 1.0);
+  try {
+    sim.advance(1.0);
+    FAIL("no error");
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    CHECK(what.find("could not advance past t = ") != std::string::npos);
+    CHECK(what.find("too many internal steps") != std::string::npos);
+    CHECK(what.find('\n') == std::string::npos);
+  }
+}
+
 TEST_CASE("hybrid RK4: a slide that meets the Painleve margin as it starts does not chatter",
           "[hybrid][painleve]") {
   // The body the hybrid quick search finds (`fizzy reproduce --budget quick`, seed 0: m_b
