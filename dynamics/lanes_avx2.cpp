@@ -107,12 +107,18 @@ __attribute__((always_inline)) inline void stage(const kernel::Consts<P4>& c, P4
   if (F) *F = kernel::contact_force(c, k, acc);
 }
 
-// The four lanes' kernel constants from their structure-of-arrays columns.
-inline kernel::Consts<P4> load_consts(const double (&cols)[16][4]) {
-  kernel::Consts<P4> c;
-  P4* cv = reinterpret_cast<P4*>(&c);
-  for (int j = 0; j < 16; ++j) cv[j] = load(cols[j]);
-  return c;
+// The four lanes' kernel constants, and rows of the state, read in place from their
+// structure-of-arrays columns as packs. Why not copies: the kernel's accelerations is not
+// inlined and takes its arguments by reference, so a local Consts<P4> (or state) is a
+// 512-byte (352-byte) memory copy per call, ~4 % of the proxy's CPU time. __m256d is a
+// may_alias vector type, so reading and writing the doubles through it is valid.
+static_assert(sizeof(kernel::Consts<P4>) == sizeof(double[16][4]) && alignof(P4) == 32);
+inline const kernel::Consts<P4>& consts_in_place(const double (&cols)[16][4]) {
+  return *reinterpret_cast<const kernel::Consts<P4>*>(&cols[0][0]);
+}
+template <int N>
+inline P4* packs_in_place(double (&rows)[N][4]) {
+  return reinterpret_cast<P4*>(&rows[0][0]);
 }
 
 // normalize_quaternion on X[2..5] as Eigen's SSE2 reduction computes it, in both
@@ -133,12 +139,12 @@ inline __m256d live_mask(int live) {
 }  // namespace
 
 namespace {
-// The step's first stage at X into K, s.k1 and (want_force) s.F, with pivot: the pivot.
+// The step's first stage at X into s.k1 (in place) and (want_force) s.F, with pivot: the
+// pivot.
 __attribute__((always_inline)) inline void first_stage(Rk4Soa& s, const kernel::Consts<P4>& c, P4 uc, const P4* X,
-                                                       bool want_force, P4* K, P4* pivot = nullptr) {
+                                                       bool want_force, P4* pivot = nullptr) {
   kernel::V3<P4> F;
-  stage(c, uc, X, s.live, K, want_force ? &F : nullptr, pivot);
-  for (int j = 0; j < 11; ++j) store(s.k1[j], K[j]);
+  stage(c, uc, X, s.live, packs_in_place(s.k1), want_force ? &F : nullptr, pivot);
   if (want_force) {
     store(s.F[0], F.x);
     store(s.F[1], F.y);
@@ -148,33 +154,26 @@ __attribute__((always_inline)) inline void first_stage(Rk4Soa& s, const kernel::
 }  // namespace
 
 void rk4_first_stage_lanes_avx2(Rk4Soa& s, bool want_force) {
-  const kernel::Consts<P4> c = load_consts(s.c);
-  P4 X[11], K[11], pivot;
-  for (int j = 0; j < 11; ++j) X[j] = load(s.x[j]);
-  first_stage(s, c, load(s.uc), X, want_force, K, &pivot);
+  P4 pivot;
+  first_stage(s, consts_in_place(s.c), load(s.uc), packs_in_place(s.x), want_force, &pivot);
   store(s.d3, pivot);
 }
 
 void rk4_step_lanes_avx2(Rk4Soa& s, bool want_force, bool k1_given) {
-  const kernel::Consts<P4> c = load_consts(s.c);
+  // The constants, the step's start x and k1 are read where they are (no copies).
+  const kernel::Consts<P4>& c = consts_in_place(s.c);
+  const P4* X = packs_in_place(s.x);
+  const P4* K1 = packs_in_place(s.k1);
   const P4 uc = load(s.uc), h = load(s.h);
   // Integrator::feed_stage's Eigen expressions entry by entry, in their order:
   // x_s = x + (0.5 h) k, and x_new = x + (h / 6) (((k1 + 2 k2) + 2 k3) + k4).
   const P4 half_h = P4(0.5) * h, sixth_h = h / P4(6.0), two(2.0);
-  P4 X[11], XS[11], K[11], sum[11];
-  for (int j = 0; j < 11; ++j) X[j] = load(s.x[j]);
-  if (k1_given) {
-    for (int j = 0; j < 11; ++j) K[j] = load(s.k1[j]);
-  } else {
-    first_stage(s, c, uc, X, want_force, K);
-  }
-  for (int j = 0; j < 11; ++j) {
-    sum[j] = K[j];
-    XS[j] = X[j] + half_h * K[j];
-  }
+  P4 XS[11], K[11], sum[11];
+  if (!k1_given) first_stage(s, c, uc, X, want_force);
+  for (int j = 0; j < 11; ++j) XS[j] = X[j] + half_h * K1[j];
   stage(c, uc, XS, s.live, K, nullptr);
   for (int j = 0; j < 11; ++j) {
-    sum[j] = sum[j] + two * K[j];
+    sum[j] = K1[j] + two * K[j];
     XS[j] = X[j] + half_h * K[j];
   }
   stage(c, uc, XS, s.live, K, nullptr);
@@ -185,14 +184,15 @@ void rk4_step_lanes_avx2(Rk4Soa& s, bool want_force, bool k1_given) {
   stage(c, uc, XS, s.live, K, nullptr);
   for (int j = 0; j < 11; ++j) XS[j] = X[j] + sixth_h * (sum[j] + K[j]);
   normalize_quaternion(XS);
-  // The live lanes move to the step's end; the others keep their (finite) state.
+  // The live lanes move to the step's end; the others keep their (finite) state. Entry j
+  // of x is read (X[j]) before it is overwritten.
   const __m256d live = live_mask(s.live);
   for (int j = 0; j < 11; ++j) store(s.x[j], _mm256_blendv_pd(X[j].v, XS[j].v, live));
 }
 
 void block_acceleration_lanes_avx2(BlockAccelerationSoa& s) {
   // block_acceleration's expressions (rolling_ball.cpp) on the kernel's accelerations.
-  const kernel::Consts<P4> c = load_consts(s.c);
+  const kernel::Consts<P4>& c = consts_in_place(s.c);
   P4 X[11];
   for (int j = 0; j < 11; ++j) X[j] = load(s.x[j]);
   const kernel::Kin<P4> k = kinematics_of_live(c, X, s.live);
@@ -224,7 +224,7 @@ inline void rolling_extra(const kernel::Consts<P4>& c, P4 uc, const P4* X, P4* K
 }  // namespace
 
 void hybrid_rk4_step_lanes_avx2(HybridRk4Soa& s) {
-  const kernel::Consts<P4> c = load_consts(s.c);
+  const kernel::Consts<P4>& c = consts_in_place(s.c);
   const P4 uc = load(s.uc), h = load(s.h);
   // HybridIntegrator's expressions entry by entry, in their order: the stage states
   // x + (0.5 h) k1, x + (0.5 h) k2, x + h k3 on the reduced entries (rk4_begin_step,
