@@ -79,20 +79,27 @@ namespace {
 inline P4 load(const double* p) { return _mm256_load_pd(p); }
 inline void store(double* p, P4 v) { _mm256_store_pd(p, v.v); }
 
-// The kernel's kinematics of the four lanes at X, cos and sin of phi lane by lane through
-// libm, as the scalar path takes them, for the live lanes only (the others' results are not
-// used).
-__attribute__((always_inline)) inline kernel::Kin<P4> kinematics_of_live(const kernel::Consts<P4>& c, const P4* X,
-                                                                        int live) {
+// cos and sin of phi lane by lane through libm, as the scalar path takes them, for the live
+// lanes only (the others get 1 and 0; their results are not used).
+__attribute__((always_inline)) inline void cos_sin_of_live(P4 phi, int live, P4& cs_out, P4& sn_out) {
   alignas(32) double ph[4], cs[4] = {1.0, 1.0, 1.0, 1.0}, sn[4] = {0.0, 0.0, 0.0, 0.0};
-  store(ph, X[6]);
+  store(ph, phi);
   for (int i = 0; i < 4; ++i) {
     if (live & (1 << i)) {
       cs[i] = std::cos(ph[i]);
       sn[i] = std::sin(ph[i]);
     }
   }
-  return kernel::kinematics(c, X, load(cs), load(sn));
+  cs_out = load(cs);
+  sn_out = load(sn);
+}
+
+// The kernel's kinematics of the four lanes at X (cos_sin_of_live of X[6]).
+__attribute__((always_inline)) inline kernel::Kin<P4> kinematics_of_live(const kernel::Consts<P4>& c, const P4* X,
+                                                                        int live) {
+  P4 cs, sn;
+  cos_sin_of_live(X[6], live, cs, sn);
+  return kernel::kinematics(c, X, cs, sn);
 }
 
 // One right-hand side of the four lanes at X (the stage state): the derivative into K and,
@@ -159,29 +166,59 @@ void rk4_first_stage_lanes_avx2(Rk4Soa& s, bool want_force) {
   store(s.d3, pivot);
 }
 
+namespace {
+// One stage at X, whose cos and sin of X[6] are cs, sn: the derivative into K, with F the
+// contact force, with pivot the last LDL^T pivot. Before the stage's accelerations (whose
+// LDL^T solve is the long dependency chain), cs and sn become those of the next stage's
+// angle x6 + a X[10] (the stage state x + a k has entry 6 x6 + a k[6], and k[6] = X[10]:
+// state_rates copies phidot), so that libm's work overlaps the solve.
+__attribute__((always_inline)) inline void stage_then_next_angle(const kernel::Consts<P4>& c, P4 uc, const P4* X,
+                                                                 int live, P4& cs, P4& sn, P4* K,
+                                                                 kernel::V3<P4>* F, P4* pivot, bool next,
+                                                                 P4 x6, P4 a) {
+  const kernel::Kin<P4> k = kernel::kinematics(c, X, cs, sn);
+  if (next) cos_sin_of_live(x6 + a * X[10], live, cs, sn);
+  P4 acc[4];
+  kernel::accelerations(c, k, uc, acc, pivot);
+  kernel::state_rates(c, k, X, acc, K);
+  if (F) *F = kernel::contact_force(c, k, acc);
+}
+}  // namespace
+
 void rk4_step_lanes_avx2(Rk4Soa& s, bool want_force, bool k1_given) {
   // The constants, the step's start x and k1 are read where they are (no copies).
   const kernel::Consts<P4>& c = consts_in_place(s.c);
   const P4* X = packs_in_place(s.x);
-  const P4* K1 = packs_in_place(s.k1);
+  P4* K1 = packs_in_place(s.k1);
   const P4 uc = load(s.uc), h = load(s.h);
   // Integrator::feed_stage's Eigen expressions entry by entry, in their order:
   // x_s = x + (0.5 h) k, and x_new = x + (h / 6) (((k1 + 2 k2) + 2 k3) + k4).
   const P4 half_h = P4(0.5) * h, sixth_h = h / P4(6.0), two(2.0);
-  P4 XS[11], K[11], sum[11];
-  if (!k1_given) first_stage(s, c, uc, X, want_force);
+  P4 XS[11], K[11], sum[11], cs, sn;
+  kernel::V3<P4> F;
+  if (!k1_given) {
+    cos_sin_of_live(X[6], s.live, cs, sn);
+    stage_then_next_angle(c, uc, X, s.live, cs, sn, K1, want_force ? &F : nullptr, nullptr, true, X[6], half_h);
+    if (want_force) {
+      store(s.F[0], F.x);
+      store(s.F[1], F.y);
+      store(s.F[2], F.z);
+    }
+  } else {
+    cos_sin_of_live(X[6] + half_h * K1[6], s.live, cs, sn);
+  }
   for (int j = 0; j < 11; ++j) XS[j] = X[j] + half_h * K1[j];
-  stage(c, uc, XS, s.live, K, nullptr);
+  stage_then_next_angle(c, uc, XS, s.live, cs, sn, K, nullptr, nullptr, true, X[6], half_h);
   for (int j = 0; j < 11; ++j) {
     sum[j] = K1[j] + two * K[j];
     XS[j] = X[j] + half_h * K[j];
   }
-  stage(c, uc, XS, s.live, K, nullptr);
+  stage_then_next_angle(c, uc, XS, s.live, cs, sn, K, nullptr, nullptr, true, X[6], h);
   for (int j = 0; j < 11; ++j) {
     sum[j] = sum[j] + two * K[j];
     XS[j] = X[j] + h * K[j];
   }
-  stage(c, uc, XS, s.live, K, nullptr);
+  stage_then_next_angle(c, uc, XS, s.live, cs, sn, K, nullptr, nullptr, false, X[6], h);
   for (int j = 0; j < 11; ++j) XS[j] = X[j] + sixth_h * (sum[j] + K[j]);
   normalize_quaternion(XS);
   // The live lanes move to the step's end; the others keep their (finite) state. Entry j
