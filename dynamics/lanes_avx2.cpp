@@ -6,6 +6,7 @@
 #include <immintrin.h>
 
 #include <cmath>
+#include <type_traits>
 
 namespace fizzy::kernel {
 namespace {
@@ -114,6 +115,28 @@ __attribute__((always_inline)) inline void stage(const kernel::Consts<P4>& c, P4
   if (F) *F = kernel::contact_force(c, k, acc);
 }
 
+// One stage at X, whose cos and sin of X[6] are cs, sn: the derivative into K, with F the
+// contact force, with pivot the last LDL^T pivot. Before the stage's accelerations (whose
+// LDL^T solve, eight dependent divisions, is the long dependency chain), cs and sn become
+// those of the next stage's angle next_angle(X), so that libm's work overlaps the solve.
+// The next stage state's entry 6 is x6 + a k[6] with k[6] = X[10] (state_rates copies
+// phidot): it does not wait for the accelerations.
+struct NoNextStage {
+  P4 operator()(const P4*) const { return P4(0.0); }
+};
+template <class NextAngle>
+__attribute__((always_inline)) inline void stage_then_next_angle(const kernel::Consts<P4>& c, P4 uc, const P4* X,
+                                                                 int live, P4& cs, P4& sn, P4* K,
+                                                                 kernel::V3<P4>* F, P4* pivot,
+                                                                 NextAngle next_angle) {
+  const kernel::Kin<P4> k = kernel::kinematics(c, X, cs, sn);
+  if constexpr (!std::is_same_v<NextAngle, NoNextStage>) cos_sin_of_live(next_angle(X), live, cs, sn);
+  P4 acc[4];
+  kernel::accelerations(c, k, uc, acc, pivot);
+  kernel::state_rates(c, k, X, acc, K);
+  if (F) *F = kernel::contact_force(c, k, acc);
+}
+
 // The four lanes' kernel constants, and rows of the state, read in place from their
 // structure-of-arrays columns as packs. Why not copies: the kernel's accelerations is not
 // inlined and takes its arguments by reference, so a local Consts<P4> (or state) is a
@@ -166,25 +189,6 @@ void rk4_first_stage_lanes_avx2(Rk4Soa& s, bool want_force) {
   store(s.d3, pivot);
 }
 
-namespace {
-// One stage at X, whose cos and sin of X[6] are cs, sn: the derivative into K, with F the
-// contact force, with pivot the last LDL^T pivot. Before the stage's accelerations (whose
-// LDL^T solve is the long dependency chain), cs and sn become those of the next stage's
-// angle x6 + a X[10] (the stage state x + a k has entry 6 x6 + a k[6], and k[6] = X[10]:
-// state_rates copies phidot), so that libm's work overlaps the solve.
-__attribute__((always_inline)) inline void stage_then_next_angle(const kernel::Consts<P4>& c, P4 uc, const P4* X,
-                                                                 int live, P4& cs, P4& sn, P4* K,
-                                                                 kernel::V3<P4>* F, P4* pivot, bool next,
-                                                                 P4 x6, P4 a) {
-  const kernel::Kin<P4> k = kernel::kinematics(c, X, cs, sn);
-  if (next) cos_sin_of_live(x6 + a * X[10], live, cs, sn);
-  P4 acc[4];
-  kernel::accelerations(c, k, uc, acc, pivot);
-  kernel::state_rates(c, k, X, acc, K);
-  if (F) *F = kernel::contact_force(c, k, acc);
-}
-}  // namespace
-
 void rk4_step_lanes_avx2(Rk4Soa& s, bool want_force, bool k1_given) {
   // The constants, the step's start x and k1 are read where they are (no copies).
   const kernel::Consts<P4>& c = consts_in_place(s.c);
@@ -195,10 +199,13 @@ void rk4_step_lanes_avx2(Rk4Soa& s, bool want_force, bool k1_given) {
   // x_s = x + (0.5 h) k, and x_new = x + (h / 6) (((k1 + 2 k2) + 2 k3) + k4).
   const P4 half_h = P4(0.5) * h, sixth_h = h / P4(6.0), two(2.0);
   P4 XS[11], K[11], sum[11], cs, sn;
+  // The next stage's angle: x6 + (h/2) k[6] for stages 2 and 3, x6 + h k[6] for stage 4.
+  const auto half_step_angle = [&](const P4* xs) { return X[6] + half_h * xs[10]; };
+  const auto full_step_angle = [&](const P4* xs) { return X[6] + h * xs[10]; };
   kernel::V3<P4> F;
   if (!k1_given) {
     cos_sin_of_live(X[6], s.live, cs, sn);
-    stage_then_next_angle(c, uc, X, s.live, cs, sn, K1, want_force ? &F : nullptr, nullptr, true, X[6], half_h);
+    stage_then_next_angle(c, uc, X, s.live, cs, sn, K1, want_force ? &F : nullptr, nullptr, half_step_angle);
     if (want_force) {
       store(s.F[0], F.x);
       store(s.F[1], F.y);
@@ -208,17 +215,17 @@ void rk4_step_lanes_avx2(Rk4Soa& s, bool want_force, bool k1_given) {
     cos_sin_of_live(X[6] + half_h * K1[6], s.live, cs, sn);
   }
   for (int j = 0; j < 11; ++j) XS[j] = X[j] + half_h * K1[j];
-  stage_then_next_angle(c, uc, XS, s.live, cs, sn, K, nullptr, nullptr, true, X[6], half_h);
+  stage_then_next_angle(c, uc, XS, s.live, cs, sn, K, nullptr, nullptr, half_step_angle);
   for (int j = 0; j < 11; ++j) {
     sum[j] = K1[j] + two * K[j];
     XS[j] = X[j] + half_h * K[j];
   }
-  stage_then_next_angle(c, uc, XS, s.live, cs, sn, K, nullptr, nullptr, true, X[6], h);
+  stage_then_next_angle(c, uc, XS, s.live, cs, sn, K, nullptr, nullptr, full_step_angle);
   for (int j = 0; j < 11; ++j) {
     sum[j] = sum[j] + two * K[j];
     XS[j] = X[j] + h * K[j];
   }
-  stage_then_next_angle(c, uc, XS, s.live, cs, sn, K, nullptr, nullptr, false, X[6], h);
+  stage_then_next_angle(c, uc, XS, s.live, cs, sn, K, nullptr, nullptr, NoNextStage{});
   for (int j = 0; j < 11; ++j) XS[j] = X[j] + sixth_h * (sum[j] + K[j]);
   normalize_quaternion(XS);
   // The live lanes move to the step's end; the others keep their (finite) state. Entry j
@@ -266,38 +273,47 @@ void hybrid_rk4_step_lanes_avx2(HybridRk4Soa& s) {
   // HybridIntegrator's expressions entry by entry, in their order: the stage states
   // x + (0.5 h) k1, x + (0.5 h) k2, x + h k3 on the reduced entries (rk4_begin_step,
   // feed_stage), and x_new = x + (h / 6) (((k1 + 2 k2) + 2 k3) + k4) on all fourteen.
+  // The step's start x and its first stage k1 are read in place (no copies).
   const P4 half_h = P4(0.5) * h, sixth_h = h / P4(6.0), two(2.0);
-  P4 X[14], XS[14], K[14], sum[14];
-  for (int j = 0; j < 14; ++j) {
-    X[j] = load(s.x[j]);
-    sum[j] = load(s.k1[j]);
-  }
-  for (int j = 0; j < 11; ++j) XS[j] = X[j] + half_h * sum[j];
-  stage(c, uc, XS, s.live, K, nullptr);
+  const P4* X = packs_in_place(s.x);
+  const P4* K1 = packs_in_place(s.k1);
+  P4 XS[14], K[14], sum[14];
+  // Each stage takes the next one's cos/sin before its solve (stage_then_next_angle); the
+  // step end's angle is x6 + (h/6) (sum[6] + k4[6]) with k4[6] = phidot of stage 4.
+  P4 cs, sn;
+  const auto half_step_angle = [&](const P4* xs) { return X[6] + half_h * xs[10]; };
+  const auto full_step_angle = [&](const P4* xs) { return X[6] + h * xs[10]; };
+  const auto end_angle = [&](const P4* xs) { return X[6] + sixth_h * (sum[6] + xs[10]); };
+  cos_sin_of_live(X[6] + half_h * K1[6], s.live, cs, sn);
+  for (int j = 0; j < 11; ++j) XS[j] = X[j] + half_h * K1[j];
+  stage_then_next_angle(c, uc, XS, s.live, cs, sn, K, nullptr, nullptr, half_step_angle);
   rolling_extra(c, uc, XS, K);
-  for (int j = 0; j < 14; ++j) sum[j] = sum[j] + two * K[j];
+  for (int j = 0; j < 14; ++j) sum[j] = K1[j] + two * K[j];
   for (int j = 0; j < 11; ++j) XS[j] = X[j] + half_h * K[j];
-  stage(c, uc, XS, s.live, K, nullptr);
+  stage_then_next_angle(c, uc, XS, s.live, cs, sn, K, nullptr, nullptr, full_step_angle);
   rolling_extra(c, uc, XS, K);
   for (int j = 0; j < 14; ++j) sum[j] = sum[j] + two * K[j];
   for (int j = 0; j < 11; ++j) XS[j] = X[j] + h * K[j];
-  stage(c, uc, XS, s.live, K, nullptr);
+  stage_then_next_angle(c, uc, XS, s.live, cs, sn, K, nullptr, nullptr, end_angle);
   rolling_extra(c, uc, XS, K);
   for (int j = 0; j < 14; ++j) XS[j] = X[j] + sixth_h * (sum[j] + K[j]);
   normalize_quaternion(XS);  // Eigen's normalize() on the 17-entry vector's segment
+  // The live lanes move to the step's end, in place in s.x (entry j of the start is read
+  // before it is overwritten); the others keep their x.
   const __m256d live = live_mask(s.live);
-  for (int j = 0; j < 14; ++j) X[j] = _mm256_blendv_pd(X[j].v, XS[j].v, live);
-  // The step end's derivative (the next step's first stage) with the contact force.
+  P4* X_end = packs_in_place(s.x);
+  for (int j = 0; j < 14; ++j) X_end[j] = _mm256_blendv_pd(X[j].v, XS[j].v, live);
+  // The step end's derivative (the next step's first stage) with the contact force; its
+  // cos/sin are end_angle's (a dead lane's are not taken: it keeps x and k1).
   kernel::V3<P4> F;
   P4 tau;
-  stage(c, uc, X, s.live, K, &F);
-  rolling_extra(c, uc, X, K, &tau);
+  stage_then_next_angle(c, uc, X_end, s.live, cs, sn, K, &F, nullptr, NoNextStage{});
+  rolling_extra(c, uc, X_end, K, &tau);
   const P4 zero(0.0);
   P4 fin = zero;
   for (int j = 0; j < 14; ++j) {
-    store(s.x[j], X[j]);
     store(s.k1[j], _mm256_blendv_pd(load(s.k1[j]).v, K[j].v, live));
-    fin = fin + (X[j] * zero + K[j] * zero);
+    fin = fin + (X_end[j] * zero + K[j] * zero);
   }
   store(s.zero, fin);
   store(s.tau, tau);
