@@ -78,6 +78,20 @@ Timing proxy_ms(const Design& d, int trials, int lanes, int threads, int repeats
   return best_median_ms(repeats, [&] { optimize::vmc_proxy_scores(models, seed, po, threads); });
 }
 
+// The design search's use of the proxy: `fizzy optimize` (CMA-ES) scores a whole generation
+// in one vmc_proxy_scores call (optimize::score_batch; one call per MPI rank with its
+// slice), so the lanes are refilled with the next (design, trial) pair of any design and
+// only the call's last few trials run with lanes idle. Here a population of n copies of
+// `d` (its per-design cost, without the tail a one-design call has); times per call.
+Timing proxy_population_ms(const Design& d, int n_designs, int trials, int threads, int repeats,
+                           std::uint64_t seed) {
+  optimize::ProxyOptions po;
+  po.n_trials = trials;
+  po.integrator.contact = ContactModel::kRolling;
+  const std::vector<Model> models(static_cast<std::size_t>(n_designs), Model(d));
+  return best_median_ms(repeats, [&] { optimize::vmc_proxy_scores(models, seed, po, threads); });
+}
+
 // The sections here time the reduced rolling model's SIMD lanes (docs/performance.md), as
 // before the task's default became hybrid (`fizzy bench --only hybrid` times that one).
 IntegratorOptions rolling() {
@@ -141,6 +155,16 @@ BenchReport lanes_section(const BenchConfig& config) {
                   threads, one, lanes, one / lanes, t1.cpu, tW.cpu);
     t << buf;
   }
+  // One thread (the per-design target is on one core), a generation of kPopulation designs.
+  constexpr int kPopulation = 16;
+  const Timing tp = proxy_population_ms(original, kPopulation, 20, 1, reps, config.seed);
+  const nlohmann::json population = {{"designs", kPopulation}, {"threads", 1},
+                                     {"ms_per_design", tp.first / kPopulation},
+                                     {"cpu_ms_per_design", tp.cpu / kPopulation}};
+  std::snprintf(buf, sizeof buf,
+                "  20-trial VMC proxy, population of %d designs, 1 thread(s), per design: %.2f ms in lanes; CPU %.2f ms\n",
+                kPopulation, tp.first / kPopulation, tp.cpu / kPopulation);
+  t << buf;
   nlohmann::json scaling = nlohmann::json::array();
   for (int trials : {20, 100, 500}) {
     for (int threads : {1, 2}) {
@@ -166,6 +190,7 @@ BenchReport lanes_section(const BenchConfig& config) {
   }
   rep.json = {{"kernel", lane_kernel()}, {"width", kLaneWidth}, {"design", "original"},
               {"rhs_ns_one_lane", rhs1}, {"rhs_ns_lanes", rhsW}, {"proxy_20_trials", proxy},
+              {"proxy_20_trials_population", population},
               {"evaluate", scaling}, {"vec_env_16", env}};
   rep.text = t.str();
   return rep;

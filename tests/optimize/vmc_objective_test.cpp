@@ -115,6 +115,45 @@ TEST_CASE("proxy scores: SIMD lanes give the one-at-a-time bits on random design
   CHECK_THAT(why, Catch::Contains("lanes"));
 }
 
+// How the design search scores a generation (optimize::score_batch): all candidates in one
+// call, the lanes refilled with the next (design, trial) pair of any design. Each design's
+// score must be the one it gets alone (its own trial set, not its neighbours'), on any
+// thread count, in lanes or one at a time.
+TEST_CASE("proxy scores: a population in one call gives every design its one-design score", "[eval][lanes]") {
+  Rng rng(11);
+  std::vector<Model> population;
+  const DesignParams start = design_params(preset_design("original"));
+  while (population.size() < 9) {
+    DesignParams theta = start;  // a CMA-ES-like spread around `original`
+    for (int k = 0; k < kNumDesignParams; ++k) {
+      theta[k] += 0.1 * (kDesignUpper[k] - kDesignLower[k]) * rng.normal();
+    }
+    const Design d = with_design_params(preset_design("original"), theta);
+    if (design_error(d).empty()) population.emplace_back(d);
+  }
+  population.emplace_back(preset_design("original"));  // a design twice: the same score twice
+  population.emplace_back(preset_design("original"));
+  ProxyOptions po;
+  po.n_trials = 7;  // 11 x 7 pairs over 4 lanes: lanes hold trials of different designs
+  const auto batch = vmc_proxy_scores(population, 123, po, 1);
+  REQUIRE(batch.size() == population.size());
+  CHECK(vmc_proxy_scores(population, 123, po, 2) == batch);
+  for (std::size_t k = 0; k < population.size(); ++k) {
+    CHECK(vmc_proxy_scores({population[k]}, 123, po, 1).at(0) == batch[k]);
+  }
+  CHECK(batch[9] == batch[10]);
+  // The per-trial times behind them, too, and one at a time (lanes = 1) the same bits.
+  const auto times = vmc_proxy_trial_times(population, {po.vmc}, 123, po, 2).time;
+  const auto alone = vmc_proxy_trial_times({population[3]}, {po.vmc}, 123, po, 1).time;
+  REQUIRE(alone.size() == 7u);
+  for (int i = 0; i < 7; ++i) CHECK(times[static_cast<std::size_t>(3 * 7 + i)] == alone[static_cast<std::size_t>(i)]);
+  po.lanes = 1;
+  CHECK(vmc_proxy_scores(population, 123, po, 2) == batch);
+  // The batch objective the search calls is the same function.
+  po.lanes = kLaneWidth;
+  CHECK(vmc_proxy_objective(po, 2)(population, 123) == batch);
+}
+
 TEST_CASE("the objective record as checkpoints before the field list wrote it loads and writes back the same bytes",
           "[eval]") {
   // checkpoint.settings.objective of `fizzy optimize --trials 3 --seed 5` (this session's
