@@ -987,12 +987,14 @@ void HybridIntegrator::begin_advance(double t_target, const StopFunction* stop) 
 }
 
 void HybridIntegrator::offer_rolling_stage(const StateVector& x, double u, const StateVector& x_dot,
-                                           const ContactForce& cf) {
+                                           const ContactForce& cf, bool has_pivot, double pivot) {
   offer_.valid = true;
   offer_.u = u;
   offer_.x = x;
   offer_.x_dot = x_dot;
   offer_.cf = cf;
+  offer_.has_pivot = has_pivot;
+  offer_.pivot = pivot;
 }
 
 bool HybridIntegrator::offered(const StateVector& x) const {
@@ -1014,7 +1016,13 @@ void HybridIntegrator::rk4_next_span(bool fresh) {
     const Design& d = model_.design();
     r.h_base = io.rk4_step;
     if (mode_ == ContactMode::kRolling) {
-      r.h_base = stiffness_limited_step(model_, x_.head<11>(), io.rk4_step, io.rk4_stiffness_limit);
+      // At the offered state (the tick's start, bit for bit) the screen's LDL^T pivot is the
+      // lanes' (the same operations as stiffness_limited_step's own factorization).
+      const StateVector x11 = x_.head<11>();
+      r.h_base = offer_.has_pivot && offered(x11)
+                     ? stiffness_limited_step_from_pivot(model_, x11, io.rk4_step, io.rk4_stiffness_limit,
+                                                         offer_.pivot)
+                     : stiffness_limited_step(model_, x11, io.rk4_step, io.rk4_stiffness_limit);
     } else {
       const double cdamp = d.tau_max * model_.inv_no_load_speed() + d.motor_damping;
       if (cdamp > 0.0 && !d.motor_locked) {

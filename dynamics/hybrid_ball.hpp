@@ -246,9 +246,12 @@ class HybridIntegrator final : public BallSimulator {
   // (several at a time) and offered before begin_advance(). Wherever the restart check
   // (resolve_mode) or a span's first stage needs exactly that state and command (bit for
   // bit), it takes them instead of computing them (the lanes' kernel gives the scalar
-  // bits); anywhere else they are not used. begin_advance() withdraws the offer.
+  // bits); anywhere else they are not used. begin_advance() withdraws the offer. With
+  // has_pivot, pivot is the last LDL^T pivot of the mass matrix at x (the kernel's, the
+  // bits of ldlt_last_pivot4 there), which sizes a rolling span's steps started at x
+  // (stiffness_limited_step_from_pivot) instead of a mass matrix of its own.
   void offer_rolling_stage(const StateVector& x, double u, const StateVector& x_dot,
-                           const ContactForce& cf);
+                           const ContactForce& cf, bool has_pivot = false, double pivot = 0.0);
   // finite: every one of the 2 x kLaneEntries numbers handed over is finite.
   bool end_lane_step(const double* x1, const double* f1, double tau, const Vec3& F_C, bool finite);
   static constexpr int kLaneStride = 4;  // end_lane_step's stride (the lanes' width)
@@ -372,6 +375,8 @@ class HybridIntegrator final : public BallSimulator {
     double u = 0.0;
     StateVector x, x_dot;
     ContactForce cf;
+    bool has_pivot = false;
+    double pivot = 0.0;
   } offer_;
   bool offered(const StateVector& x) const;  // the offer is at x (bitwise) and u_
   std::unique_ptr<Cvode> cv_;

@@ -17,7 +17,7 @@ namespace detail {
 // lane i's kernel::Consts<double> as 16 doubles in declaration order; uc are the clipped
 // commands; F (12 doubles, or null) receives the contact forces.
 void rhs_lanes_avx2(const double* const* consts, const double* const* x, const double* uc,
-                    double* const* x_dot, double* F);
+                    double* const* x_dot, double* F, double* pivot = nullptr);
 }  // namespace detail
 
 namespace {
@@ -44,7 +44,7 @@ namespace {
 // (c[i], packable: AVX2 and no braked motor among them). Unused lanes repeat lane 0.
 void rhs_batch(int n, const kernel::Consts<double>* const* c, const Model* const* models,
                const StateVector* const* x, const double* u, StateVector* const* x_dot,
-               ContactForce* const* cf) {
+               ContactForce* const* cf, double* pivots = nullptr) {
   const double* cp[kLaneWidth];
   const double* xp[kLaneWidth];
   double uc[kLaneWidth];
@@ -60,7 +60,9 @@ void rhs_batch(int n, const kernel::Consts<double>* const* c, const Model* const
     if (i < n && cf[i]) any_cf = true;
   }
   double F[3 * kLaneWidth];
-  detail::rhs_lanes_avx2(cp, xp, uc, xdp, any_cf ? F : nullptr);
+  alignas(32) double pv[kLaneWidth];
+  detail::rhs_lanes_avx2(cp, xp, uc, xdp, any_cf ? F : nullptr, pivots ? pv : nullptr);
+  if (pivots) std::copy(pv, pv + n, pivots);
   if (!any_cf) return;
   for (int i = 0; i < n; ++i) {
     if (cf[i]) *cf[i] = contact_from_force(*models[i], Vec3(F[3 * i], F[3 * i + 1], F[3 * i + 2]));
@@ -68,14 +70,14 @@ void rhs_batch(int n, const kernel::Consts<double>* const* c, const Model* const
 }
 }  // namespace
 
-void state_derivative_lanes(int n, const Model* const* models, const StateVector* const* x,
+bool state_derivative_lanes(int n, const Model* const* models, const StateVector* const* x,
                             const double* u, StateVector* const* x_dot,
-                            ContactForce* const* cf) {
+                            ContactForce* const* cf, double* pivots) {
   bool packable = use_avx2() && n > 1;
   for (int i = 0; i < n && packable; ++i) packable = !models[i]->design().motor_locked;
   if (!packable) {
     for (int i = 0; i < n; ++i) state_derivative(*models[i], *x[i], u[i], *x_dot[i], cf[i]);
-    return;
+    return false;
   }
   kernel::Consts<double> c[kLaneWidth];
   const kernel::Consts<double>* cp[kLaneWidth];
@@ -83,7 +85,8 @@ void state_derivative_lanes(int n, const Model* const* models, const StateVector
     c[i] = kernel::constants_of(*models[i]);
     cp[i] = &c[i];
   }
-  rhs_batch(n, cp, models, x, u, x_dot, cf);
+  rhs_batch(n, cp, models, x, u, x_dot, cf, pivots);
+  return true;
 }
 
 namespace {
@@ -341,8 +344,11 @@ void begin_lanes(std::span<HybridIntegrator* const> lanes, std::span<const doubl
         kp[i] = &kd[i];
         cp[i] = &cfs[i];
       }
-      state_derivative_lanes(n, models, xp, u, kp, cp);
-      for (int i = 0; i < n; ++i) who[i]->offer_rolling_stage(xs[i], u[i], kd[i], cfs[i]);
+      double pivots[kLaneWidth];
+      const bool has_pivots = state_derivative_lanes(n, models, xp, u, kp, cp, pivots);
+      for (int i = 0; i < n; ++i) {
+        who[i]->offer_rolling_stage(xs[i], u[i], kd[i], cfs[i], has_pivots, has_pivots ? pivots[i] : 0.0);
+      }
       n = 0;
     };
     for (HybridIntegrator* hy : lanes) {

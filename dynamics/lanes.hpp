@@ -21,10 +21,13 @@ inline constexpr int kLaneWidth = 4;  // doubles per AVX2 register
 const char* lane_kernel();
 
 // x_dot[i] = state_derivative(*models[i], *x[i], u[i]) for i < n <= kLaneWidth, and the
-// contact force into *cf[i] where cf[i] is not null.
-void state_derivative_lanes(int n, const Model* const* models, const StateVector* const* x,
+// contact force into *cf[i] where cf[i] is not null. With pivots (n entries): the last LDL^T
+// pivot of the mass matrix at x[i] (ldlt_last_pivot4's bits) where the kernel ran (the
+// function returns true), else the array is untouched and it returns false (one state, a
+// braked motor or no AVX2: the scalar path, which does not factor that way).
+bool state_derivative_lanes(int n, const Model* const* models, const StateVector* const* x,
                             const double* u, StateVector* const* x_dot,
-                            ContactForce* const* cf);
+                            ContactForce* const* cf, double* pivots = nullptr);
 
 // *out[i] = imu(*models[i], *x[i], u[i]) for i < n <= kLaneWidth: the block acceleration
 // and the kinematics from the kernel, kLaneWidth states at a time (same bits).

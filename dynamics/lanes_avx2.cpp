@@ -40,7 +40,7 @@ namespace fizzy::detail {
 using kernel::P4;
 
 void rhs_lanes_avx2(const double* const* consts, const double* const* x, const double* uc,
-                    double* const* x_dot, double* F) {
+                    double* const* x_dot, double* F, double* pivot) {
   // Structure of arrays: entry j of the four lanes in one register.
   kernel::Consts<P4> c;
   P4* cv = reinterpret_cast<P4*>(&c);
@@ -57,8 +57,9 @@ void rhs_lanes_avx2(const double* const* consts, const double* const* x, const d
     sn[i] = std::sin(phi);
   }
   const kernel::Kin<P4> k = kernel::kinematics(c, X, P4(_mm256_load_pd(cs)), P4(_mm256_load_pd(sn)));
-  P4 acc[4];
-  kernel::accelerations(c, k, P4(_mm256_loadu_pd(uc)), acc);
+  P4 acc[4], d3;
+  kernel::accelerations(c, k, P4(_mm256_loadu_pd(uc)), acc, &d3);
+  if (pivot) _mm256_storeu_pd(pivot, d3.v);
   P4 XD[11];
   kernel::state_rates(c, k, X, acc, XD);
   alignas(32) double out[4];

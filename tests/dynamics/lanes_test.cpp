@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "dynamics/lanes.hpp"
@@ -48,12 +49,24 @@ TEST_CASE("lanes: the batched right-hand side equals the scalar one bit for bit"
       xdp[i] = &xd[i];
       cfp[i] = (rep + i) % 2 ? &cf[i] : nullptr;
     }
-    state_derivative_lanes(n, mp, xp, u.data(), xdp, cfp);
+    double pivots[kLaneWidth];
+    const bool has_pivots = state_derivative_lanes(n, mp, xp, u.data(), xdp, cfp, pivots);
+    bool any_braked = false;
+    for (int i = 0; i < n; ++i) any_braked = any_braked || mp[i]->design().motor_locked;
+    // The kernel ran (and gave pivots) exactly where it can: AVX2, several states, no brake.
+    CHECK(has_pivots == (std::string(lane_kernel()) == "avx2" && n > 1 && !any_braked));
     for (int i = 0; i < n; ++i) {
       StateVector ref;
       ContactForce cref;
       state_derivative(*mp[i], x[i], u[i], ref, &cref);
       for (int j = 0; j < 11; ++j) REQUIRE(xd[i][j] == ref[j]);
+      // The pivot sizes a hybrid span's steps (HybridIntegrator::offer_rolling_stage): the
+      // screen's own estimate c / d3 from it, bit for bit.
+      if (has_pivots) {
+        const Design& d = mp[i]->design();
+        const double c = d.tau_max * mp[i]->inv_no_load_speed() + d.motor_damping;
+        if (c > 0.0) REQUIRE(c / pivots[i] == motor_rate_stiffness_estimate(*mp[i], x[i]));
+      }
       if (cfp[i]) {
         REQUIRE(cf[i].F_C == cref.F_C);
         REQUIRE(cf[i].friction_ratio == cref.friction_ratio);
