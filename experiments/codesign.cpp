@@ -18,6 +18,7 @@
 #include "dynamics/model.hpp"
 #include "dynamics/simulator.hpp"
 #include "experiments/stage_engine.hpp"
+#include "experiments/stage_seconds.hpp"
 #include "learning/design_env.hpp"
 #include "learning/design_training.hpp"
 #include "learning/policy_controller.hpp"
@@ -386,6 +387,17 @@ json row_json(const EvaluationSummary& s, double time_limit, const std::vector<T
 
 }  // namespace
 
+std::array<double, 3> codesign_stage_seconds(const CodesignOptions& o) {
+  const CodesignBudget& b = o.budget;
+  const bool proxy = o.route == "proxy";
+  // The design-conditioned lanes step one at a time under either model: ~12,000 steps/s
+  // (session 11, hybrid, quick budget: 2M steps in 167 s). A row: ~3 ms per trial.
+  const double route = proxy ? proxy_search_seconds(b.population, b.generations, b.proxy_trials)
+                             : static_cast<double>(b.conditioned_steps) / 12000.0;
+  const double rows = proxy ? 2.0 : 3.0;
+  return {route, ppo_training_seconds(b.ppo_steps, o.contact), 3e-3 * rows * b.eval_trials};
+}
+
 json run_codesign(const CodesignOptions& o, std::ostream& log) {
   std::string why;
   if (!o.IsValid(&why)) throw InputError(why);
@@ -411,6 +423,7 @@ json run_codesign(const CodesignOptions& o, std::ostream& log) {
   const Design start = preset_design("original");  // the paper's start, with the presets' DC motor
   const TaskOptions task;
   const std::string route_stage = o.route == "proxy" ? "search" : "conditioned";
+  const std::array<double, 3> seconds = codesign_stage_seconds(o);
   const int stop = o.stop_after_segments;
   auto stopped = std::make_shared<bool>(false);
   StageEngine engine({.root = o.out, .exe = "", .key_salt = "fizzy-codesign-1", .log_prefix = "codesign", .log = &log});
@@ -455,7 +468,7 @@ json run_codesign(const CodesignOptions& o, std::ostream& log) {
                   j["best_generation"] = r.best_generation;
                   write_json_atomic(dir / "found_design.json", j);
                 },
-                .weight = 1.0});
+                .weight = seconds[0]});
   } else {
     ConditionedTrainingOptions co;
     co.steps = b.conditioned_steps;
@@ -481,7 +494,7 @@ json run_codesign(const CodesignOptions& o, std::ostream& log) {
                     throw std::runtime_error("stopped");
                   }
                 },
-                .weight = static_cast<double>(b.conditioned_steps)});
+                .weight = seconds[0]});
   }
   const fs::path found_file = engine.dir(route_stage) / "found_design.json";
   const std::uint64_t fresh_seed = derive_seed(o.seed, kFreshStream);
@@ -527,7 +540,7 @@ json run_codesign(const CodesignOptions& o, std::ostream& log) {
                 const learning::TrainSummary s = learning::train(c, log);
                 log << s.BriefReport() << "\n";
               },
-              .weight = static_cast<double>(fresh_steps)});
+              .weight = seconds[1]});
   const fs::path conditioned_policy = engine.dir("conditioned") / "policy.json";
   const bool learner = o.route == "learner";
   const int eval_trials = b.eval_trials;
@@ -566,7 +579,7 @@ json run_codesign(const CodesignOptions& o, std::ostream& log) {
                 }
                 write_json_atomic(dir / "result.json", rows);
               },
-              .weight = static_cast<double>(eval_trials) * 200.0});
+              .weight = seconds[2]});
   try {
     engine.run();
   } catch (const std::runtime_error&) {

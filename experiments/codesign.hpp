@@ -27,6 +27,7 @@
 // Files in DIR: checkpoint.json (the settings, common/checkpoint format; a resume must match
 // them, and the stage engine of `fizzy reproduce` resumes a folder holding one), result.json (found
 // design, rows, wall time of every stage), stages/<stage>/ (each stage's own files).
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <iosfwd>
@@ -143,6 +144,12 @@ CodesignOptions codesign_options_from_run(const std::filesystem::path& dir);
 // options, an existing run without resume, or a resume whose settings differ (named; another
 // contact model than the run's in one line naming both), before anything is written.
 nlohmann::json run_codesign(const CodesignOptions& options, std::ostream& log);
+
+// Expected seconds of the route's stages on the shared 2-core machine with one thread, in
+// run order: {search or conditioned, fresh_ppo, evaluate}. The stage engine's weights (its
+// time-left estimate uses their ratios), in the unit of `fizzy reproduce`'s
+// (experiments/stage_seconds.hpp).
+std::array<double, 3> codesign_stage_seconds(const CodesignOptions& options);
 
 // The rows of result.json as a few lines of text (the CLI's summary).
 std::string codesign_report(const nlohmann::json& result);

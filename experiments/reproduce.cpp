@@ -16,6 +16,7 @@
 #include "experiments/figures.hpp"
 #include "experiments/report.hpp"
 #include "experiments/stage_engine.hpp"
+#include "experiments/stage_seconds.hpp"
 
 namespace fizzy::experiments {
 
@@ -181,7 +182,7 @@ ReproduceSummary run_reproduce(const ReproduceOptions& o, std::ostream& log) {
     s.resumable = true;
     s.json_stdout = true;
     s.outputs = {"best_design.json"};
-    s.weight = 4e-4 * b.population * b.generations * b.design_trials;
+    s.weight = proxy_search_seconds(b.population, b.generations, b.design_trials);
     p.add(s);
   }
   const std::vector<std::pair<std::string, long>> learners = {{"ppo", b.ppo_steps}, {"sac", b.sac_steps}};
@@ -200,8 +201,8 @@ ReproduceSummary run_reproduce(const ReproduceOptions& o, std::ostream& log) {
       s.resumable = true;
       s.outputs = {"policy.json", "progress.csv"};
       s.finished = [steps = steps](const fs::path& d) { return training_finished(d, steps); };
-      // Measured steps/s on 2 cores: PPO ~33,000 rolling, ~13,000 hybrid; SAC ~1,700.
-      s.weight = algo == "ppo" ? steps / (contact == ContactModel::kHybrid ? 13000.0 : 33000.0) : steps / 1700.0;
+      // Measured steps/s on 2 cores: SAC ~1,700 (PPO: stage_seconds.hpp).
+      s.weight = algo == "ppo" ? ppo_training_seconds(steps, contact) : steps / 1700.0;
       p.add(s);
     }
   }

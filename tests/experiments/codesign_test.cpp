@@ -116,6 +116,34 @@ TEST_CASE("Co-design budgets and options are checked", "[experiments][codesign]"
   CHECK(penalty_return(TaskOptions{}) == -100.0);
 }
 
+TEST_CASE("Co-design stage weights are expected seconds in one unit", "[experiments][codesign]") {
+  // The stage engine's time left is elapsed / done weight x weight left, so the stages must
+  // be weighed alike: the search was weighed 1 and the fresh PPO by its step count (1e6),
+  // which printed ~10^7 s left after a 9 s search (session 11).
+  CodesignOptions o;
+  o.contact = ContactModel::kHybrid;
+  for (const char* budget : {"quick", "full"}) {
+    o.budget = codesign_budget(budget);
+    o.route = "proxy";
+    const auto p = codesign_stage_seconds(o);
+    // Measured, quick, hybrid, one thread, load ~5: search 9 s, fresh PPO 101 s, rows 3 s.
+    CHECK(p[0] / p[1] > 0.01);
+    CHECK(p[0] / p[1] < 1.0);
+    CHECK(p[2] / p[1] < 0.1);
+    o.route = "learner";
+    const auto l = codesign_stage_seconds(o);
+    // Measured: 2M conditioned steps 167 s against 1M fresh steps at ~13,000-23,000 steps/s.
+    CHECK(l[0] / l[1] > 1.0);
+    CHECK(l[0] / l[1] < 10.0);
+    CHECK(l[1] == p[1]);
+  }
+  o.budget = codesign_budget("quick");
+  o.route = "proxy";
+  const double hybrid = codesign_stage_seconds(o)[1];
+  o.contact = ContactModel::kRolling;
+  CHECK(codesign_stage_seconds(o)[1] < hybrid);  // the rolling PPO is the faster
+}
+
 TEST_CASE("fizzy codesign: bad input exits 2 with one line and writes nothing", "[cli][experiments][codesign]") {
   test::CliScratch tmp("codesign_cli_bad");
   const std::string out = tmp.path("run").string();
