@@ -73,6 +73,14 @@ Design heavy_block_design() {
   d.no_load_speed.reset();
   return d;
 }
+// The body the rolling quick search found (docs/validation/found_quick_design.json): a light
+// shell and a heavy block on a short arm, where the hybrid RK4's hard cases were met.
+Design found_quick_design() {
+  return design_from_json(nlohmann::json{
+      {"R", 0.1}, {"a", 0.0034916028712456792}, {"b", 0.006639893085677792}, {"g", 9.81},
+      {"m_a", 0.02744869818939226}, {"m_b", 0.2801633658916852}, {"m_s", 0.064168074163812}, {"mu", 1.0},
+      {"no_load_speed", 20.0}, {"r", 0.046442825856160025}, {"shell_inertia", "solid"}, {"tau_max", 0.2}});
+}
 }  // namespace
 
 TEST_CASE("the free-body equations restricted to rolling are the reduced model",
@@ -626,10 +634,7 @@ TEST_CASE("hybrid RK4: a sliding start whose fixed step goes unstable is re-step
   // "Session 8"): rolling, then the command turns from +1 to -1 and the ball starts sliding.
   // The first sliding step (8.3 ms, the stiffness-limited step) made the balance
   // E + W_lost - W_motor jump from 0.55 J to 120 J, and the trial went to NaN within 30 ms.
-  const Design d = design_from_json(nlohmann::json{
-      {"R", 0.1}, {"a", 0.0034916028712456792}, {"b", 0.006639893085677792}, {"g", 9.81},
-      {"m_a", 0.02744869818939226}, {"m_b", 0.2801633658916852}, {"m_s", 0.064168074163812}, {"mu", 1.0},
-      {"no_load_speed", 20.0}, {"r", 0.046442825856160025}, {"shell_inertia", "solid"}, {"tau_max", 0.2}});
+  const Design d = found_quick_design();
   const Model m(d);
   StateVector x;
   x << 0.8864507036746664, 0.39249103947563413, 0.03224392135615903, 0.007850381237444666, 0.6851889975394193,
@@ -673,10 +678,7 @@ TEST_CASE("hybrid RK4: a small slip that friction stops within the step is stuck
   // |v_C| = 6.8 mm/s (t = 2.2163 s) sent w_x from -25 to -135 rad/s and the tick made 1.05 J,
   // 1.2 times the energy scale. Now the slip is stuck where the impulse that stops it within
   // the step lies in the cone (and the rolling force too): at 2.2136 s, at 0.34 m/s.
-  const Design d = design_from_json(nlohmann::json{
-      {"R", 0.1}, {"a", 0.0034916028712456792}, {"b", 0.006639893085677792}, {"g", 9.81},
-      {"m_a", 0.02744869818939226}, {"m_b", 0.2801633658916852}, {"m_s", 0.064168074163812}, {"mu", 1.0},
-      {"no_load_speed", 20.0}, {"r", 0.046442825856160025}, {"shell_inertia", "solid"}, {"tau_max", 0.2}});
+  const Design d = found_quick_design();
   const Model m(d);
   StateVector x;
   x << 1.3311641292289238, 1.6656572980070128, -0.071738986776214139, -0.00092003640424845399,
