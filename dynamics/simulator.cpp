@@ -45,6 +45,10 @@ ContactModel recorded_contact(const nlohmann::json& record, std::string_view whe
                    c.dump());
 }
 
+std::string resume_record_where(const std::filesystem::path& file, std::string_view record) {
+  return "--resume: '" + file.string() + "' " + std::string(record);
+}
+
 void require_recorded_contact(ContactModel asked, ContactModel recorded, std::string_view run_dir) {
   if (asked == recorded) return;
   throw InputError("--contact " + to_string(asked) + ": the run in '" + std::string(run_dir) +

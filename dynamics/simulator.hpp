@@ -3,6 +3,7 @@
 // evaluation harness: the analytic Integrator (dynamics/integrator.hpp) and the MuJoCo
 // reference (validation/). States are always in the reduced convention of
 // dynamics/rolling_ball.hpp, whatever the backend stores internally.
+#include <filesystem>
 #include <functional>
 #include <limits>
 #include <optional>
@@ -34,6 +35,10 @@ std::string to_string(ContactModel m);
 // whatever kTaskContactModel is now. A value other than "rolling" or "hybrid" is an
 // InputError naming `where` (the record and its file), the field and the allowed values.
 ContactModel recorded_contact(const nlohmann::json& record, std::string_view where);
+// recorded_contact's `where` for a resumed run: "--resume: 'FILE' RECORD", the run's file and
+// the record inside it ("settings", "config", "settings.objective.training"). The one wording
+// of every command that resumes (calibrate, codesign, optimize, train, study proxy-fidelity).
+std::string resume_record_where(const std::filesystem::path& file, std::string_view record);
 // A resumed run keeps the contact model it was started under: `asked` (the --contact given,
 // or the recorded one when none was) other than `recorded` is an InputError naming both and
 // how to resume the run in `run_dir`. The one wording of every command that resumes.

@@ -51,11 +51,6 @@ optimize::ProxyOptions proxy_options(const CalibrationOptions& o) {
   return p;
 }
 
-// Where recorded_contact names a malformed "contact" of the run in `dir`.
-std::string contact_where(const fs::path& dir) {
-  return "--resume: '" + (dir / "checkpoint.json").string() + "' settings";
-}
-
 // A record of the checkpoint, whole (every field, no other keys), or InputError naming where.key.
 template <class T>
 T record_from_json(const nlohmann::json& j, const std::string& where) {
@@ -409,7 +404,7 @@ CalibrationOptions calibration_options_from_checkpoint(const fs::path& dir) {
                                                          "profiles", "optimizer"});
   CalibrationOptions o;
   // Absent in rolling runs and in every run from before the flag (docs/dynamics.md §12.4).
-  o.contact = recorded_contact(ck.at("settings"), contact_where(dir));
+  o.contact = recorded_contact(ck.at("settings"), resume_record_where(dir / "checkpoint.json", "settings"));
   try {
     // The recorded settings, whole; "proxy" follows from them (run_calibration compares it).
     nlohmann::json s = ck.at("settings");
@@ -441,7 +436,9 @@ CalibrationResult run_calibration(const CalibrationOptions& o, std::ostream& log
     ck = checkpoint::read_checkpoint(dir / "checkpoint.json", kFormat,
                                      {"settings", "generations", "state", "history", "profiles", "optimizer"});
     // The model first, in its own line: a resume never changes model midway.
-    require_recorded_contact(o.contact, recorded_contact(ck->at("settings"), contact_where(dir)), dir.string());
+    require_recorded_contact(o.contact,
+                             recorded_contact(ck->at("settings"), resume_record_where(dir / "checkpoint.json", "settings")),
+                             dir.string());
     checkpoint::require_same_settings(ck->at("settings"), calibration_settings_json(o));
   } else {
     if (fs::exists(dir / "checkpoint.json")) {

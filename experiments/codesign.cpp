@@ -338,15 +338,6 @@ json CodesignOptions::settings() const {
   return s;
 }
 
-namespace {
-
-// Where recorded_contact names a malformed "contact" of the run in `dir`.
-std::string contact_where(const fs::path& dir) {
-  return "--resume: '" + (dir / "checkpoint.json").string() + "' settings";
-}
-
-}  // namespace
-
 CodesignOptions codesign_options_from_run(const fs::path& dir) {
   const json saved = checkpoint::read_checkpoint(dir / "checkpoint.json", kRunFormat, {"settings"});
   CodesignOptions o;
@@ -367,7 +358,8 @@ CodesignOptions codesign_options_from_run(const fs::path& dir) {
     if (s.contains("distribution")) o.distribution = learning::DesignDistributionOptions::FromJson(s.at("distribution"));
     if (s.contains("warmup_fraction")) o.warmup_fraction = s.at("warmup_fraction").get<double>();
     if (s.contains("segment_iterations")) o.segment_iterations = s.at("segment_iterations").get<int>();
-    o.contact = recorded_contact(s, contact_where(dir));  // absent: rolling, every run from before the flag
+    // Absent: rolling, every run from before the flag.
+    o.contact = recorded_contact(s, resume_record_where(dir / "checkpoint.json", "settings"));
   } catch (const json::exception& e) {
     throw InputError("--resume: malformed checkpoint.json: " + std::string(e.what()));
   }
@@ -406,7 +398,8 @@ json run_codesign(const CodesignOptions& o, std::ostream& log) {
   if (o.resume) {
     const json saved = checkpoint::read_checkpoint(settings_file, kRunFormat, {"settings"});
     // The model first, in its own line: a resume never changes model midway.
-    require_recorded_contact(o.contact, recorded_contact(saved.at("settings"), contact_where(o.out)), o.out.string());
+    require_recorded_contact(o.contact, recorded_contact(saved.at("settings"), resume_record_where(settings_file, "settings")),
+                             o.out.string());
     checkpoint::require_same_settings(saved.at("settings"), settings);
   } else {
     if (fs::exists(settings_file)) {

@@ -91,8 +91,8 @@ ResolvedRun resolve(const DesignSearchRunOptions& a) {
     // A malformed "contact" named with its file first (the readers below know the record only).
     const bool training = run.objective == "ppo" && info.contains("training");
     recorded_contact(training ? info.at("training") : info,
-                     "--resume: '" + (a.dir / "checkpoint.json").string() + "' settings.objective" +
-                         (training ? ".training" : ""));
+                     resume_record_where(a.dir / "checkpoint.json",
+                                         training ? "settings.objective.training" : "settings.objective"));
     if (run.objective == "ppo") {
       ppo = learning::DesignTrainingOptions::FromJson(info.at("training"));
     } else if (!info.is_object() || !info.contains("trials") || !info.at("trials").is_number_integer()) {

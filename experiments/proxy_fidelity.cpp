@@ -263,7 +263,7 @@ nlohmann::json run_proxy_fidelity(const ProxyFidelityOptions& o, const std::file
     }
     // The model first, in its own line: a resume never changes model midway.
     require_recorded_contact(o.contact,
-                             recorded_contact(then.at("settings"), "--resume: '" + study_file.string() + "' settings"),
+                             recorded_contact(then.at("settings"), resume_record_where(study_file, "settings")),
                              dir.string());
     const std::string d = settings_differences(settings, then.at("settings"));
     if (!d.empty()) throw InputError("--resume: settings differ from the study's: " + d);

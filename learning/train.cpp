@@ -283,7 +283,7 @@ TrainSummary train(const TrainConfig& config_in, std::ostream& log) {
       // under another would mix two tasks in one run. (Checkpoints from before the flag
       // were all rolling.)
       const ContactModel ck_contact =
-          recorded_contact(c, "--resume: '" + (config.resume / "checkpoint.json").string() + "' config");
+          recorded_contact(c, resume_record_where(config.resume / "checkpoint.json", "config"));
       require_recorded_contact(config_in.contact.empty() ? ck_contact : parse_contact_model(config_in.contact),
                                ck_contact, config.resume.string());
       config.contact = to_string(ck_contact);

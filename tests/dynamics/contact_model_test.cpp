@@ -30,6 +30,18 @@ TEST_CASE("recorded_contact: absent reads as rolling, the names as themselves, a
   }
 }
 
+TEST_CASE("resume_record_where: the one wording of a resumed run's record, its file first", "[contact][options]") {
+  // The `where` every resuming command gives recorded_contact (calibrate, codesign, optimize,
+  // train, study proxy-fidelity: their tests pin it at each call).
+  CHECK(resume_record_where("/runs/a/checkpoint.json", "settings") == "--resume: '/runs/a/checkpoint.json' settings");
+  CHECK(resume_record_where("/runs/a/checkpoint.json", "settings.objective.training") ==
+        "--resume: '/runs/a/checkpoint.json' settings.objective.training");
+  CHECK(resume_record_where("rel/study.json", "config") == "--resume: 'rel/study.json' config");
+  CHECK_THROWS_WITH(recorded_contact(json{{"contact", "soft"}}, resume_record_where("/r/checkpoint.json", "config")),
+                    "--resume: '/r/checkpoint.json' config: \"contact\" must be \"rolling\" or \"hybrid\" (absent: "
+                    "rolling), not \"soft\"");
+}
+
 TEST_CASE("require_recorded_contact: the same model passes, another is refused naming both and the way to resume",
           "[contact][options]") {
   for (const ContactModel m : {ContactModel::kRolling, ContactModel::kHybrid}) {

@@ -322,6 +322,20 @@ TEST_CASE("calibration records written before the field lists load and write bac
   CHECK((o.trials == 20 && o.population == 4 && o.generations == 3 && o.target_optimized.success_rate == 0.994));
   CHECK(o.contact == ContactModel::kRolling);  // names no model: written before the flag, rolling
   CHECK(calibration_settings_json(o).dump() == settings);
+  // A malformed contact model: refused naming file and record, as every resuming command
+  // words it, when the options are read and when the run itself resumes.
+  {
+    nlohmann::json bad = ck;
+    bad["settings"]["contact"] = "soft";
+    write_json_atomic(scratch.dir / "checkpoint.json", bad);
+    const std::string want = resume_record_where(scratch.dir / "checkpoint.json", "settings") +
+                             ": \"contact\" must be \"rolling\" or \"hybrid\" (absent: rolling), not \"soft\"";
+    CHECK_THROWS_WITH(calibration_options_from_checkpoint(scratch.dir), want);
+    CalibrationOptions x = o;
+    std::ostringstream log;
+    CHECK_THROWS_WITH(run_calibration(x, log), want);
+    write_json_atomic(scratch.dir / "checkpoint.json", ck);
+  }
 
   // Whole records only, and a constant is named by its name.
   auto message = [&](const std::string& key, const nlohmann::json& value, bool erase = false) {

@@ -220,6 +220,22 @@ TEST_CASE("fizzy codesign runs both routes end to end and resumes", "[cli][exper
           std::string::npos);
     CHECK(folder_text(dir) == before);
   }
+  // A malformed contact model in a run's checkpoint: refused naming file and record (the
+  // wording of every resuming command), when the options are read and when the run resumes.
+  {
+    const fs::path bad_dir = tmp.path("bad_contact");
+    fs::create_directories(bad_dir);
+    nlohmann::json ck = read_json_file(fs::path(rolling) / "checkpoint.json");
+    ck["settings"]["contact"] = "soft";
+    write_json_atomic(bad_dir / "checkpoint.json", ck);
+    const std::string want = resume_record_where(bad_dir / "checkpoint.json", "settings") +
+                             ": \"contact\" must be \"rolling\" or \"hybrid\" (absent: rolling), not \"soft\"";
+    CHECK_THROWS_WITH(codesign_options_from_run(bad_dir), want);
+    CodesignOptions o = codesign_options_from_run(rolling);
+    o.out = bad_dir;
+    std::ostringstream log;
+    CHECK_THROWS_WITH(run_codesign(o, log), want);
+  }
   r = tmp.fizzy("codesign --resume " + rolling + " --json");
   REQUIRE(r.status == 0);
   const nlohmann::json rolled = nlohmann::json::parse(r.out);

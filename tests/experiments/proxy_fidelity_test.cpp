@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/error.hpp"
+#include "common/io.hpp"
 #include "common/random.hpp"
 #include "controllers/evaluation.hpp"
 #include "controllers/vmc.hpp"
@@ -82,6 +83,18 @@ TEST_CASE("Proxy-fidelity settings name the contact model only when it is not ro
   CHECK(h.settings().at("contact") == "hybrid");
   CHECK(settings_differences(h.settings(), o.settings()) == R"(contact = "hybrid" (checkpoint: missing))");
   CHECK(settings_differences(o.settings(), h.settings()) == R"(contact missing (checkpoint: "hybrid"))");
+}
+
+TEST_CASE("A proxy-fidelity study.json with a malformed contact model is refused in the resume wording",
+          "[experiments][proxy_fidelity]") {
+  fizzy::test::ScratchDir s("proxy_fidelity_bad_contact");
+  ProxyFidelityOptions o = tiny();
+  nlohmann::json settings = o.settings();
+  settings["contact"] = "soft";
+  const std::filesystem::path study = s.path("study.json");
+  write_json_atomic(study, {{"format", "fizzy-proxy-fidelity"}, {"version", 1}, {"settings", settings}});
+  CHECK(resume_error(o, s.dir) == resume_record_where(study, "settings") +
+                                      ": \"contact\" must be \"rolling\" or \"hybrid\" (absent: rolling), not \"soft\"");
 }
 
 TEST_CASE("A hybrid proxy-fidelity study scores the rolling study's designs under the hybrid model",

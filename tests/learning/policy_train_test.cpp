@@ -12,6 +12,7 @@
 #include "learning/pendulum_eval.hpp"
 #include "controllers/evaluation.hpp"
 #include "dynamics/design.hpp"
+#include "dynamics/simulator.hpp"
 #include "learning/fizzy_env.hpp"
 #include "learning/policy.hpp"
 #include "learning/policy_controller.hpp"
@@ -254,6 +255,10 @@ TEST_CASE("Training checkpoints: commit point, companions restored, damaged fiel
   refused([](nlohmann::json& j) { j["wall_seconds_total"] = -1.0; }, "wall_seconds_total");
   refused([](nlohmann::json& j) { j["version"] = 2; }, "is not a fizzy-checkpoint checkpoint (version 1)");
   refused([](nlohmann::json& j) { j["files"]["progress.csv"] = "not,a,progress,file\n"; }, "not a progress file");
+  // A malformed contact model: the wording of every resuming command, naming file and record.
+  refused([](nlohmann::json& j) { j["config"]["contact"] = "soft"; },
+          resume_record_where(dir / "checkpoint.json", "config") +
+              ": \"contact\" must be \"rolling\" or \"hybrid\" (absent: rolling), not \"soft\"");
   std::filesystem::remove_all(dir);
 }
 
