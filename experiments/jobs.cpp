@@ -26,16 +26,19 @@ nlohmann::json run_vmc_proxy(const nlohmann::json& job) {
   return {{"scores", optimize::vmc_proxy_scores(models, job.at("seed").get<std::uint64_t>(), proxy, threads_of(job))}};
 }
 
-nlohmann::json run_ppo_design(const nlohmann::json& job) {
+}  // namespace
+
+nlohmann::json run_ppo_design_job(const nlohmann::json& job, const DesignTrainer& train) {
   const Design design = design_from_json(job.at("design"), "job.design");
   const auto training = learning::DesignTrainingOptions::FromJson(job.at("training"));
   const auto trials = random_trials(job.at("trial_seed").get<std::uint64_t>(), training.eval_trials);
   learning::DesignTrainingResult r;
   try {
-    r = learning::train_and_score(design, training, job.at("seed").get<std::uint64_t>(), trials, threads_of(job));
+    r = train(design, training, job.at("seed").get<std::uint64_t>(), trials, threads_of(job));
   } catch (const learning::EnvDiverged& e) {
-    // The hybrid contact model's RK4 can still blow up in a rare sliding state
-    // (docs/dynamics.md §12.2); a run on it scores the design as a failure on every trial
+    // The hybrid contact model's RK4 can still blow up in a rare sliding or flight state
+    // (docs/dynamics.md §12.2: its finest-level energy test makes such a step non-finite, which
+    // VecEnv reports as EnvDiverged); a run on it scores the design as a failure on every trial
     // (the time limit, as a non-finite evaluation trial counts), saying so, instead of
     // ending the study. Under the rolling model a divergence stays an error (issue 13: an
     // ideal torque source), so no rolling record changes.
@@ -53,6 +56,8 @@ nlohmann::json run_ppo_design(const nlohmann::json& job) {
           {"train_seconds", r.train_seconds},
           {"eval_seconds", r.eval_seconds}};
 }
+
+namespace {
 
 nlohmann::json run_vmc_row(const nlohmann::json& job) {
   const Model model(design_from_json(job.at("design"), "job.design"));
@@ -109,7 +114,12 @@ nlohmann::json vmc_row_job(const Design& design, const optimize::ProxyOptions& p
 nlohmann::json run_job(const nlohmann::json& job) {
   const std::string kind = job.at("kind").get<std::string>();
   if (kind == "vmc_proxy") return run_vmc_proxy(job);
-  if (kind == "ppo_design") return run_ppo_design(job);
+  if (kind == "ppo_design") {
+    return run_ppo_design_job(job, [](const Design& d, const learning::DesignTrainingOptions& t, std::uint64_t seed,
+                                      const std::vector<TrialSpec>& trials, int threads) {
+      return learning::train_and_score(d, t, seed, trials, threads);
+    });
+  }
   if (kind == "vmc_row") return run_vmc_row(job);
   throw std::invalid_argument("unknown job kind '" + kind + "'");
 }

@@ -18,6 +18,7 @@
 // Both VMC jobs run under the contact model of "proxy" (its "contact", absent: rolling), the
 // PPO job trains and scores under the one of "training" (DesignTrainingOptions::contact).
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -31,6 +32,16 @@ namespace fizzy::experiments {
 
 // Runs any job above; std::invalid_argument for an unknown kind.
 nlohmann::json run_job(const nlohmann::json& job);
+
+// The "ppo_design" job as run_job runs it, with `train` in place of learning::train_and_score:
+// the seam through which a test makes a training diverge. Under the task's hybrid RK4 no
+// known training diverges any more (docs/dynamics.md §12.2: the ideal torque source follows
+// its spin under rk4_rotation_limit, the chatter is fixed), so the branch that scores a
+// diverged training (an EnvDiverged) as the time limit has no other trigger.
+using DesignTrainer = std::function<learning::DesignTrainingResult(
+    const Design& design, const learning::DesignTrainingOptions& training, std::uint64_t seed,
+    const std::vector<TrialSpec>& trials, int threads)>;
+nlohmann::json run_ppo_design_job(const nlohmann::json& job, const DesignTrainer& train);
 
 nlohmann::json vmc_proxy_job(const Design& base, const std::vector<DesignParams>& thetas,
                              std::uint64_t seed, const optimize::ProxyOptions& proxy, int threads);

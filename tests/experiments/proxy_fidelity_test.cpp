@@ -181,7 +181,8 @@ TEST_CASE("A PPO design job whose simulation diverges under rolling stays an err
   // model's RK4 blows up within the first rollout (issue 13). The hybrid RK4 used to as well
   // (then the job scored the time limit, named as diverged); since it bounds its step by the
   // rotation rate it follows the spin (docs/dynamics.md §12.2 "The ideal torque source"), so
-  // the job trains and is scored. (jobs.cpp's hybrid "diverged" branch has no trigger here now.)
+  // the job trains and is scored. (jobs.cpp's hybrid "diverged" branch has no trigger here
+  // now: the next test reaches it through run_ppo_design_job.)
   Design ideal = preset_design("original");
   ideal.no_load_speed.reset();
   learning::DesignTrainingOptions t;
@@ -195,4 +196,82 @@ TEST_CASE("A PPO design job whose simulation diverges under rolling stays an err
   CHECK_FALSE(r.contains("diverged"));
   CHECK(r.at("score").get<double>() <= t.task.time_limit);
   CHECK_FALSE(r.at("summary").is_null());
+}
+
+TEST_CASE("A hybrid proxy-fidelity study scores a design whose PPO training diverged as the time limit and names it",
+          "[experiments][proxy_fidelity][hybrid]") {
+  // jobs.cpp's "diverged" branch, through the study as it runs: no known training under the
+  // task's hybrid RK4 diverges any more (the case above), so the pool's work runs every job as
+  // run_job does, but trains `optimized` with a trainer that throws the EnvDiverged a
+  // blown-up simulation gives (run_ppo_design_job, the PPO job's one seam). The job's catch,
+  // the cache, the records, the statistics and the files are the study's own.
+  fizzy::test::ScratchDir s("proxy_fidelity_diverged");
+  const std::string message = "environment 1 diverged (non-finite observation or reward): injected by the test";
+  const nlohmann::json victim = design_to_json(preset_design("optimized"));
+  int injected = 0;
+  const Work work = [&](const nlohmann::json& job) {
+    if (job.at("kind") != "ppo_design" || job.at("design") != victim) return run_job(job);
+    ++injected;
+    return run_ppo_design_job(job, [&](const Design&, const learning::DesignTrainingOptions&, std::uint64_t,
+                                       const std::vector<TrialSpec>&, int) -> learning::DesignTrainingResult {
+      throw learning::EnvDiverged(message);
+    });
+  };
+  ProxyFidelityOptions o = tiny();
+  o.contact = ContactModel::kHybrid;
+  const std::filesystem::path dir = s.path("hybrid");
+  std::ostringstream log;
+  JobPool pool(work);
+  const nlohmann::json result = run_proxy_fidelity(o, dir, false, /*plot=*/false, pool, log);
+  REQUIRE(injected == 1);
+
+  // Its record: scored the time limit (a failure on every trial), no summary or steps, the
+  // divergence's message; every other design trained and scored as usual.
+  const auto& designs = result.at("designs");
+  REQUIRE(designs.size() == 5);
+  REQUIRE(designs[1].at("label") == "optimized");
+  CHECK(designs[1].at("ppo") == nlohmann::json{{"score", 20.0}, {"summary", nullptr}, {"steps", nullptr},
+                                               {"diverged", message}});
+  for (std::size_t i = 0; i < designs.size(); ++i) {
+    if (i == 1) continue;
+    CHECK_FALSE(designs[i].at("ppo").contains("diverged"));
+    CHECK_FALSE(designs[i].at("ppo").at("summary").is_null());
+  }
+  // The summary names it, and its statistics are those of the scores with the time limit in.
+  CHECK(result.at("summary").at("ppo_diverged") == nlohmann::json::array({"optimized"}));
+  std::vector<double> proxy, vmc, ppo;
+  std::vector<std::string> labels;
+  for (const auto& d : designs) {
+    proxy.push_back(d.at("proxy").get<double>());
+    vmc.push_back(d.at("vmc").at("mean_time_s").get<double>());
+    ppo.push_back(d.at("ppo").at("score").get<double>());
+    labels.push_back(d.at("label").get<std::string>());
+  }
+  nlohmann::json summary = proxy_fidelity_summary(proxy, vmc, ppo, labels, o);
+  summary["ppo_diverged"] = nlohmann::json::array({"optimized"});
+  CHECK(result.at("summary") == summary);
+  // The files: result.json as returned; designs.csv's row scores it 20 s with no success
+  // rate or median (nan); timing.csv gives it no training time.
+  CHECK(read_json_file(dir / "result.json") == result);
+  const std::string csv = read_text_file(dir / "designs.csv");
+  const auto row = csv.find("\noptimized,preset,");
+  REQUIRE(row != std::string::npos);
+  const std::string line = csv.substr(row + 1, csv.find('\n', row + 1) - row - 1);
+  const std::string scored = ",20,nan,nan";  // ppo_score, ppo_success, ppo_median
+  REQUIRE(line.size() > scored.size());
+  CHECK(line.substr(line.size() - scored.size()) == scored);
+  CHECK(read_text_file(dir / "timing.csv").find("\noptimized,0,0\n") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(dir / "partial.json"));
+
+  // The record is cached like a trained one: a resume (with the plain jobs) trains nothing
+  // and gives the same result, the divergence still named.
+  CHECK(run(o, dir, true) == result);
+
+  // Under rolling the same divergence ends the study (no rolling record says "diverged"):
+  // the error carries the message, and no result is written.
+  ProxyFidelityOptions r = tiny();
+  JobPool rolling_pool(work);
+  CHECK_THROWS_WITH(run_proxy_fidelity(r, s.path("rolling"), false, false, rolling_pool, log),
+                    Catch::Contains(message));
+  CHECK_FALSE(std::filesystem::exists(s.path("rolling") / "result.json"));
 }
