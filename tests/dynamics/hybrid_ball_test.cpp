@@ -955,3 +955,124 @@ TEST_CASE("hybrid: never below the floor, and a reused simulator runs as a fresh
     CHECK(flights >= 3);  // the runs do leave the floor
   }
 }
+
+TEST_CASE("hybrid RK4: a step that blows up at the finest level ends the trial non-finite; a sound one is kept",
+          "[hybrid][flight][energy]") {
+  // The energy test at rk4_step / 64 (docs/dynamics.md §12.2 "The energy test at the finest
+  // level"): a sliding or flight step there, which cannot be refined, whose kept state is off
+  // the balance B = E + W_lost - W_motor by more than max(rk4_energy_tol, 1) (m g R + T(x0))
+  // has blown up; it is made non-finite, so the trial ends diverged instead of going on.
+  // Reached as a user could set it: `original` with the ideal torque source (no back-EMF: no
+  // stiffness limit), the block spinning in flight, RK4 at the coarsest step allowed (0.1 s:
+  // the finest level is 1.56 ms) and no rotation limit (infinity). RK4 follows the block's
+  // rotation only while Omega h is small: at 5000 rad/s (Omega h = 7.8 at the finest level)
+  // every level's step makes more than the whole scale; at 1000 rad/s (1.6) the coarser
+  // levels' steps break the balance but the finest one is sound.
+  constexpr double kFinestBound = 1.0;  // max(rk4_energy_tol, 1) of the scale for any tol <= 1
+  constexpr int kLevels = 6;            // rk4_step / 64
+  Design d = preset_design("original");
+  d.no_load_speed.reset();
+  const Model m(d);
+  HybridOptions o = rk4_hybrid(0.1);
+  o.rk4_rotation_limit = std::numeric_limits<double>::infinity();
+  REQUIRE(o.IsValid());
+  auto flying = [&](double phidot) {
+    StateVector x = StateVector::Zero();
+    x[kQw] = 1.0;
+    x[kWx] = 0.3;
+    x[kWy] = -1.2;
+    x[kPhidot] = phidot;
+    HybridVector h = hybrid_from_rolling(m, x);
+    h[kZ] = d.R + 0.5;  // 0.5 m up, rising at 1 m/s: no touchdown within the 0.1 s tick
+    h[kVz] = 1.0;
+    return h;
+  };
+  auto balance = [&](const HybridVector& x) { return hybrid_energy(m, x) + x[kWorkLost] - x[kWorkMotor]; };
+  // The balance error of one RK4 flight step of h from x (motor on), in units of the scale:
+  // the classical RK4 formula on hybrid_derivative, independent of the integrator's code.
+  auto step_error = [&](const HybridVector& x, double h) {
+    const Vec2 hint = Vec2::UnitX();
+    HybridVector k1, k2, k3, k4;
+    hybrid_derivative(m, x, 1.0, ContactMode::kFlight, hint, k1);
+    hybrid_derivative(m, x + 0.5 * h * k1, 1.0, ContactMode::kFlight, hint, k2);
+    hybrid_derivative(m, x + 0.5 * h * k2, 1.0, ContactMode::kFlight, hint, k3);
+    hybrid_derivative(m, x + h * k3, 1.0, ContactMode::kFlight, hint, k4);
+    HybridVector x1 = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    x1.segment<4>(kQw).normalize();
+    const double scale = m.m_total() * d.g * d.R + hybrid_kinetic_energy(m, x);
+    return std::abs(balance(x1) - balance(x)) / scale;
+  };
+  struct Tick {
+    HybridVector x;
+    double t;
+    ContactEvents events;
+    long rhs;
+  };
+  auto tick = [&](const HybridVector& x0, const HybridOptions& opt) {
+    HybridIntegrator sim(m, opt);
+    sim.set_control(1.0, 0.0);
+    sim.reset_hybrid(x0, ContactMode::kFlight);
+    sim.set_control(1.0, 0.1);
+    sim.advance(0.1);
+    return Tick{sim.hybrid_state(), sim.time(), sim.contact_events(), sim.rhs_evaluations()};
+  };
+
+  // The blow-up: the coarser levels' steps are refused by rk4_energy_tol, the finest one
+  // is finite (so only the energy test can refuse it) and makes more than the whole scale.
+  const HybridVector fast = flying(5000.0);
+  for (int level = 0; level < kLevels; ++level) {
+    INFO("level " << level);
+    CHECK_FALSE(step_error(fast, std::ldexp(0.1, -level)) <= o.rk4_energy_tol);
+  }
+  const double fast_finest = step_error(fast, std::ldexp(0.1, -kLevels));
+  INFO("finest step off by " << fast_finest << " of the scale");
+  REQUIRE(std::isfinite(fast_finest));
+  REQUIRE(fast_finest > kFinestBound);
+  // The bound is max(tol, 1): a tighter tol does not tighten it, and the trial ends the same.
+  for (const double tol : {o.rk4_energy_tol, 1e-3}) {
+    HybridOptions ot = o;
+    ot.rk4_energy_tol = tol;
+    const Tick t = tick(fast, ot);
+    INFO("tol " << tol);
+    CHECK(t.t == 0.1);  // the advance completes; the trial's state is the diverged one
+    CHECK_FALSE(t.x.allFinite());
+    // The guard's mark: the whole state is NaN, the dissipated work too, which no flight
+    // step changes (its derivative is 0 there, finite or not), and the ball never left the
+    // flight it was in. Without the test (checked with its bound raised to 1e300, on 3626f31) the blown-up
+    // state went on: it touched down twice within 7.8 ms and went non-finite in contact.
+    CHECK(std::isnan(t.x[kWorkLost]));
+    CHECK(t.events.impacts == 0);
+    CHECK(t.events.time_flight == Approx(0.1));
+  }
+  // ... and a trial that has diverged stays so: the next tick is carried without a step.
+  {
+    HybridIntegrator sim(m, o);
+    sim.set_control(1.0, 0.0);
+    sim.reset_hybrid(fast, ContactMode::kFlight);
+    sim.set_control(1.0, 0.1);
+    sim.advance(0.1);
+    const long rhs = sim.rhs_evaluations();
+    sim.set_control(1.0, 0.2);
+    sim.advance(0.2);
+    CHECK_FALSE(sim.hybrid_state().allFinite());
+    CHECK(sim.time() == 0.2);
+    CHECK(sim.rhs_evaluations() == rhs);
+  }
+
+  // A sound finest step is kept: at 1000 rad/s every coarser level's step breaks the balance
+  // (so the span is refined to the finest level) and the finest one is within rk4_energy_tol.
+  const HybridVector slow = flying(1000.0);
+  for (int level = 0; level < kLevels; ++level) {
+    INFO("level " << level);
+    CHECK_FALSE(step_error(slow, std::ldexp(0.1, -level)) <= o.rk4_energy_tol);
+  }
+  const double slow_finest = step_error(slow, std::ldexp(0.1, -kLevels));
+  INFO("finest step off by " << slow_finest << " of the scale");
+  REQUIRE(slow_finest < o.rk4_energy_tol);
+  const Tick kept = tick(slow, o);
+  INFO("balance " << balance(kept.x) - balance(slow) << " of E(0) " << hybrid_energy(m, slow));
+  CHECK(kept.t == 0.1);
+  CHECK(kept.x.allFinite());
+  CHECK(kept.x[kWorkLost] == 0.0);  // flight: nothing dissipated, nothing marked
+  CHECK(kept.events.impacts == 0);
+}
