@@ -218,15 +218,21 @@ Vec4 generalized_momentum(const Model& m, const StateVector& x) {
   return M * x.segment<4>(kWx);
 }
 
-Vec3 block_acceleration(const Model& m, const StateVector& x, double u) {
-  const kernel::Consts<double> c = kernel::constants_of(m);
-  const KinD k = kin_of(c, x);
+namespace {
+// a_P = w_dot x c_P + phi_ddot t + beta_P at the kinematics k of x.
+Vec3 block_acceleration_at(const Model& m, const kernel::Consts<double>& c, const KinD& k, double u) {
   double acc[4];
   solve(m, c, k, u, acc);
   kernel::V3<double> beta_A, beta_P;
   kernel::beta_terms(k, beta_A, beta_P);
   const kernel::V3<double> w_dot{acc[0], acc[1], acc[2]};
   return to_vec(kernel::cross(w_dot, k.c_P) + kernel::scale(acc[3], k.t) + beta_P);
+}
+}  // namespace
+
+Vec3 block_acceleration(const Model& m, const StateVector& x, double u) {
+  const kernel::Consts<double> c = kernel::constants_of(m);
+  return block_acceleration_at(m, c, kin_of(c, x), u);
 }
 
 ContactForce contact_force(const Model& m, const StateVector& x, double u) {
@@ -245,7 +251,10 @@ ContactForce contact_force_from_rates(const Model& m, const StateVector& x,
 }
 
 ImuReading imu(const Model& m, const StateVector& x, double u) {
-  return imu_from_block_acceleration(m, x, kinematics(m, x).e1, block_acceleration(m, x, u));
+  // The kinematics once, for e1 and for a_P (kinematics(m, x).e1 is this k.e1, bit for bit).
+  const kernel::Consts<double> c = kernel::constants_of(m);
+  const KinD k = kin_of(c, x);
+  return imu_from_block_acceleration(m, x, to_vec(k.e1), block_acceleration_at(m, c, k, u));
 }
 
 ImuReading imu_from_block_acceleration(const Model& m, const StateVector& x, const Vec3& e1,

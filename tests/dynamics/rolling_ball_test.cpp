@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <cstring>
 #include <numbers>
 
 #include "dynamics/model.hpp"
@@ -204,6 +205,25 @@ TEST_CASE("IMU orientation is the shell rotated by phi about e1", "[rolling_ball
     // Gyro: the block's angular velocity w + phidot e1, in I.
     const Vec3 w = x.segment<3>(kWx);
     REQUIRE(rel_err(R_WI * r.gyro, w + x[kPhidot] * g.e1) < kRoundoffRel);
+  }
+}
+
+TEST_CASE("imu() is the reading of e1 and block_acceleration at the state, bit for bit", "[rolling_ball][sensors]") {
+  // imu() takes the kinematics once for both (the learning env reads it every tick); the
+  // reading must be the one of the two separate calls, to the bit (the VecEnv hashes, the
+  // lanes' imu_lanes), on free and braked motors and commands inside and outside [-1, 1].
+  Rng rng(41);
+  for (int i = 0; i < 200; ++i) {
+    Design d = random_design(rng, i % 2 == 0);
+    d.motor_locked = i % 7 == 6;
+    const Model m(d);
+    const StateVector x = random_state(rng);
+    const double u = rng.uniform(-1.5, 1.5);
+    const ImuReading once = imu(m, x, u);
+    const ImuReading twice = imu_from_block_acceleration(m, x, kinematics(m, x).e1, block_acceleration(m, x, u));
+    REQUIRE(std::memcmp(once.accel.data(), twice.accel.data(), sizeof(double) * 3) == 0);
+    REQUIRE(std::memcmp(once.gyro.data(), twice.gyro.data(), sizeof(double) * 3) == 0);
+    REQUIRE(std::memcmp(once.q_WI.coeffs().data(), twice.q_WI.coeffs().data(), sizeof(double) * 4) == 0);
   }
 }
 
