@@ -334,7 +334,7 @@ bool stick_within(const HybridContact& c, double h, double mu) {
 
 void hybrid_derivative(const Model& m, const HybridVector& x, double u, ContactMode mode,
                        const Vec2& slip_hint, HybridVector& xd, HybridContact* c,
-                       double dir_speed) {
+                       double dir_speed, bool stick_terms) {
   const Design& d = m.design();
   const double R = d.R;
   if (mode == ContactMode::kRolling) {
@@ -379,7 +379,7 @@ void hybrid_derivative(const Model& m, const HybridVector& x, double u, ContactM
     info.slip = s;
     info.slip_dir = dir;
     info.painleve_denominator = Gn.z() / G(2, 2);
-    if (c) {
+    if (c && stick_terms) {
       const Mat3 Gi = G.inverse();
       info.stop_impulse = -(Gi * s);
       info.rolling_force = -(Gi * b);
@@ -514,7 +514,9 @@ struct HybridCallbacks {
     HybridVector xd;
     HybridContact c;
     const HybridVector xx = x;
-    hybrid_derivative(self->model_, xx, self->u_, self->mode_, self->slip_hint_, xd, &c);
+    // The rolling force only where the stick event reads it (a slide from rest).
+    hybrid_derivative(self->model_, xx, self->u_, self->mode_, self->slip_hint_, xd, &c, kSlipDirSpeed,
+                      self->slip_from_rest_);
     ++self->n_rhs_;
     self->event_values(xx, c, self->cv_->stop, g);
     return 0;
@@ -622,14 +624,14 @@ void HybridIntegrator::resolve_painleve(double t) {
   }
 }
 
-// Impulsive stick onto rolling (touchdown projection: the momentum about C and the block's
-// axle momentum are unchanged); its energy loss is dissipated work.
 bool HybridIntegrator::rk4_stick_reachable(const HybridContact& c) const {
   const double h = options_.rk4_stick_steps * options_.integrator.rk4_step;
   return options_.integrator.method == IntegrationMethod::kRk4 && h > 0.0 &&
          model_.design().mu > 0.0 && stick_within(c, h, model_.design().mu);
 }
 
+// Impulsive stick onto rolling (touchdown projection: the momentum about C and the block's
+// axle momentum are unchanged); its energy loss is dissipated work.
 void HybridIntegrator::stick_impulse(double t) {
   const double E0 = hybrid_energy(model_, x_);
   const BallState s = from_vector(x_.head<11>());
@@ -861,9 +863,10 @@ void add_mode_time(ContactEvents& ev, ContactMode mode, double dt) {
 // the event logic cannot resolve.
 constexpr int kMaxEventsAtOneTime = 64;
 // The energy test at rk4_step / 64, where a step cannot be refined: a blow-up only, |ΔB| above
-// the whole scale m g R + T(x0). A sound step there is off by ~1e-6 of it; the worst state
-// taken in VMC 500 trials, seeds 0-8, is 0.97 of it, on the found body (an error left open,
-// docs/dynamics.md §12.2 "The energy test at the finest level"), the chatter's 2.4e5.
+// the whole scale m g R + T(x0). A sound step there is off by ~1e-6 of it; since the stick
+// test (docs/dynamics.md §12.2 "Sliding near stick") no state taken in VMC 500 trials, seeds
+// 0-8, on `optimized` and the found body is off by 1e-3 of it (before: 0.97); the chatter's
+// was 2.4e5.
 constexpr double kFinestEnergyTol = 1.0;
 // x.allFinite() && y.allFinite() in one vectorized pass (it runs at every RK4 step end):
 // v * 0 is +-0 for a finite v and NaN for an infinite or NaN one, and a sum of +-0 terms
@@ -1281,7 +1284,7 @@ void HybridIntegrator::rk4_end_step(const HybridVector& f1, const HybridContact&
     }
     HybridVector xd;
     HybridContact ci;
-    hybrid_derivative(model_, xi, u_, mode_, slip_hint_, xd, &ci);
+    hybrid_derivative(model_, xi, u_, mode_, slip_hint_, xd, &ci, kSlipDirSpeed, false);
     ++n_rhs_;
     double g[kNumEvents];
     event_values(xi, ci, r.stop, g);
@@ -1336,8 +1339,9 @@ void HybridIntegrator::rk4_run_scalar() {
     // sliding mode's domain (N < 0, D at the Painleve margin, or the slip reversed: the
     // stick event) between step ends that show no event.
     const bool check = mode_ == ContactMode::kSliding && r.stage >= 1 && r.stage <= 3;
+    // (The stick terms where a step starts: stage 0 and the end, stage 4.)
     hybrid_derivative(model_, r.xs17, u_, mode_, slip_hint_, xd,
-                      (with_contact || check) ? &c : nullptr);
+                      (with_contact || check) ? &c : nullptr, kSlipDirSpeed, with_contact);
     if (check) {
       // The step-end event functions at the stage: past the lift-off boundary where N < 0
       // (N exactly 0 is still inside), past the stick boundary where the slip along the

@@ -97,10 +97,14 @@ struct HybridContact {
 // whose direction turns as it stops (docs/dynamics.md §12.2 "Sliding near stick").
 bool stick_within(const HybridContact& c, double h, double mu);
 
-// x' in `mode` (slip_hint: the slip direction used while |v_C| is below `dir_speed`).
+// x' in `mode` (slip_hint: the slip direction used while |v_C| is below `dir_speed`). With
+// c, the contact quantities; stick_terms: also c's stop_impulse and rolling_force (sliding:
+// a 3 x 3 inverse), which only the stick tests read, so the stages that check the mode's
+// domain and the event location leave them out.
+inline constexpr double kSlipDirSpeed = 1e-9;
 void hybrid_derivative(const Model& m, const HybridVector& x, double u, ContactMode mode,
                        const Vec2& slip_hint, HybridVector& x_dot, HybridContact* c = nullptr,
-                       double dir_speed = 1e-9);
+                       double dir_speed = kSlipDirSpeed, bool stick_terms = true);
 
 // The direction d on the friction circle for which a contact velocity (or acceleration)
 // xi = b + N G (e_z - mu d), with xi_z = 0, is a non-negative multiple of d and N >= 0:

@@ -70,12 +70,20 @@ void rhs_batch(int n, const kernel::Consts<double>* const* c, const Model* const
 }
 }  // namespace
 
+namespace {
+// The kernel packs these states (AVX2, more than one, no braked motor: a braked motor takes
+// the kernel's other solve); else the scalar path, one state at a time.
+bool kernel_packs(int n, const Model* const* models) {
+  bool p = use_avx2() && n > 1;
+  for (int i = 0; i < n && p; ++i) p = !models[i]->design().motor_locked;
+  return p;
+}
+}  // namespace
+
 bool state_derivative_lanes(int n, const Model* const* models, const StateVector* const* x,
                             const double* u, StateVector* const* x_dot,
                             ContactForce* const* cf, double* pivots) {
-  bool packable = use_avx2() && n > 1;
-  for (int i = 0; i < n && packable; ++i) packable = !models[i]->design().motor_locked;
-  if (!packable) {
+  if (!kernel_packs(n, models)) {
     for (int i = 0; i < n; ++i) state_derivative(*models[i], *x[i], u[i], *x_dot[i], cf[i]);
     return false;
   }
@@ -104,10 +112,7 @@ void load_lane_inputs(Soa& s, int i, const Model& m, double u) {
 
 void imu_lanes(int n, const Model* const* models, const StateVector* const* x, const double* u,
                ImuReading* const* out) {
-  // A braked motor takes the kernel's other solve (as state_derivative_lanes).
-  bool packable = use_avx2() && n > 1;
-  for (int i = 0; i < n && packable; ++i) packable = !models[i]->design().motor_locked;
-  if (!packable) {
+  if (!kernel_packs(n, models)) {
     for (int i = 0; i < n; ++i) *out[i] = imu(*models[i], *x[i], u[i]);
     return;
   }

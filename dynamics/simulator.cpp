@@ -56,4 +56,9 @@ void require_recorded_contact(ContactModel asked, ContactModel recorded, std::st
                    to_string(recorded) + ")");
 }
 
+void require_resumed_contact(ContactModel asked, const nlohmann::json& settings,
+                             const std::filesystem::path& file, std::string_view run_dir) {
+  require_recorded_contact(asked, recorded_contact(settings, resume_record_where(file, "settings")), run_dir);
+}
+
 }  // namespace fizzy

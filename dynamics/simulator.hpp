@@ -43,6 +43,11 @@ std::string resume_record_where(const std::filesystem::path& file, std::string_v
 // or the recorded one when none was) other than `recorded` is an InputError naming both and
 // how to resume the run in `run_dir`. The one wording of every command that resumes.
 void require_recorded_contact(ContactModel asked, ContactModel recorded, std::string_view run_dir);
+// Both for a run whose `file` holds its "settings" record (calibrate, codesign, study
+// proxy-fidelity): the model read there (a malformed one named with the file), then the
+// refusal of another. Called before the other settings are compared: the model in its own line.
+void require_resumed_contact(ContactModel asked, const nlohmann::json& settings,
+                             const std::filesystem::path& file, std::string_view run_dir);
 // The contact model of the goal-reaching task, in this one place (docs/dynamics.md §12.4,
 // docs/architecture.md): the task's integrators (rollout_integrator(), proxy_integrator() in
 // controllers/evaluation.hpp, hence the evaluation harness, the design-search proxy, the

@@ -435,10 +435,8 @@ CalibrationResult run_calibration(const CalibrationOptions& o, std::ostream& log
   if (o.resume) {
     ck = checkpoint::read_checkpoint(dir / "checkpoint.json", kFormat,
                                      {"settings", "generations", "state", "history", "profiles", "optimizer"});
-    // The model first, in its own line: a resume never changes model midway.
-    require_recorded_contact(o.contact,
-                             recorded_contact(ck->at("settings"), resume_record_where(dir / "checkpoint.json", "settings")),
-                             dir.string());
+    // The model first: a resume never changes model midway.
+    require_resumed_contact(o.contact, ck->at("settings"), dir / "checkpoint.json", dir.string());
     checkpoint::require_same_settings(ck->at("settings"), calibration_settings_json(o));
   } else {
     if (fs::exists(dir / "checkpoint.json")) {

@@ -397,9 +397,8 @@ json run_codesign(const CodesignOptions& o, std::ostream& log) {
   const json settings = o.settings();
   if (o.resume) {
     const json saved = checkpoint::read_checkpoint(settings_file, kRunFormat, {"settings"});
-    // The model first, in its own line: a resume never changes model midway.
-    require_recorded_contact(o.contact, recorded_contact(saved.at("settings"), resume_record_where(settings_file, "settings")),
-                             o.out.string());
+    // The model first: a resume never changes model midway.
+    require_resumed_contact(o.contact, saved.at("settings"), settings_file, o.out.string());
     checkpoint::require_same_settings(saved.at("settings"), settings);
   } else {
     if (fs::exists(settings_file)) {

@@ -261,10 +261,8 @@ nlohmann::json run_proxy_fidelity(const ProxyFidelityOptions& o, const std::file
     if (then.value("format", std::string()) != kFormat || then.value("version", -1) != kVersion) {
       throw InputError("--resume: '" + study_file.string() + "' is not a proxy-fidelity study (version 1)");
     }
-    // The model first, in its own line: a resume never changes model midway.
-    require_recorded_contact(o.contact,
-                             recorded_contact(then.at("settings"), resume_record_where(study_file, "settings")),
-                             dir.string());
+    // The model first: a resume never changes model midway.
+    require_resumed_contact(o.contact, then.at("settings"), study_file, dir.string());
     const std::string d = settings_differences(settings, then.at("settings"));
     if (!d.empty()) throw InputError("--resume: settings differ from the study's: " + d);
   } else {
