@@ -71,6 +71,8 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--bootstrap-seed", type=int, default=1)
+    ap.add_argument("--constants", default="spec",
+                    help="motor constants of a preset design: spec, paper-calibrated or a JSON file (as `fizzy evaluate`)")
     ap.add_argument("--out", required=True, help="JSON file for the numbers")
     a = ap.parse_args(argv)
     if a.trials < 2:
@@ -79,7 +81,7 @@ def main(argv=None):
     runs = {}
     for name, kw in SIMS:
         r = fizzy.evaluate(a.controller, a.design, trials=a.trials, seed=a.seed, threads=a.threads,
-                           return_trials=True, **kw)
+                           constants=a.constants, return_trials=True, **kw)
         t = r.pop("trial_results")
         runs[name] = {"summary": r,
                       "success": np.array([x["success"] for x in t], dtype=bool),
@@ -90,7 +92,7 @@ def main(argv=None):
         print(f"{name}: {r['success_rate'] * 100:.1f} %, median {r['median_time_s']:.2f} s", file=sys.stderr)
 
     rng = np.random.default_rng(a.bootstrap_seed)
-    out = {"controller": a.controller, "design": a.design, "trials": a.trials, "seed": a.seed,
+    out = {"controller": a.controller, "design": a.design, "constants": a.constants, "trials": a.trials, "seed": a.seed,
            "simulators": {}, "pairs": {}, "agreement_with_mujoco": {}}
     n = a.trials
     for name, r in runs.items():

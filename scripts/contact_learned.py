@@ -24,7 +24,8 @@ For every training contact model (`--train-contact`, default both) and seed it
      Wilson intervals (skipped when OUT/cmp_<c>_s<seed>.json exists).
 Then it prints one row per policy and simulator and the spread over seeds (mean, min, max
 of the success rates and of the paired differences), and writes OUT/summary.json (with the
-algorithm). One study folder holds one algorithm: a folder of the other is refused.
+algorithm and `--constants`). One study folder holds one algorithm and one constant set
+(`--constants`, passed to `fizzy train` and to every evaluation): a folder of another is refused.
 Learned rows differ across CPUs (float32 BLAS kernels): compare spreads, not single runs.
 """
 import argparse
@@ -48,6 +49,8 @@ def train_command(a, contact, seed, run_dir, opts):
         cmd += ["--lr-schedule", "linear", "--options", opts, "--contact", contact, "--checkpoint-every", "1000000"]
     else:
         cmd += ["--contact", contact, "--checkpoint-every", str(max(1000, a.steps // 10))]
+    if a.constants != "spec":  # the default's command stays word for word the published one
+        cmd += ["--constants", a.constants]
     return cmd + ["--no-plot", "--out", run_dir]
 
 
@@ -77,6 +80,9 @@ def main(argv=None):
     ap.add_argument("--trials", type=int, default=500)
     ap.add_argument("--trial-seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=1, help="training and evaluation threads")
+    ap.add_argument("--constants", default="spec",
+                    help="motor constants of the preset design: spec (default), paper-calibrated or a JSON file;"
+                         " the same for training and the three evaluations")
     a = ap.parse_args(argv)
     if a.steps is None:
         a.steps = DEFAULT_STEPS[a.algo]
@@ -94,6 +100,13 @@ def main(argv=None):
                     was = json.load(f)["algorithm"]
                 if was != a.algo:
                     fail(f"--out: '{run_dir}' holds a {was} run, not --algo {a.algo}")
+            # A comparison records its constants (a missing key: written before the option, spec).
+            cmp = os.path.join(a.out, f"cmp_{c[:3]}_s{s}.json")
+            if os.path.exists(cmp):
+                with open(cmp) as f:
+                    had = json.load(f).get("constants", "spec")
+                if had != a.constants:
+                    fail(f"--out: '{cmp}' was run with --constants {had}, not {a.constants}")
     os.makedirs(a.out, exist_ok=True)
     opts = os.path.join(a.out, "ppo_options.json")
     if a.algo == "ppo":
@@ -112,10 +125,10 @@ def main(argv=None):
                 run(["nice", "-n", "10", sys.executable, os.path.join(HERE, "contact_compare.py"),
                      "--controller", os.path.join(run_dir, "policy.json"), "--design", a.design,
                      "--trials", str(a.trials), "--seed", str(a.trial_seed), "--threads", str(a.threads),
-                     "--out", cmp], os.path.join(a.out, f"cmp_{name}.txt"))
+                     "--constants", a.constants, "--out", cmp], os.path.join(a.out, f"cmp_{name}.txt"))
             with open(cmp) as f:
                 rows[name] = dict(json.load(f), train_contact=c, train_seed=s)
-    summary = {"algorithm": a.algo, "design": a.design, "steps": a.steps, "trials": a.trials, "trial_seed": a.trial_seed,
+    summary = {"algorithm": a.algo, "design": a.design, "constants": a.constants, "steps": a.steps, "trials": a.trials, "trial_seed": a.trial_seed,
                "runs": rows, "spread": {}}
     print(f"{a.algo.upper()} on {a.design}, {a.steps} steps; {a.trials} trials (seed {a.trial_seed}) under each simulator")
     print(f"{'policy':10s} " + " ".join(f"{x:>22s}" for x in SIMS) + "   McNemar p: r-mj  h-mj  r-h")

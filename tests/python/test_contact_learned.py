@@ -93,3 +93,32 @@ def test_a_finished_run_of_the_other_algorithm_is_refused(tmp_path):
     assert r.returncode == 2
     assert "rol_s2' holds a ppo run, not --algo sac" in r.stderr
     assert not (out / "rol_s1").exists() and not (out / "summary.json").exists()
+
+
+def test_constants_reach_training_and_every_evaluation(tmp_path):
+    out = tmp_path / "cal"
+    out.mkdir()
+    # Seed 1 is compared already (under the same constants); seed 2's comparison is what
+    # the script runs: a stand-in contact_compare.py cannot be swapped in, so check the
+    # command it would run through the training stand-in and the summary.
+    for name in ("cmp_rol_s1.json", "cmp_rol_s2.json"):
+        write_comparison(out / name, (0.9, 0.8, 0.7))
+        d = json.loads((out / name).read_text())
+        (out / name).write_text(json.dumps(dict(d, constants="paper-calibrated")))
+    r = subprocess.run([sys.executable, str(SCRIPT), "--fizzy", str(fake_fizzy(tmp_path)), "--out", str(out),
+                        "--train-contact", "rolling", "--seeds", "1", "2", "--algo", "sac",
+                        "--constants", "paper-calibrated"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    argv = json.loads((out / "rol_s1" / "argv.json").read_text())
+    assert argv[-5:] == ["--constants", "paper-calibrated", "--no-plot", "--out", str(out / "rol_s1")]
+    assert json.loads((out / "summary.json").read_text())["constants"] == "paper-calibrated"
+
+
+def test_a_comparison_under_other_constants_is_refused(tmp_path):
+    out = tmp_path / "mixed_constants"
+    assert study(tmp_path, out).returncode == 0  # comparisons without the key: spec
+    os.remove(out / "summary.json")
+    r = study(tmp_path, out, "--constants", "paper-calibrated")
+    assert r.returncode == 2
+    assert "cmp_rol_s1.json' was run with --constants spec, not paper-calibrated" in r.stderr
+    assert not (out / "summary.json").exists()
