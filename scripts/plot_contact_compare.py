@@ -7,7 +7,8 @@ rate and time to target under the rolling model, the hybrid model and MuJoCo.
 PATH is a scripts/contact_compare.py result (one JSON per controller; its row is labelled
 LABEL, else the file's name) or a scripts/contact_learned.py study folder (one row per
 cmp_<contact>_s<seed>.json in it, rolling-trained first, then by seed; labelled
-"LABEL: SAC trained rolling, seed 1", LABEL defaulting to the folder's name).
+"LABEL: SAC trained rolling, seed 1", LABEL defaulting to the folder's name; the algorithm
+from its summary.json, left out when LABEL names it).
 
 Left panel: success rate with its Wilson 95 % interval; '*' at the end of the rolling or
 hybrid interval when McNemar's exact test against MuJoCo on the same trials gives p < 0.05.
@@ -109,6 +110,8 @@ def study(folder, label):
         s = read_json(os.path.join(folder, "summary.json"))
         algo = str(s.get("algorithm", "")).upper() + " " if isinstance(s, dict) else ""
     prefix = label or os.path.basename(os.path.normpath(folder))
+    if algo.strip().lower() in prefix.lower():
+        algo = ""  # SAC=FOLDER: "SAC: trained rolling, seed 1"
 
     def order(n):
         m = STUDY_FILE.match(n)

@@ -82,19 +82,19 @@ def table(stdout):
 
 
 def test_files_and_study_folders_with_labels_are_drawn_and_tabled(tmp_path):
-    want = write_study(tmp_path / "sac_original")
+    want = write_study(tmp_path / "study")
     vmc = write_comparison(tmp_path / "vmc_original.json", (0.646, 0.640, 0.620))
     other = write_comparison(tmp_path / "ppo_run.json", (0.9, 0.88, 0.87))
     out = tmp_path / "fig.png"
-    r = run(f"SAC={tmp_path / 'sac_original'}", f"VMC={tmp_path / 'vmc_original.json'}", tmp_path / "ppo_run.json",
+    r = run(f"SAC={tmp_path / 'study'}", f"VMC={tmp_path / 'vmc_original.json'}", tmp_path / "ppo_run.json",
             "--out", out, "--table")
     assert r.returncode == 0, r.stderr
     rows = table(r.stdout)
     labels = list(dict.fromkeys(row["label"] for row in rows))
-    # The study's order (rolling-trained first, then by seed), the algorithm from its
-    # summary.json; LABEL=PATH names a file's row, else the file's name does.
-    assert labels == ["SAC: SAC trained rolling, seed 1", "SAC: SAC trained rolling, seed 2",
-                      "SAC: SAC trained hybrid, seed 1", "VMC", "ppo_run"]
+    # The study's order (rolling-trained first, then by seed), LABEL first (the algorithm
+    # left out: the label names it); LABEL=PATH names a file's row, else the file's name does.
+    assert labels == ["SAC: trained rolling, seed 1", "SAC: trained rolling, seed 2",
+                      "SAC: trained hybrid, seed 1", "VMC", "ppo_run"]
     assert len(rows) == 3 * len(labels) and [row["simulator"] for row in rows[:3]] == list(SIMS)
     source = dict(zip(labels, [want["rol_s1"], want["rol_s2"], want["hyb_s1"], vmc, other]))
     for row in rows:
@@ -112,10 +112,10 @@ def test_files_and_study_folders_with_labels_are_drawn_and_tabled(tmp_path):
     width, height = png_size(out)
     # 12 x (1.9 + 0.62 per row) inches at 120 dpi: five rows.
     assert width == 1440 and 560 <= height <= 620
-    # Without a label the folder's name leads the rows.
-    r = run(tmp_path / "sac_original", "--out", out, "--table")
+    # Without a label the folder's name leads the rows, then the algorithm of summary.json.
+    r = run(tmp_path / "study", "--out", out, "--table")
     assert r.returncode == 0, r.stderr
-    assert table(r.stdout)[0]["label"] == "sac_original: SAC trained rolling, seed 1"
+    assert table(r.stdout)[0]["label"] == "study: SAC trained rolling, seed 1"
     assert png_size(out)[1] < height  # three rows: shorter
 
 
