@@ -251,9 +251,8 @@ def draw(rows, out, head):
         ax.grid(axis="x", alpha=0.3)
         for i in range(1, n):
             ax.axhline(i - 0.5, color="0.85", lw=0.6)
-    # Fixed inches above the panels for the title and the legend, so that the figure's size
-    # depends only on the number of rows (laid out before the title: tight_layout would
-    # make room for it a second time).
+    # The title and the legend get fixed inches above the panels whatever the row count
+    # (laid out before the title is set: tight_layout would make room for it a second time).
     title = title_of(rows, names, head)
     legend_in = 0.12 + 0.19 * (title.count("\n") + 1) + 0.14  # the legend's centre, inches from the top
     fig.tight_layout(rect=(0, 0, 1, 1 - (legend_in + 0.05) / height))
