@@ -314,7 +314,7 @@ def main(argv=None):
     draw(rows, a.out, a.title)
     if a.table:
         write_table(rows, sys.stdout)
-    print(f"wrote {a.out} ({len(rows)} controllers)", file=sys.stderr)
+    print(f"wrote {a.out} ({len(rows)} row{'s' if len(rows) != 1 else ''})", file=sys.stderr)
 
 
 if __name__ == "__main__":
