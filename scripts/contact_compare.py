@@ -23,6 +23,7 @@ table to standard output. docs/dynamics.md §12 records the runs.
 import argparse
 import json
 import math
+import os
 import sys
 
 import numpy as np
@@ -128,9 +129,13 @@ def main(argv=None):
     n01, n10, p = mcnemar(same_r, same_h)
     out["agreement_with_mujoco"]["same_outcome_mcnemar"] = {"only_hybrid_agrees": n01, "only_rolling_agrees": n10,
                                                             "p": p}
-    with open(a.out, "w") as f:
+    # Written beside --out and renamed: a reader (contact_learned.py's reuse, the figure
+    # script) never sees half a file.
+    tmp = f"{a.out}.tmp{os.getpid()}"
+    with open(tmp, "w") as f:
         json.dump(out, f, indent=2)
         f.write("\n")
+    os.replace(tmp, a.out)
 
     s = out["simulators"]
     print(f"{a.controller} on {a.design}, {n} trials, seed {a.seed}")
