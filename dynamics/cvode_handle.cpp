@@ -59,6 +59,10 @@ CvodeHandle::CvodeHandle(int n_, bool adams_) : n(n_), adams(adams_) {
   CVodeSetErrHandlerFn(mem, [](int, const char*, const char*, char*, void*) {}, nullptr);
 }
 
+void check_cvode_call(int flag, const char* what) {
+  if (flag < 0) throw std::runtime_error(std::string("CVODE failed in ") + what + " (flag " + std::to_string(flag) + ")");
+}
+
 void check_cvode_step(int flag, double t) {
   if (flag >= 0) return;
   std::string why;

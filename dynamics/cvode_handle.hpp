@@ -27,6 +27,9 @@ N_Vector new_cvode_vector(sunindextype n, SUNContext ctx, bool allow_avx2 = true
 // A failed CVode call (flag < 0) becomes one line saying what to change (the input was
 // accepted, the integration failed: a runtime failure, exit 1); flag >= 0 passes.
 void check_cvode_step(int flag, double t);
+// A failed set-up call (CVodeInit, CVodeSet*, CVodeRootInit, ...; flag < 0) is a
+// std::runtime_error naming the call `what` and the flag: the integrators' one check.
+void check_cvode_call(int flag, const char* what);
 
 struct CvodeHandle {
   // Context, state vector y (length n), CVODE memory for Adams or BDF, CVODE's own error

@@ -476,12 +476,6 @@ struct HybridIntegrator::Cvode : CvodeHandle {
 
 namespace {
 constexpr int kNumEvents = 4;
-void cv_check(int flag, const char* what) {
-  if (flag < 0) {
-    throw std::runtime_error(std::string("CVODE failed in ") + what + " (flag " +
-                             std::to_string(flag) + ")");
-  }
-}
 }  // namespace
 
 struct HybridCallbacks {
@@ -884,21 +878,21 @@ bool HybridIntegrator::advance_cvode(double t_target, const StopFunction* stop) 
     if (need_restart_) {
       Eigen::Map<HybridVector>(NV_DATA_S(c.y)) = x_;
       if (!c.initialized) {
-        cv_check(CVodeInit(c.mem, &HybridCallbacks::rhs, t_, c.y), "CVodeInit");
-        cv_check(CVodeSetUserData(c.mem, this), "CVodeSetUserData");
-        cv_check(CVodeWFtolerances(c.mem, &HybridCallbacks::error_weights), "CVodeWFtolerances");
-        cv_check(CVodeSetMaxNumSteps(c.mem, options_.integrator.max_steps), "CVodeSetMaxNumSteps");
-        cv_check(c.attach_solver(), "CVodeSetNonlinearSolver/CVodeSetLinearSolver");
-        cv_check(CVodeRootInit(c.mem, kNumEvents, &HybridCallbacks::roots), "CVodeRootInit");
+        check_cvode_call(CVodeInit(c.mem, &HybridCallbacks::rhs, t_, c.y), "CVodeInit");
+        check_cvode_call(CVodeSetUserData(c.mem, this), "CVodeSetUserData");
+        check_cvode_call(CVodeWFtolerances(c.mem, &HybridCallbacks::error_weights), "CVodeWFtolerances");
+        check_cvode_call(CVodeSetMaxNumSteps(c.mem, options_.integrator.max_steps), "CVodeSetMaxNumSteps");
+        check_cvode_call(c.attach_solver(), "CVodeSetNonlinearSolver/CVodeSetLinearSolver");
+        check_cvode_call(CVodeRootInit(c.mem, kNumEvents, &HybridCallbacks::roots), "CVodeRootInit");
         int dirs[kNumEvents] = {-1, -1, -1, -1};
-        cv_check(CVodeSetRootDirection(c.mem, dirs), "CVodeSetRootDirection");
+        check_cvode_call(CVodeSetRootDirection(c.mem, dirs), "CVodeSetRootDirection");
         // After a transition some event functions start at zero (the gap after lift-off).
-        cv_check(CVodeSetNoInactiveRootWarn(c.mem), "CVodeSetNoInactiveRootWarn");
+        check_cvode_call(CVodeSetNoInactiveRootWarn(c.mem), "CVodeSetNoInactiveRootWarn");
         c.initialized = true;
       } else {
-        cv_check(CVodeReInit(c.mem, t_, c.y), "CVodeReInit");
+        check_cvode_call(CVodeReInit(c.mem, t_, c.y), "CVodeReInit");
       }
-      cv_check(CVodeSetStopTime(c.mem, t_hold_), "CVodeSetStopTime");
+      check_cvode_call(CVodeSetStopTime(c.mem, t_hold_), "CVodeSetStopTime");
       need_restart_ = false;
     }
     c.stop = stop;
@@ -915,7 +909,7 @@ bool HybridIntegrator::advance_cvode(double t_target, const StopFunction* stop) 
     t_ = t_new;
     if (flag == CV_ROOT_RETURN) {
       int found[kNumEvents] = {0, 0, 0, 0};
-      cv_check(CVodeGetRootInfo(c.mem, found), "CVodeGetRootInfo");
+      check_cvode_call(CVodeGetRootInfo(c.mem, found), "CVodeGetRootInfo");
       need_restart_ = true;
       if (found[3] != 0 && stop) {
         sync();

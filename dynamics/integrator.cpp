@@ -173,13 +173,6 @@ struct CvodeCallbacks {
   }
 };
 
-namespace {
-void check(int flag, const char* what) {
-  if (flag < 0) throw std::runtime_error(std::string("CVODE failed in ") + what +
-                                         " (flag " + std::to_string(flag) + ")");
-}
-
-}  // namespace
 
 Integrator::Integrator(const Model& model, const IntegratorOptions& options)
     : model_(model), options_(options) {
@@ -255,24 +248,24 @@ bool Integrator::advance_cvode(double t_target, const StopFunction* stop) {
   if (need_restart_) {
     Eigen::Map<StateVector>(NV_DATA_S(c.y)) = x_;
     if (!c.initialized) {
-      check(CVodeInit(c.mem, &CvodeCallbacks::rhs, t_, c.y), "CVodeInit");
-      check(CVodeSetUserData(c.mem, this), "CVodeSetUserData");
-      check(CVodeWFtolerances(c.mem, &CvodeCallbacks::error_weights), "CVodeWFtolerances");
-      check(CVodeSetMaxNumSteps(c.mem, options_.max_steps), "CVodeSetMaxNumSteps");
-      check(c.attach_solver(), "CVodeSetNonlinearSolver/CVodeSetLinearSolver");
+      check_cvode_call(CVodeInit(c.mem, &CvodeCallbacks::rhs, t_, c.y), "CVodeInit");
+      check_cvode_call(CVodeSetUserData(c.mem, this), "CVodeSetUserData");
+      check_cvode_call(CVodeWFtolerances(c.mem, &CvodeCallbacks::error_weights), "CVodeWFtolerances");
+      check_cvode_call(CVodeSetMaxNumSteps(c.mem, options_.max_steps), "CVodeSetMaxNumSteps");
+      check_cvode_call(c.attach_solver(), "CVodeSetNonlinearSolver/CVodeSetLinearSolver");
       c.initialized = true;
     } else {
-      check(CVodeReInit(c.mem, t_, c.y), "CVodeReInit");
+      check_cvode_call(CVodeReInit(c.mem, t_, c.y), "CVodeReInit");
     }
     set_roots(stop);
-    check(CVodeSetStopTime(c.mem, t_hold_), "CVodeSetStopTime");
+    check_cvode_call(CVodeSetStopTime(c.mem, t_hold_), "CVodeSetStopTime");
     need_restart_ = false;
   }
   if (stop != nullptr && !c.stop_roots) {
     // A stop function came within a hold started without one: restart with its slot.
     Eigen::Map<StateVector>(NV_DATA_S(c.y)) = x_;
-    check(CVodeReInit(c.mem, t_, c.y), "CVodeReInit");
-    check(CVodeSetStopTime(c.mem, t_hold_), "CVodeSetStopTime");
+    check_cvode_call(CVodeReInit(c.mem, t_, c.y), "CVodeReInit");
+    check_cvode_call(CVodeSetStopTime(c.mem, t_hold_), "CVodeSetStopTime");
     set_roots(stop);
   }
   c.stop = stop;
@@ -291,7 +284,7 @@ bool Integrator::advance_cvode(double t_target, const StopFunction* stop) {
     t_ = t_ret;
     if (flag == CV_ROOT_RETURN) {
       int found[3] = {0, 0, 0};
-      check(CVodeGetRootInfo(c.mem, found), "CVodeGetRootInfo");
+      check_cvode_call(CVodeGetRootInfo(c.mem, found), "CVodeGetRootInfo");
       const int i_stop = options_.monitor_contact ? 2 : 0;
       // The root is returned on the far side of the crossing, where the root function
       // has already recorded it; mark it here too so that a value landing exactly on
@@ -326,10 +319,10 @@ void Integrator::set_roots(const StopFunction* stop) {
   const int n = (options_.monitor_contact ? 2 : 0) + (stop ? 1 : 0);
   c.stop_roots = stop != nullptr;
   if (n == c.n_roots) return;
-  check(CVodeRootInit(c.mem, n, n > 0 ? &CvodeCallbacks::roots : nullptr), "CVodeRootInit");
+  check_cvode_call(CVodeRootInit(c.mem, n, n > 0 ? &CvodeCallbacks::roots : nullptr), "CVodeRootInit");
   if (n > 0) {
     int dirs[3] = {-1, -1, -1};
-    check(CVodeSetRootDirection(c.mem, dirs), "CVodeSetRootDirection");
+    check_cvode_call(CVodeSetRootDirection(c.mem, dirs), "CVodeSetRootDirection");
   }
   c.n_roots = n;
 }

@@ -201,8 +201,7 @@ ReproduceSummary run_reproduce(const ReproduceOptions& o, std::ostream& log) {
       s.resumable = true;
       s.outputs = {"policy.json", "progress.csv"};
       s.finished = [steps = steps](const fs::path& d) { return training_finished(d, steps); };
-      // Measured steps/s on 2 cores: SAC ~1,700 (PPO: stage_seconds.hpp).
-      s.weight = algo == "ppo" ? ppo_training_seconds(steps, contact) : steps / 1700.0;
+      s.weight = algo == "ppo" ? ppo_training_seconds(steps, contact) : sac_training_seconds(steps);
       p.add(s);
     }
   }

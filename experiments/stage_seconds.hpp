@@ -19,4 +19,7 @@ inline double ppo_training_seconds(std::int64_t steps, ContactModel contact) {
   return static_cast<double>(steps) / (contact == ContactModel::kHybrid ? 13000.0 : 33000.0);
 }
 
+// SAC (the paper's settings): ~1,700 steps/s, its updates (not the contact model) the cost.
+inline double sac_training_seconds(std::int64_t steps) { return static_cast<double>(steps) / 1700.0; }
+
 }  // namespace fizzy::experiments

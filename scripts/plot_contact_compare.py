@@ -28,7 +28,6 @@ import math
 import os
 import re
 import sys
-import tempfile
 
 import matplotlib
 
@@ -55,6 +54,21 @@ class InputError(Exception):
 
 def number(x):
     return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def number_pair(v):
+    return isinstance(v, list) and len(v) == 2 and all(number(x) for x in v)
+
+
+def success_marked(s):
+    """McNemar against MuJoCo below ALPHA (s: a rolling or hybrid entry of a row)."""
+    return s["mcnemar_p"] < ALPHA
+
+
+def time_marked(s):
+    """The median difference's bootstrap interval against MuJoCo excludes 0."""
+    lo, hi = s["time_diff_ci"]
+    return lo > 0 or hi < 0
 
 
 def read_json(path):
@@ -84,7 +98,7 @@ def comparison(path, label):
             if not number(s.get(k)):
                 raise InputError(f"'{path}': simulators.{x}.{k} is missing or not a number")
         ci = s.get("success_ci95")
-        if not (isinstance(ci, list) and len(ci) == 2 and all(number(v) for v in ci)):
+        if not number_pair(ci):
             raise InputError(f"'{path}': simulators.{x}.success_ci95 is not a pair of numbers")
         row["sims"][x] = dict({k: float(s[k]) for k in SIM_KEYS}, ci=[float(v) for v in ci])
     for x in ("rolling", "hybrid"):
@@ -93,7 +107,7 @@ def comparison(path, label):
         if not isinstance(pair, dict) or not number(pair.get("mcnemar_p")):
             raise InputError(f"'{path}': pairs.{key}.mcnemar_p is missing or not a number")
         ci = pair.get("median_time_diff_ci95")
-        if not (isinstance(ci, list) and len(ci) == 2 and all(number(v) for v in ci)):
+        if not number_pair(ci):
             raise InputError(f"'{path}': pairs.{key}.median_time_diff_ci95 is not a pair of numbers")
         row["sims"][x]["mcnemar_p"] = float(pair["mcnemar_p"])
         row["sims"][x]["time_diff_ci"] = [float(v) for v in ci]
@@ -226,10 +240,10 @@ def draw(rows, out, head):
             continue
         for i, r in enumerate(rows):
             s = r["sims"][x]
-            if s["mcnemar_p"] < ALPHA:
+            if success_marked(s):
                 ax_s.annotate("*", (hi[i], y[i]), xytext=(3, -1), textcoords="offset points", va="center",
                               ha="left", fontsize=13, fontweight="bold", color=st["color"])
-            if s["time_diff_ci"][0] > 0 or s["time_diff_ci"][1] < 0:
+            if time_marked(s):
                 ax_t.annotate("†", (s["p95_time_s"], y[i]), xytext=(3, 0), textcoords="offset points",
                               va="center", ha="left", fontsize=10, fontweight="bold", color=st["color"])
     # The design under the label when the rows differ in it (unless the label names it).
@@ -260,18 +274,14 @@ def draw(rows, out, head):
     fig.legend(*ax_s.get_legend_handles_labels(), loc="center", ncol=3, fontsize=8, frameon=False,
                bbox_to_anchor=(0.5, 1 - legend_in / height))
 
-    # A temporary file beside --out, renamed when complete: no half-written PNG.
-    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(out)), prefix=".plot_contact_compare.",
-                               suffix=".png")
-    os.close(fd)
+    # Beside --out and renamed when complete, as the other plot scripts do: no half-written PNG.
+    tmp = out + ".tmp.png"
     try:
         fig.savefig(tmp, format="png", dpi=DPI)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp's 0600 would hide the figure from the team
         os.replace(tmp, out)
     except BaseException:
-        os.unlink(tmp)
+        if os.path.exists(tmp):
+            os.unlink(tmp)
         raise
     finally:
         plt.close(fig)
@@ -289,9 +299,9 @@ def write_table(rows, f):
             vs = x != "mujoco"
             w.writerow([r["label"], r["design"], r["trials"], x, s["success_rate"], s["ci"][0], s["ci"][1],
                         s["median_time_s"], s["p05_time_s"], s["p95_time_s"],
-                        s["mcnemar_p"] if vs else "", int(vs and s["mcnemar_p"] < ALPHA),
+                        s["mcnemar_p"] if vs else "", int(vs and success_marked(s)),
                         s["time_diff_ci"][0] if vs else "", s["time_diff_ci"][1] if vs else "",
-                        int(vs and (s["time_diff_ci"][0] > 0 or s["time_diff_ci"][1] < 0))])
+                        int(vs and time_marked(s))])
 
 
 def main(argv=None):
